@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dextwist.errors import InputError
+from dextwist.geometry.tripod import cross
 from dextwist.human.layouts import Layout
 
 
@@ -24,8 +25,8 @@ def palm_frame(keypoints: np.ndarray, layout: Layout, hand: str) -> np.ndarray:
     p_w = keypoints[layout.wrist]
     x = _unit(keypoints[layout.index_knuckle] - p_w, "palm frame")
     v = keypoints[layout.little_knuckle] - p_w
-    z = _unit(np.cross(x, v) if hand == "right" else np.cross(v, x), "palm frame")
-    y = np.cross(z, x)
+    z = _unit(cross(x, v) if hand == "right" else cross(v, x), "palm frame")
+    y = cross(z, x)
     T = np.eye(4)
     T[:3, :3] = np.column_stack([x, y, z])
     T[:3, 3] = p_w
@@ -41,9 +42,9 @@ def operator_frame(keypoints: np.ndarray, layout: Layout, hand: str) -> np.ndarr
     p_w = keypoints[layout.wrist]
     u_i = keypoints[layout.index_knuckle] - p_w
     u_m = keypoints[layout.middle_knuckle] - p_w
-    x = _unit(np.cross(u_i, u_m) if hand == "right" else np.cross(u_m, u_i), "operator frame")
+    x = _unit(cross(u_i, u_m) if hand == "right" else cross(u_m, u_i), "operator frame")
     z = _unit(u_m - x * float(x @ u_m), "operator frame")
-    y = np.cross(z, x)
+    y = cross(z, x)
     T = np.eye(4)
     T[:3, :3] = np.column_stack([x, y, z])
     T[:3, 3] = p_w

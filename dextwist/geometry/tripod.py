@@ -1,0 +1,137 @@
+"""Tripod geometry of three fingertips (design §3.3): one implementation for the human and the robot.
+
+Given thumb, index and middle tips in a palm frame, the tripod has a centroid ``c`` (3,), a normal ``a``
+(3,) (the screw-axis estimate), a closure ``e`` (3,) (pairwise distances th–ind, th–mid, ind–mid) and a
+tool frame ``R_tool`` (3, 3) whose z is ``a`` and whose x points from the centroid to the thumb,
+projected on the tripod plane. With ``jacobian=True`` the derivatives with respect to the stacked tips
+(9,) = [p_th, p_ind, p_mid] are returned too, including ``dw``: the tool frame's angular velocity in
+the palm frame per unit tip motion (3, 9), so that dR_tool = [dw · dp]× R_tool.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from dextwist.errors import DegenerateTripodError
+
+MIN_TIP_DISTANCE = 0.005  # m: smaller pairwise distance → degenerate
+MIN_AREA = 1e-5  # m²: smaller triangle area → degenerate
+
+# pairs of tips whose distances make the closure vector, in the order th–ind, th–mid, ind–mid
+TRIPOD_ROLES: tuple[str, ...] = ("thumb", "index", "middle")
+
+PAIRS: tuple[tuple[int, int], ...] = ((0, 1), (0, 2), (1, 2))
+
+
+class TripodJacobians(NamedTuple):
+    """Derivatives of the tripod quantities with respect to the stacked tips, each (3, 9)."""
+
+    dc: np.ndarray
+    da: np.ndarray
+    de: np.ndarray
+    dw: np.ndarray
+
+
+class Tripod(NamedTuple):
+    """The tripod of three fingertips, all in the frame of the input tips (metres)."""
+
+    centroid: np.ndarray
+    normal: np.ndarray
+    closure: np.ndarray
+    R_tool: np.ndarray
+    area: float
+    min_distance: float
+    degenerate: bool
+    jac: TripodJacobians | None = None
+
+    @property
+    def max_distance(self) -> float:
+        """Largest pairwise distance (m): the gate's opening measure."""
+        return float(np.max(self.closure))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (faster than numpy.cross for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def tripod_geometry(
+    p_th: np.ndarray,
+    p_ind: np.ndarray,
+    p_mid: np.ndarray,
+    *,
+    jacobian: bool = False,
+    strict: bool = False,
+) -> Tripod:
+    """Tripod of the tips ``p_th``, ``p_ind``, ``p_mid`` (each (3,), m, in one palm frame).
+
+    For a degenerate tripod (smallest distance < 5 mm or area < 1e-5 m², or non-finite tips) the
+    result has ``degenerate=True`` and a normal/tool frame that are finite but meaningless (the
+    previous-axis logic of the callers must not use them); with ``strict=True`` it raises
+    :class:`DegenerateTripodError` instead.
+    """
+    P = np.stack([p_th, p_ind, p_mid]).astype(float)
+    c = P.mean(axis=0)
+    D = P[[0, 0, 1]] - P[[1, 2, 2]]
+    d = np.sqrt(np.einsum("ij,ij->i", D, D))
+    u = P[1] - P[0]
+    v = P[2] - P[0]
+    n = cross(u, v)
+    n_norm = float(np.sqrt(n @ n))
+    area = 0.5 * n_norm
+    finite = bool(np.all(np.isfinite(P)))
+    degenerate = (not finite) or float(np.min(d)) < MIN_TIP_DISTANCE or area < MIN_AREA
+    if degenerate:
+        if strict:
+            raise DegenerateTripodError(
+                f"degenerate tripod: smallest tip distance {np.min(d) * 1e3:.1f} mm, "
+                f"area {area * 1e6:.1f} mm² (need ≥ {MIN_TIP_DISTANCE * 1e3:.0f} mm and "
+                f"≥ {MIN_AREA * 1e6:.0f} mm²)"
+            )
+        if not finite:
+            c = np.zeros(3)
+            d = np.zeros(3)
+        return Tripod(c, np.array([0.0, 0.0, 1.0]), d, np.eye(3), area if finite else 0.0,
+                      float(np.min(d)), True, None)
+    a = n / n_norm
+    w = P[0] - c
+    w_perp = w - a * float(a @ w)
+    wp_norm = float(np.sqrt(w_perp @ w_perp))
+    x = w_perp / wp_norm
+    y = cross(a, x)
+    R = np.column_stack([x, y, a])
+    jac = None
+    if jacobian:
+        jac = _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d)
+    return Tripod(c, a, d, R, area, float(np.min(d)), False, jac)
+
+
+def _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) -> TripodJacobians:
+    eye = np.eye(3)
+    dc = np.hstack([eye, eye, eye]) / 3.0
+    # n = u × v, u = p2 - p1, v = p3 - p1
+    dn = np.hstack([_skew(v) - _skew(u), -_skew(v), _skew(u)])
+    da = (eye - np.outer(a, a)) @ dn / n_norm
+    G = (P[[0, 0, 1]] - P[[1, 2, 2]]) / d[:, None]
+    de = np.zeros((3, 9))
+    de[0, 0:3], de[0, 3:6] = G[0], -G[0]
+    de[1, 0:3], de[1, 6:9] = G[1], -G[1]
+    de[2, 3:6], de[2, 6:9] = G[2], -G[2]
+    dwv = np.hstack([eye, np.zeros((3, 6))]) - dc  # d(p_th - c)
+    dw_perp = (eye - np.outer(a, a)) @ dwv - (np.outer(a, w) + float(a @ w) * eye) @ da
+    dx = (eye - np.outer(x, x)) @ dw_perp / wp_norm
+    dy = -_skew(x) @ da + _skew(a) @ dx
+    # angular velocity of [x y z]: ω = x (z·ẏ) + y (x·ż) + z (y·ẋ)
+    dw = np.outer(x, a @ dy) + np.outer(y, x @ da) + np.outer(a, y @ dx)
+    return TripodJacobians(dc, da, de, dw)
+
+
+def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = False) -> Tripod:
+    """:func:`tripod_geometry` of a (3, 3) array whose rows are thumb, index, middle tips."""
+    return tripod_geometry(P[0], P[1], P[2], jacobian=jacobian, strict=strict)

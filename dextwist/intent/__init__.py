@@ -1,0 +1,8 @@
+"""The operator's intent: tripod gate, fingertip filter and twist estimator."""
+
+from dextwist.intent.estimator import IntentConfig, IntentEstimator, IntentState
+from dextwist.intent.filters import OneEuroFilter
+from dextwist.intent.gate import GateConfig, GateEvent, TripodGate
+
+__all__ = ["GateConfig", "GateEvent", "IntentConfig", "IntentEstimator", "IntentState", "OneEuroFilter",
+           "TripodGate"]

@@ -1,0 +1,195 @@
+"""Twist-intent estimator (design §3.5): the operator's screw axis and accumulated twist, ratcheting.
+
+Input per frame: the thumb, index and middle tips in the human palm frame {P} (or ``None`` when they
+are missing) and the timestamp. All rotations are in palm coordinates; the palm normal is +z of {P}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dextwist.errors import ConfigError
+from dextwist.geometry.so3 import best_rotation, log3
+from dextwist.geometry.tripod import tripod_from_stack
+from dextwist.intent.filters import OneEuroFilter
+from dextwist.intent.gate import GateConfig, TripodGate
+
+Z_PALM = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class IntentConfig:
+    """Parameters of the intent estimator.
+
+    Attributes:
+        dtheta_max: largest twist rate (rad/s) integrated; faster increments are clipped.
+        axis_smoothing: EMA weight of a new normal in the stabilised axis a_task (0 = latched).
+        outlier_deg: a normal further than this from a_task adds no twist.
+        glitch_speed: a tip faster than this (m/s) for one frame is a glitch and is ignored.
+        glitch_frames: after this many consecutive glitch frames the jump is accepted as real.
+        filter_min_cutoff, filter_beta: One-Euro filter of the tips (``filter=False`` disables it).
+        default_rate: frame rate (Hz) assumed for the first frame's interval.
+    """
+
+    dtheta_max: float = 6.0
+    axis_smoothing: float = 0.05
+    outlier_deg: float = 45.0
+    glitch_speed: float = 1.5
+    glitch_frames: int = 3
+    filter: bool = True
+    filter_min_cutoff: float = 1.5
+    filter_beta: float = 40.0
+    default_rate: float = 30.0
+    gate: GateConfig = field(default_factory=GateConfig)
+
+    def __post_init__(self) -> None:
+        if self.dtheta_max <= 0 or not 0 <= self.axis_smoothing <= 1 or not 0 < self.outlier_deg < 90:
+            raise ConfigError("intent: need dtheta_max > 0, 0 ≤ axis_smoothing ≤ 1, 0 < outlier_deg < 90")
+
+
+@dataclass(frozen=True)
+class IntentState:
+    """The estimator's output for one frame.
+
+    Attributes:
+        active: the tripod gate is on.
+        activated, deactivated: the gate switched on this frame.
+        theta_task: operator's total twist (rad), accumulated over all episodes.
+        theta_target: twist of this episode (rad): θ_task − θ_task(at activation).
+        axis: stabilised screw axis a_task (3,) in the human palm frame (unit), or None when inactive.
+        dtheta: twist added this frame (rad).
+        episode: number of episodes started so far.
+        valid: the tips of this frame were usable.
+        relatched: references were re-latched after a gap.
+        tips_in_palm: the filtered tips (3, 3) in the palm frame, or None.
+    """
+
+    active: bool
+    activated: bool
+    deactivated: bool
+    theta_task: float
+    theta_target: float
+    axis: np.ndarray | None
+    dtheta: float
+    episode: int
+    valid: bool
+    relatched: bool
+    tips_in_palm: np.ndarray | None
+
+
+class IntentEstimator:
+    """Stateful per-stream estimator; call :meth:`update` once per frame in time order."""
+
+    def __init__(self, config: IntentConfig | None = None) -> None:
+        self.config = config or IntentConfig()
+        self.gate = TripodGate(self.config.gate)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything, including the accumulated twist."""
+        c = self.config
+        self.gate.reset()
+        self._filter = OneEuroFilter(c.filter_min_cutoff, c.filter_beta)
+        self.theta_task = 0.0
+        self._theta_at_activation = 0.0
+        self.episode = 0
+        self._a_task: np.ndarray | None = None
+        self._a_prev: np.ndarray | None = None
+        self._P_prev: np.ndarray | None = None  # centred reference tips for the increment
+        self._t_last: float | None = None  # time of the last valid frame
+        self._t_prev: float | None = None  # time of the previous frame (valid or not)
+        self._P_last_raw: np.ndarray | None = None
+        self._glitches = 0
+
+    # ------------------------------------------------------------------------------------------
+    def _accept(self, P: np.ndarray | None, dt_valid: float) -> np.ndarray | None:
+        """Reject missing/glitched tips; return the filtered tips or None."""
+        c = self.config
+        if P is None or not np.all(np.isfinite(P)):
+            return None
+        if self._P_last_raw is not None and self._filter.x is not None:
+            jump = np.linalg.norm(P - self._filter.x, axis=1).max()
+            if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
+                self._glitches += 1
+                return None
+            if jump > max(0.02, c.glitch_speed * dt_valid):
+                self._filter.reset()  # a sustained jump is real: restart the filter there
+        self._glitches = 0
+        self._P_last_raw = P
+        if not c.filter:
+            return P.copy()
+        return self._filter(P, dt_valid)
+
+    def update(self, tips_in_palm: np.ndarray | None, t: float, palm_scale: float = 1.0) -> IntentState:
+        """Advance by one frame.
+
+        Args:
+            tips_in_palm: (3, 3) thumb, index, middle tips in {P} (m), or None when missing.
+            t: timestamp (s).
+            palm_scale: the hand's palm length (m), for relative gate thresholds.
+        """
+        c = self.config
+        dt_frame = (t - self._t_prev) if self._t_prev is not None else 1.0 / c.default_rate
+        dt_frame = max(dt_frame, 1e-4)
+        self._t_prev = t
+        dt_valid = (t - self._t_last) if self._t_last is not None else dt_frame
+        P = self._accept(None if tips_in_palm is None else np.asarray(tips_in_palm, float), dt_valid)
+        if P is None:
+            return self._state(False, False, 0.0, valid=False, relatched=False, P=None)
+        gap = self._t_last is not None and (t - self._t_last) > self.gate.config.max_gap
+        self._t_last = t
+        tri = tripod_from_stack(P)
+        ev = self.gate.update(tri.max_distance, tri.min_distance if not tri.degenerate else 0.0,
+                              dt_frame, palm_scale)
+        if ev.activated:
+            if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
+                return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+            a = tri.normal if tri.normal @ Z_PALM >= 0 else -tri.normal
+            self._a_task = a.copy()
+            self._a_prev = a.copy()
+            self._P_prev = P - P.mean(axis=0)
+            self._theta_at_activation = self.theta_task
+            self.episode += 1
+            return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
+        if ev.deactivated or not ev.active:
+            self._a_task = None
+            return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
+        # active, continuing
+        P_c = P - P.mean(axis=0)
+        if gap or self._P_prev is None:
+            self._P_prev = P_c
+            return self._state(False, False, 0.0, valid=True, relatched=True, P=P)
+        if tri.degenerate:
+            return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+        a = tri.normal if tri.normal @ self._a_prev >= 0 else -tri.normal
+        if float(a @ self._a_task) < np.cos(np.radians(c.outlier_deg)):
+            return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+        self._a_prev = a
+        dtheta = float(self._a_task @ log3(best_rotation(self._P_prev, P_c)))
+        lim = c.dtheta_max * dt_frame
+        dtheta = float(np.clip(dtheta, -lim, lim))
+        self.theta_task += dtheta
+        self._P_prev = P_c
+        if c.axis_smoothing > 0:
+            m = (1.0 - c.axis_smoothing) * self._a_task + c.axis_smoothing * a
+            self._a_task = m / np.linalg.norm(m)
+        return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
+
+    def _state(self, activated: bool, deactivated: bool, dtheta: float, *, valid: bool,
+               relatched: bool, P: np.ndarray | None) -> IntentState:
+        active = self.gate.active
+        return IntentState(
+            active=active,
+            activated=activated,
+            deactivated=deactivated,
+            theta_task=self.theta_task,
+            theta_target=self.theta_task - self._theta_at_activation if active else 0.0,
+            axis=None if (not active or self._a_task is None) else self._a_task.copy(),
+            dtheta=dtheta,
+            episode=self.episode,
+            valid=valid,
+            relatched=relatched,
+            tips_in_palm=P,
+        )

@@ -1,0 +1,233 @@
+"""The DexTwist pipeline: HandFrame → vector stage → gate/intent → twist refinement → RetargetResult."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from dextwist.errors import DegenerateTripodError, InputError
+from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.human.frame import HandFrame
+from dextwist.human.palm import operator_frame, palm_frame, palm_length
+from dextwist.intent.estimator import IntentEstimator, IntentState
+from dextwist.objectives.twist import TwistObjective
+from dextwist.objectives.vector import VectorObjective
+from dextwist.pipeline.arm import ArmCommander
+from dextwist.pipeline.config import RetargeterConfig, load_config
+from dextwist.robot.model import RobotHand
+from dextwist.solvers import LeastSquaresProblem, make_solver
+
+
+@dataclass(frozen=True)
+class RetargetResult:
+    """Output of one :meth:`Retargeter.step`.
+
+    Attributes:
+        q: (n,) joint command (rad), in ``joint_names`` order; always finite and within limits.
+        q_vector: (n,) the vector stage's (nominal) configuration.
+        intent: the operator's intent state for this frame.
+        theta_robot: robot tripod's accumulated turning (rad), comparable with intent.theta_task.
+        theta_episode: θ_r(q) of this episode (rad), 0 when inactive.
+        axis_dev: arccos|aᵀ a_ref| of the robot tripod (rad), NaN when inactive.
+        arm_cmd: (4, 4) pose command of the hand's mounting frame in the robot base frame.
+        held: the input was unusable; the last command is held.
+        solve_time: wall time of this step (s).
+        vector_cost, twist_cost: final objective values (twist_cost NaN when not refined).
+    """
+
+    q: np.ndarray
+    q_vector: np.ndarray
+    joint_names: tuple[str, ...]
+    intent: IntentState
+    theta_robot: float
+    theta_episode: float
+    axis_dev: float
+    arm_cmd: np.ndarray
+    held: bool
+    solve_time: float
+    vector_cost: float
+    twist_cost: float
+
+
+class Retargeter:
+    """Stateful retargeter of one hand stream onto one robot hand.
+
+    Use :meth:`from_config` with a bundled config name or a TOML path, then call :meth:`step` once per
+    frame in time order.
+    """
+
+    def __init__(self, config: RetargeterConfig | None = None) -> None:
+        self.config = cfg = config or RetargeterConfig()
+        self.hand = RobotHand.load(cfg.robot)
+        self.desc = self.hand.desc
+        self.vector_objective = VectorObjective(self.hand, self.desc.vector_fingers, cfg.vector.huber_delta,
+                                                cfg.vector.beta)
+        self.tripod_idx = self.hand.finger_joints(TRIPOD_ROLES)
+        self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
+        self.vector_solver = make_solver(cfg.vector.solver.name, **cfg.vector.solver.options)
+        self.twist_solver = make_solver(cfg.solver.name, **cfg.solver.options)
+        self.arm = ArmCommander(cfg.arm)
+        self.intent = IntentEstimator(cfg.intent)
+        self._key = f"{self.desc.name}:"
+        self.reset()
+
+    @classmethod
+    def from_config(cls, name_or_path: str | os.PathLike = "allegro_right", **overrides) -> Retargeter:
+        """A retargeter from a bundled config name or TOML path; keyword overrides replace top-level
+        fields (``mode``, ``robot``, ``solver``, ...)."""
+        cfg = load_config(name_or_path)
+        if overrides:
+            cfg = cfg.replace(**overrides)
+        return cls(cfg)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.hand.joint_names
+
+    def reset(self) -> None:
+        """Start a new stream: intent, filters, references and warm starts are forgotten."""
+        self.intent.reset()
+        self.arm.reset()
+        self.vector_solver.reset()
+        self.twist_solver.reset()
+        self._q_vec_raw = self.hand.neutral()
+        self._q_vec = self.hand.neutral()
+        self._q_cmd = self.hand.neutral()
+        self._delta = np.zeros(len(self.tripod_idx))
+        self._theta_carried = 0.0
+        self._theta_episode = 0.0
+        self._latched = False
+        self._started = False
+
+    # ---- stages ------------------------------------------------------------------------------
+    def _human(self, frame: HandFrame):
+        """Palm frame, tips in the palm frame and vector targets, or None if the frame is unusable."""
+        L = frame.layout
+        need = [L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle]
+        need += [L.tips[r] for r in set(TRIPOD_ROLES) | set(self.desc.vector_fingers)]
+        ok = frame.valid_mask(self.config.min_confidence)
+        if not np.all(ok[need]):
+            return None
+        kp = frame.keypoints
+        try:
+            T_P = palm_frame(kp, L, frame.hand)
+            T_O = operator_frame(kp, L, frame.hand)
+        except InputError:
+            return None
+        tips = np.array([kp[L.tips[r]] for r in TRIPOD_ROLES])
+        tips_in_palm = (tips - T_P[:3, 3]) @ T_P[:3, :3]
+        vt = np.array([kp[L.tips[r]] for r in self.desc.vector_fingers]) - kp[L.wrist]
+        v_in_operator = vt @ T_O[:3, :3]
+        v_target = self.desc.vector_scaling * v_in_operator @ self.desc.R_operator_to_palm.T
+        T_palm_world = None
+        if frame.frame == "world":
+            T_palm_world = T_P
+        elif frame.T_wrist_to_world is not None:
+            T_palm_world = frame.T_wrist_to_world @ T_P
+        return tips_in_palm, v_target, T_palm_world, palm_length(kp, L)
+
+    def _vector_stage(self, v_target: np.ndarray) -> float:
+        cfg = self.config.vector
+        obj = self.vector_objective
+        obj.set_target(v_target, self._q_vec_raw)
+        prob = LeastSquaresProblem(
+            residual=obj.residual,
+            residual_jacobian=obj.residual_jacobian,
+            x0=self._q_vec_raw,
+            lower=self.hand.q_lower,
+            upper=self.hand.q_upper,
+            step_max=cfg.step_max,
+            symbolic=obj.symbolic,
+            key=self._key + "vector",
+        )
+        res = self.vector_solver.solve(prob)
+        if np.all(np.isfinite(res.x)):
+            self._q_vec_raw = self.hand.clip(res.x)
+        a = cfg.low_pass_alpha
+        self._q_vec = self._q_vec_raw if a >= 1.0 else a * self._q_vec_raw + (1 - a) * self._q_vec
+        return res.cost
+
+    def _refine(self, theta_target: float) -> tuple[np.ndarray, float]:
+        cfg = self.config.twist
+        obj = self.twist_objective
+        obj.set_target(theta_target, self._q_vec)
+        base = self._q_vec[self.tripod_idx]
+        lower = np.maximum(self.hand.q_lower[self.tripod_idx] - base, -cfg.delta_max)
+        upper = np.minimum(self.hand.q_upper[self.tripod_idx] - base, cfg.delta_max)
+        x0 = np.zeros_like(base) if cfg.refine == "restart" else self._delta
+        prob = LeastSquaresProblem(
+            residual=obj.residual,
+            residual_jacobian=obj.residual_jacobian,
+            x0=np.clip(x0, lower, upper),
+            lower=lower,
+            upper=upper,
+            step_max=cfg.step_max,
+            symbolic=obj.symbolic,
+            key=self._key + "twist",
+        )
+        res = self.twist_solver.solve(prob)
+        delta = res.x if np.all(np.isfinite(res.x)) else np.zeros_like(base)
+        self._delta = np.clip(delta, lower, upper)
+        return self.hand.clip(obj.q_of(self._delta)), res.cost
+
+    # ---- the step ----------------------------------------------------------------------------
+    def step(self, frame: HandFrame) -> RetargetResult:
+        """Retarget one frame (in time order)."""
+        t0 = time.perf_counter()
+        human = self._human(frame)
+        if human is None:
+            intent = self.intent.update(None, frame.timestamp)
+            return self._result(intent, held=True, t0=t0, vector_cost=float("nan"), twist_cost=float("nan"),
+                                arm_cmd=self.arm.command(None))
+        tips_in_palm, v_target, T_palm_world, scale = human
+        vector_cost = self._vector_stage(v_target)
+        intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
+        q = self._q_vec.copy()
+        twist_cost = float("nan")
+        if intent.deactivated or (not intent.active and self._latched):
+            self._theta_carried += self._theta_episode
+            self._theta_episode = 0.0
+            self._latched = False
+        if intent.activated:
+            try:
+                self.twist_objective.latch(self._q_vec)
+                self._latched = True
+                self._delta = np.zeros(len(self.tripod_idx))
+            except DegenerateTripodError:
+                self._latched = False
+        if intent.active and self._latched:
+            if self.config.mode == "dextwist":
+                q, twist_cost = self._refine(intent.theta_target)
+            self._theta_episode = self.twist_objective.theta(q)
+        q = self._safe(q)
+        self._q_cmd = q
+        return self._result(intent, held=False, t0=t0, vector_cost=vector_cost, twist_cost=twist_cost,
+                            arm_cmd=self.arm.command(T_palm_world))
+
+    def _safe(self, q: np.ndarray) -> np.ndarray:
+        """Never a NaN, never outside the limits: fall back to the last command."""
+        if not np.all(np.isfinite(q)):
+            return self._q_cmd.copy()
+        return self.hand.clip(q)
+
+    def _result(self, intent: IntentState, *, held: bool, t0: float, vector_cost: float,
+                twist_cost: float, arm_cmd: np.ndarray) -> RetargetResult:
+        active = intent.active and self._latched
+        axis_dev = self.twist_objective.axis_deviation(self._q_cmd) if active else float("nan")
+        return RetargetResult(
+            q=self._q_cmd.copy(),
+            q_vector=self._q_vec.copy(),
+            joint_names=self.hand.joint_names,
+            intent=intent,
+            theta_robot=self._theta_carried + (self._theta_episode if active else 0.0),
+            theta_episode=self._theta_episode if active else 0.0,
+            axis_dev=axis_dev,
+            arm_cmd=arm_cmd,
+            held=held,
+            solve_time=time.perf_counter() - t0,
+            vector_cost=vector_cost,
+            twist_cost=twist_cost,
+        )

@@ -1,0 +1,103 @@
+"""``gn_qp``: Gauss-Newton / Levenberg-Marquardt with each step a box-constrained QP via qpsolvers.
+
+Step d minimises ½‖J d + r‖² + ½ λ‖d‖² subject to max(lower − x, −step_max) ≤ d ≤
+min(upper − x, step_max); it is accepted when it lowers ‖r‖², otherwise λ grows and the step is
+retried. Stops after ``max_iter`` iterations or when the step or the relative cost decrease falls
+under ``tol``. The QP solver (``qp_solver``) is any name qpsolvers knows: daqp (default), osqp,
+proxqp, quadprog, clarabel, ...
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+import qpsolvers
+
+from dextwist.errors import SolverError
+from dextwist.solvers.base import LeastSquaresProblem, SolveResult, Solver, clip_box
+
+# QP solvers whose qpsolvers interface accepts an initial guess
+_WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
+
+
+class GaussNewtonQPSolver(Solver):
+    """Options: max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp")."""
+
+    name: ClassVar[str] = "gn_qp"
+    needs_jacobian: ClassVar[bool] = True
+
+    def __init__(self, max_iter: int = 3, tol: float = 1e-6, damping: float = 1e-6,
+                 qp_solver: str = "daqp", **options: Any) -> None:
+        super().__init__(**options)
+        if qp_solver not in qpsolvers.available_solvers:
+            raise SolverError(
+                f"QP solver {qp_solver!r} is not installed; available: {sorted(qpsolvers.available_solvers)}"
+            )
+        self.max_iter = int(max_iter)
+        self.tol = float(tol)
+        self.damping = float(damping)
+        self.qp_solver = qp_solver
+        self._last_step: dict[str, np.ndarray] = {}
+
+    def reset(self) -> None:
+        self._last_step.clear()
+
+    def _qp(self, JtJ: np.ndarray, Jtr: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam: float,
+            init: np.ndarray | None) -> np.ndarray | None:
+        P = JtJ + lam * np.eye(len(Jtr))
+        # The box QP's solution is the unconstrained minimiser whenever that is inside the box.
+        try:
+            d = -np.linalg.solve(P, Jtr)
+            if np.all(d >= lb) and np.all(d <= ub):
+                return d
+        except np.linalg.LinAlgError:
+            pass
+        kw: dict[str, Any] = {}
+        if init is not None and self.qp_solver in _WARM:
+            kw["initvals"] = init
+        prob = qpsolvers.Problem(P, Jtr, lb=lb, ub=ub)
+        sol = qpsolvers.solve_problem(prob, solver=self.qp_solver, **kw)
+        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
+            return None
+        return clip_box(np.asarray(sol.x), lb, ub)
+
+    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
+        if problem.residual_jacobian is None:
+            raise SolverError("gn_qp needs a problem with residual_jacobian")
+        x = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
+        step_max = np.broadcast_to(np.asarray(problem.step_max, dtype=float), x.shape)
+        r, J = problem.residual_jacobian(x)
+        cost = float(r @ r)
+        lam = self.damping
+        it = 0
+        status = "max_iter"
+        for it in range(1, self.max_iter + 1):  # noqa: B007
+            lb = np.maximum(problem.lower - x, -step_max)
+            ub = np.minimum(problem.upper - x, step_max)
+            JtJ = J.T @ J
+            Jtr = J.T @ r
+            accepted = False
+            for _ in range(4):
+                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key))
+                if d is None:
+                    lam = max(10.0 * lam, 1e-4)
+                    continue
+                x_new = x + d
+                r_new, J_new = problem.residual_jacobian(x_new)
+                c_new = float(r_new @ r_new)
+                if np.isfinite(c_new) and c_new <= cost:
+                    accepted = True
+                    break
+                lam = max(10.0 * lam, 1e-4)
+            if not accepted:
+                status = "stalled"
+                break
+            decrease = cost - c_new
+            x, r, J, cost = x_new, r_new, J_new, c_new
+            self._last_step[problem.key] = d
+            lam = max(lam * 0.3, self.damping)
+            if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
+                status = "converged"
+                break
+        return SolveResult(x=x, cost=cost, iterations=it, status=status)
