@@ -30,6 +30,11 @@ class Objective(ABC):
         r = self.residual(x)
         return float(r @ r)
 
-    def symbolic(self) -> Any | None:
-        """A symbolic form for AD backends (see :mod:`dextwist.objectives.symbolic`), or None."""
-        return None
+    def symbolic(self) -> Any:
+        """The AD form for symbolic backends: see :func:`dextwist.objectives.symbolic.symbolic_form`.
+
+        Called lazily by backends that need it (``needs_symbolic``); needs CasADi.
+        """
+        from dextwist.objectives.symbolic import symbolic_form
+
+        return symbolic_form(self)

@@ -36,6 +36,9 @@ class RetargetResult:
         held: the input was unusable; the last command is held.
         solve_time: wall time of this step (s).
         vector_cost, twist_cost: final objective values (twist_cost NaN when not refined).
+        closure_change: largest |e − e_ref| of the robot tripod (m), NaN when inactive.
+        centroid_drift: ‖c − c_ref‖ of the robot tripod (m), NaN when inactive.
+        at_limit: a tripod joint is within 1e-3 rad of a limit.
     """
 
     q: np.ndarray
@@ -50,6 +53,9 @@ class RetargetResult:
     solve_time: float
     vector_cost: float
     twist_cost: float
+    closure_change: float = float("nan")
+    centroid_drift: float = float("nan")
+    at_limit: bool = False
 
 
 class Retargeter:
@@ -216,7 +222,18 @@ class Retargeter:
     def _result(self, intent: IntentState, *, held: bool, t0: float, vector_cost: float,
                 twist_cost: float, arm_cmd: np.ndarray) -> RetargetResult:
         active = intent.active and self._latched
-        axis_dev = self.twist_objective.axis_deviation(self._q_cmd) if active else float("nan")
+        nan = float("nan")
+        axis_dev, closure, drift = nan, nan, nan
+        if active:
+            tri, _ = self.twist_objective.tripod(self._q_cmd)
+            ref = self.twist_objective.ref
+            if not tri.degenerate:
+                axis_dev = float(np.arccos(np.clip(abs(tri.normal @ ref.a_ref), 0.0, 1.0)))
+                closure = float(np.max(np.abs(tri.closure - ref.e_ref)))
+                drift = float(np.linalg.norm(tri.centroid - ref.c_ref))
+        qt = self._q_cmd[self.tripod_idx]
+        at_limit = bool(np.any(qt <= self.hand.q_lower[self.tripod_idx] + 1e-3)
+                        or np.any(qt >= self.hand.q_upper[self.tripod_idx] - 1e-3))
         return RetargetResult(
             q=self._q_cmd.copy(),
             q_vector=self._q_vec.copy(),
@@ -230,4 +247,7 @@ class Retargeter:
             solve_time=time.perf_counter() - t0,
             vector_cost=vector_cost,
             twist_cost=twist_cost,
+            closure_change=closure,
+            centroid_drift=drift,
+            at_limit=at_limit,
         )

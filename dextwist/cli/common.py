@@ -1,0 +1,52 @@
+"""Arguments shared by several sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+
+from dextwist.evaluation import Method, apply_changes
+from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
+
+
+def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> None:
+    p.add_argument("--robot", default=None, help="bundled robot name or role-file path "
+                   "(default: the config's robot)")
+    p.add_argument("--config", default=None, help="bundled config name or TOML path "
+                   "(default: the robot's bundled config, else allegro_right)")
+    p.add_argument("--solver", default=None, help="solver backend for the twist refinement "
+                   "(see `dextwist bench` for the registered ones)")
+    p.add_argument("--qp-solver", default=None, help="QP solver for gn_qp (daqp, osqp, proxqp, ...)")
+    p.add_argument("--refine", choices=["restart", "warm"], default=None,
+                   help="restart from the vector pose every frame (the paper) or warm-start")
+    if mode:
+        p.add_argument("--mode", choices=["vector", "dextwist"], default="dextwist")
+
+
+def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
+    """The config named by --config/--robot with the command line's changes applied."""
+    from dextwist.pipeline.config import bundled_configs
+
+    name = args.config or (args.robot if args.robot in bundled_configs() else "allegro_right")
+    cfg = load_config(name)
+    changes: dict = {}
+    if args.robot:
+        changes["robot"] = args.robot
+    if getattr(args, "mode", None):
+        changes["mode"] = args.mode
+    if args.solver or args.qp_solver:
+        opts = dict(cfg.solver.options)
+        if args.qp_solver:
+            opts["qp_solver"] = args.qp_solver
+        changes["solver"] = SolverConfig(args.solver or cfg.solver.name, opts)
+    if args.refine:
+        changes["twist"] = {"refine": args.refine}
+    return apply_changes(cfg, changes)
+
+
+def method_config_name(args: argparse.Namespace) -> str:
+    from dextwist.pipeline.config import bundled_configs
+
+    return args.config or (args.robot if args.robot in bundled_configs() else "allegro_right")
+
+
+__all__ = ["Method", "add_pipeline_arguments", "config_from_args", "method_config_name"]

@@ -1,0 +1,55 @@
+"""``dextwist eval``: Table I (vector baseline vs DexTwist per solver) on fixed generated recordings."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from dextwist.cli.common import method_config_name
+from dextwist.evaluation import default_workers, evaluate, standard_methods
+from dextwist.metrics import format_table
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default=None, help="bundled robot (default allegro_right)")
+    p.add_argument("--config", default=None, help="config name or TOML path")
+    p.add_argument("--solvers", default="fd", help="comma-separated solver backends (default: fd)")
+    p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
+    p.add_argument("-n", "--recordings", type=int, default=20, help="number of twist recordings")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
+    p.add_argument("--workers", type=int, default=default_workers())
+
+
+def suites(n: int, seed: int, hand: str, noise_mm: float | None):
+    from dextwist import synth
+
+    kw = {} if noise_mm is None else {"noise_mm": noise_mm}
+    twist = synth.standard_suite("twist", n=n, seed=seed, hands=(hand,), **kw)
+    gestures = synth.standard_suite("gesture", n=max(4, n // 4), seed=seed, hands=(hand,), **kw)
+    return twist, gestures
+
+
+def run(args: argparse.Namespace) -> int:
+    from dextwist.robot.description import load_description
+
+    cfg_name = method_config_name(args)
+    methods = standard_methods(cfg_name, args.solvers.split(","), args.refine.split(","))
+    if args.robot:
+        for m in methods:
+            m.changes["robot"] = args.robot
+    hand = load_description(args.robot or methods[0].build().robot).hand
+    t0 = time.perf_counter()
+    twist, gestures = suites(args.recordings, args.seed, hand, args.noise_mm)
+    rows = evaluate(methods, twist, args.workers)
+    g_rows = evaluate(methods[:1], gestures, args.workers)
+    robot = args.robot or methods[0].build().robot
+    title = (f"Table I analog: {robot}, {len(twist)} generated twist recordings "
+             f"({sum(len(r) for r in twist)} frames), while the tripod gate is active")
+    print(format_table([(lbl, m) for lbl, m, _ in rows], title))
+    m0 = rows[0][1]
+    print(f"\nintent vs true object angle: RMSE {m0.intent_rmse_deg:.2f} deg over {m0.active_frames} "
+          f"active frames, {m0.episodes} grips; false activations on {len(gestures)} gesture "
+          f"recordings: {g_rows[0][2]} frames")
+    print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
+    return 0

@@ -1,0 +1,31 @@
+"""``dextwist retarget REC.npz -o RESULT.npz``: retarget one recording, write the result contract."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.recording import load_recording
+from dextwist.runner import run_recording, save_result
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("recording", help="recording .npz (design §5)")
+    p.add_argument("-o", "--output", required=True, help="result .npz to write")
+    add_pipeline_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    rec = load_recording(args.recording)
+    rt = Retargeter(config_from_args(args))
+    res = run_recording(rt, rec)
+    save_result(args.output, res)
+    a = res["active"]
+    ms = np.median(res["solve_time"]) * 1e3
+    print(f"{len(rec)} frames, {int(a.sum())} active in {int(res['episode'].max())} grips; "
+          f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
+          f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}")
+    return 0

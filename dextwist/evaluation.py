@@ -1,0 +1,89 @@
+"""Kinematic evaluation (design §6, the analog of the paper's Table I) over sets of recordings."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dextwist.metrics import TrackingMetrics, false_activations, tracking_metrics
+from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.recording import Recording
+from dextwist.runner import run_recording
+
+
+@dataclass(frozen=True)
+class Method:
+    """A labelled configuration: a base config plus field changes (nested as dicts)."""
+
+    label: str
+    config: str = "allegro_right"
+    changes: dict[str, Any] = field(default_factory=dict)
+
+    def build(self) -> RetargeterConfig:
+        return apply_changes(load_config(self.config), self.changes)
+
+
+def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
+    """Replace (nested) dataclass fields: ``{"twist": {"refine": "restart"}}``."""
+    kw = {}
+    for k, v in changes.items():
+        cur = getattr(obj, k)
+        kw[k] = apply_changes(cur, v) if isinstance(v, dict) and dataclasses.is_dataclass(cur) else v
+    return dataclasses.replace(obj, **kw)
+
+
+def standard_methods(config: str = "allegro_right", solvers: Sequence[str] = ("fd",),
+                     refine: Sequence[str] = ("warm",)) -> list[Method]:
+    """The vector baseline, then DexTwist with each solver (and refine mode)."""
+    out = [Method("Vector retargeting", config, {"mode": "vector"})]
+    for s in solvers:
+        for r in refine:
+            label = f"DexTwist [{s}]" if len(refine) == 1 else f"DexTwist [{s}, {r}]"
+            out.append(Method(label, config, {"mode": "dextwist", "solver": SolverConfig(s),
+                                              "twist": {"refine": r}}))
+    return out
+
+
+_cache: dict[str, Retargeter] = {}
+
+
+def _run(task: tuple[Method, Recording]) -> dict[str, np.ndarray]:
+    method, rec = task
+    key = repr(method)
+    if key not in _cache:
+        _cache[key] = Retargeter(method.build())
+    return run_recording(_cache[key], rec)
+
+
+def run_methods(methods: Sequence[Method], recordings: Sequence[Recording],
+                workers: int = 1) -> dict[str, list[dict[str, np.ndarray]]]:
+    """Run every method on every recording; ``workers`` > 1 spreads the runs over processes."""
+    tasks = [(m, r) for m in methods for r in recordings]
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            outs = list(ex.map(_run, tasks, chunksize=max(1, len(tasks) // (4 * workers))))
+    else:
+        outs = [_run(t) for t in tasks]
+    res: dict[str, list[dict[str, np.ndarray]]] = {m.label: [] for m in methods}
+    for (m, _), o in zip(tasks, outs):
+        res[m.label].append(o)
+    return res
+
+
+def evaluate(methods: Sequence[Method], recordings: Sequence[Recording],
+             workers: int = 1) -> list[tuple[str, TrackingMetrics, int]]:
+    """Table I rows: (label, metrics, false activations) per method."""
+    res = run_methods(methods, recordings, workers)
+    return [(m.label, tracking_metrics(res[m.label]), false_activations(res[m.label])) for m in methods]
+
+
+def default_workers() -> int:
+    """All cores."""
+    return max(1, os.cpu_count() or 1)
