@@ -40,7 +40,7 @@ class IntentConfig:
     glitch_frames: int = 3
     filter: bool = True
     filter_min_cutoff: float = 1.5
-    filter_beta: float = 40.0
+    filter_beta: float = 100.0
     default_rate: float = 30.0
     gate: GateConfig = field(default_factory=GateConfig)
 
@@ -109,8 +109,8 @@ class IntentEstimator:
         c = self.config
         if P is None or not np.all(np.isfinite(P)):
             return None
-        if self._P_last_raw is not None and self._filter.x is not None:
-            jump = np.linalg.norm(P - self._filter.x, axis=1).max()
+        if self._P_last_raw is not None:
+            jump = np.linalg.norm(P - self._P_last_raw, axis=1).max()
             if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
                 self._glitches += 1
                 return None

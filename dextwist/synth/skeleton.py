@@ -58,7 +58,7 @@ _THUMB_ZB = (0.0, 0.55, 0.83)
 DEG = np.pi / 180.0
 #: Joint limits (rad), (lower, upper) per angle of each finger (abd, flex1, flex2, flex3).
 LIMITS: dict[str, np.ndarray] = {
-    "thumb": np.array([[-50, 50], [-35, 75], [-15, 70], [-25, 85]], float) * DEG,
+    "thumb": np.array([[-50, 50], [-35, 75], [-15, 80], [-25, 90]], float) * DEG,
     **{f: np.array([[-25, 25], [-20, 95], [0, 115], [0, 85]], float) * DEG for f in FINGER_ORDER[1:]},
 }
 DIP_PER_PIP = 2.0 / 3.0  # DIP ≈ 2/3 PIP in the fingers' inverse kinematics

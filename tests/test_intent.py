@@ -1,0 +1,119 @@
+"""The intent estimator against generated tripod motions with known truth."""
+
+import numpy as np
+import pytest
+
+from dextwist.arm_math import rotation_about
+from dextwist.intent import IntentConfig, IntentEstimator
+
+RATE = 30.0
+
+
+def _tripod(radius=0.02):
+    ang = np.radians([180.0, 35.0, -35.0])
+    return np.stack([radius * np.cos(ang), radius * np.sin(ang), np.zeros(3)], axis=1)
+
+
+def _session(grips_deg, axis=(0.0, 0.2, 1.0), noise_mm=0.0, seed=0, rate=RATE):
+    """Tips (T, 3, 3) in the palm frame: closes, twists, opens, returns, per grip; truth angle."""
+    rng = np.random.default_rng(seed)
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    R_axis = rotation_about(np.cross([0, 0, 1.0], a), np.arccos(a[2])) if abs(a[2]) < 1 else np.eye(3)
+    center = np.array([0.08, 0.0, 0.05])
+    base = _tripod() @ R_axis.T
+    tips, truth, active = [], [], []
+    theta = 0.0
+    n_tw = int(1.0 * rate)
+    for g in grips_deg:
+        for s in np.linspace(0, 1, int(0.3 * rate)):  # close from 3x open
+            tips.append(center + base * (3 - 2 * s)); truth.append(theta); active.append(False)
+        for k in range(int(0.3 * rate)):  # hold still
+            tips.append(center + base); truth.append(theta); active.append(True)
+        for s in np.linspace(0, 1, n_tw):
+            ph = np.radians(g) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+            tips.append(center + base @ rotation_about(a, ph).T); truth.append(theta + ph); active.append(True)
+        theta += np.radians(g)
+        R_end = rotation_about(a, np.radians(g))
+        for s in np.linspace(0, 1, int(0.3 * rate)):  # open
+            tips.append(center + (base @ R_end.T) * (1 + 2 * s)); truth.append(theta); active.append(False)
+        for s in np.linspace(0, 1, int(0.3 * rate)):  # come back while open
+            tips.append(center + 3 * base @ rotation_about(a, np.radians(g) * (1 - s)).T)
+            truth.append(theta); active.append(False)
+    tips = np.array(tips) + rng.normal(scale=noise_mm * 1e-3, size=(len(tips), 3, 3))
+    return tips, np.array(truth), np.array(active)
+
+
+def _run(est, tips, rate=RATE):
+    return [est.update(P, k / rate) for k, P in enumerate(tips)]
+
+
+def test_recovers_the_true_twist_and_ratchets():
+    tips, truth, _ = _session([40, 35, -50, 60])
+    out = _run(IntentEstimator(), tips)
+    assert out[-1].episode == 4
+    assert np.degrees(out[-1].theta_task) == pytest.approx(np.degrees(truth[-1]), abs=1.5)
+    act = np.array([s.active for s in out])
+    err = np.degrees(np.array([s.theta_task for s in out]) - truth)[act]
+    err -= err[0]
+    assert np.sqrt(np.mean(err**2)) < 2.0
+
+
+def test_theta_target_restarts_at_each_grip():
+    tips, _, _ = _session([40, 40])
+    out = _run(IntentEstimator(), tips)
+    starts = [s for s in out if s.activated]
+    assert len(starts) == 2
+    assert all(s.theta_target == 0.0 for s in starts)
+    assert out[-1].theta_task > np.radians(70)
+
+
+def test_axis_is_the_screw_axis_with_palm_normal_sign():
+    axis = np.array([0.0, 0.3, 1.0])
+    tips, _, _ = _session([40], axis=axis)
+    out = _run(IntentEstimator(), tips)
+    axes = [s.axis for s in out if s.active]
+    a = axis / np.linalg.norm(axis)
+    assert all(ax @ a > np.cos(np.radians(2)) for ax in axes)
+    tips_flip, _, _ = _session([40], axis=-axis)  # tripod normal points into the palm
+    out2 = _run(IntentEstimator(), tips_flip)
+    assert all(s.axis[2] > 0 for s in out2 if s.active)  # sign chosen by the palm normal
+    assert out2[-1].theta_task == pytest.approx(-out[-1].theta_task, abs=np.radians(1))
+
+
+def test_noise_is_filtered():
+    tips, truth, _ = _session([50, 50, 50], noise_mm=2.0, seed=3)
+    raw = _run(IntentEstimator(IntentConfig(filter=False)), tips)
+    filt = _run(IntentEstimator(), tips)
+    e_raw = abs(raw[-1].theta_task - truth[-1])
+    e_f = abs(filt[-1].theta_task - truth[-1])
+    assert np.degrees(e_f) < 8.0
+    assert e_f < e_raw + np.radians(1.0)
+
+
+def test_glitches_and_missing_frames_add_no_twist():
+    tips, truth, _ = _session([45])
+    tips = tips.copy()
+    tips[40, 0] += [0.06, 0.0, 0.0]  # a thumb glitch mid-grip
+    out = []
+    est = IntentEstimator()
+    for k, P in enumerate(tips):
+        out.append(est.update(None if k in (30, 31, 45) else P, k / RATE))
+    assert np.degrees(abs(out[-1].theta_task - truth[-1])) < 2.0
+
+
+def test_rate_clip_is_in_radians_per_second():
+    tips, _, _ = _session([60])
+    for rate in (30.0, 90.0):
+        t2, _, _ = _session([60], rate=rate)
+        est = IntentEstimator(IntentConfig(dtheta_max=0.5))  # 0.5 rad/s
+        out = _run(est, t2, rate)
+        dmax = max(abs(s.dtheta) for s in out)
+        assert dmax <= 0.5 / rate + 1e-12
+
+
+def test_free_motion_never_activates():
+    rng = np.random.default_rng(0)
+    est = IntentEstimator()
+    for k in range(300):  # open tripod wandering around
+        P = _tripod(0.05 + 0.01 * np.sin(k / 10)) + rng.normal(scale=0.002, size=(3, 3))
+        assert not est.update(P + [0.08, 0, 0.05], k / RATE).active

@@ -1,0 +1,69 @@
+import numpy as np
+import pytest
+
+from dextwist.errors import DegenerateTripodError
+from dextwist.geometry import tripod_geometry
+from dextwist.geometry.so3 import best_rotation, log3
+
+from _helpers import fd_jacobian
+
+
+def _tips(rng):
+    return rng.normal(size=(3, 3)) * 0.03
+
+
+def test_quantities_match_definitions(rng):
+    P = _tips(rng)
+    t = tripod_geometry(*P)
+    assert np.allclose(t.centroid, P.mean(axis=0))
+    n = np.cross(P[1] - P[0], P[2] - P[0])
+    assert np.allclose(t.normal, n / np.linalg.norm(n))
+    assert np.allclose(t.closure, [np.linalg.norm(P[0] - P[1]), np.linalg.norm(P[0] - P[2]),
+                                   np.linalg.norm(P[1] - P[2])])
+    R = t.R_tool
+    assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
+    assert np.allclose(R[:, 2], t.normal)
+    # x points from the centroid toward the thumb, in the tripod plane
+    w = P[0] - t.centroid
+    assert R[:, 0] @ w > 0 and abs(R[:, 0] @ t.normal) < 1e-12
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_jacobians_match_finite_differences(seed):
+    rng = np.random.default_rng(seed)
+    P = _tips(rng)
+    t = tripod_geometry(*P, jacobian=True)
+    x = P.ravel()
+    f = lambda k: (lambda v: tripod_geometry(*v.reshape(3, 3))[k])  # noqa: E731
+    assert np.allclose(t.jac.dc, fd_jacobian(f(0), x), atol=1e-7)
+    assert np.allclose(t.jac.da, fd_jacobian(f(1), x), atol=1e-5)
+    assert np.allclose(t.jac.de, fd_jacobian(f(2), x), atol=1e-6)
+    R0 = t.R_tool
+    dw = fd_jacobian(lambda v: log3(tripod_geometry(*v.reshape(3, 3)).R_tool @ R0.T), x)
+    assert np.allclose(t.jac.dw, dw, atol=1e-5)
+
+
+def test_rotating_the_tips_turns_the_tool_frame_about_the_normal(rng):
+    P = _tips(rng)
+    t0 = tripod_geometry(*P)
+    ang = 0.4
+    a = t0.normal
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    R = np.eye(3) + np.sin(ang) * K + (1 - np.cos(ang)) * K @ K
+    P1 = (P - t0.centroid) @ R.T + t0.centroid
+    t1 = tripod_geometry(*P1)
+    assert np.isclose(a @ log3(t1.R_tool @ t0.R_tool.T), ang)
+    assert np.isclose(a @ log3(best_rotation(P, P1)), ang)
+
+
+@pytest.mark.parametrize("P", [
+    np.array([[0.0, 0, 0], [0.002, 0, 0], [0, 0.04, 0]]),       # two tips coincide
+    np.array([[0.0, 0, 0], [0.02, 0, 0], [0.04, 0.0001, 0]]),    # collinear
+    np.array([[np.nan, 0, 0], [0.02, 0, 0], [0.0, 0.03, 0]]),    # missing tip
+])
+def test_degenerate_tripods_are_flagged_not_nan(P):
+    t = tripod_geometry(*P)
+    assert t.degenerate
+    assert np.all(np.isfinite(t.normal)) and np.all(np.isfinite(t.R_tool))
+    with pytest.raises(DegenerateTripodError, match="degenerate"):
+        tripod_geometry(*P, strict=True)
