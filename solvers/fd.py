@@ -1,9 +1,12 @@
 """``fd``: the paper's solver — gradient descent on J = ‖r‖² with central-difference gradients.
 
 Each iteration estimates ∇J by central differences (2n residual evaluations), takes the step
-−lr·∇J clipped per coordinate to ``step_max`` and projected onto the bounds. Five iterations by
-default, as in the paper. With ``backtrack`` (default on) a step that raises J is halved up to
-``max_halvings`` times, so a too-large ``lr`` cannot make the result worse than the start.
+−lr·∇J, clipped (scaled as a whole, so the direction is kept) to at most ``step_max`` per
+coordinate, and projected onto the bounds. Five iterations by default, as in the paper. With
+``backtrack`` (default on) a step that does not lower J is halved up to ``max_halvings`` times (a
+step that never lowers J is not taken), so one large ``lr`` serves problems of any scale: the
+objectives here are badly conditioned (closure and centroid weigh millimetres, turning radians),
+and a fixed small step would barely move in five iterations.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ class FiniteDifferenceSolver(Solver):
 
     name: ClassVar[str] = "fd"
 
-    def __init__(self, iterations: int = 5, lr: float = 2.0, eps: float = 1e-4, backtrack: bool = True,
-                 max_halvings: int = 3, **options: Any) -> None:
+    def __init__(self, iterations: int = 5, lr: float = 10.0, eps: float = 1e-5, backtrack: bool = True,
+                 max_halvings: int = 12, **options: Any) -> None:
         super().__init__(**options)
         self.iterations = int(iterations)
         self.lr = float(lr)
@@ -48,7 +51,10 @@ class FiniteDifferenceSolver(Solver):
         it = 0
         for it in range(1, self.iterations + 1):  # noqa: B007 - the count is reported
             g = self.gradient(problem, x)
-            step = np.clip(-self.lr * g, -step_max, step_max)
+            step = -self.lr * g
+            over = np.max(np.abs(step) / step_max)
+            if over > 1.0:
+                step = step / over
             for _ in range(self.max_halvings + 1 if self.backtrack else 1):
                 x_new = clip_box(x + step, problem.lower, problem.upper)
                 c_new = problem.cost(x_new)

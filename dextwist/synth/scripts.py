@@ -1,0 +1,222 @@
+"""Scripted tripod twisting of a virtual cap, with known truth (design §3.3–3.5).
+
+Everything here is in the wrist frame of a *right* hand (see :mod:`dextwist.synth.skeleton`); a left
+hand is generated as the mirror image by the caller (:func:`dextwist.synth.make_twist_recording`).
+
+The cap (radius r, m) is fixed in the wrist frame: centre ``CAP_CENTER_MM`` × hand scale, about 3 cm
+beyond the knuckle line and 5.5 cm out of the palm, its axis the palm normal (+z) tilted by
+``axis_tilt_deg`` toward a random azimuth. The thumb, index and middle tips hold the rim at
+180°, −35°, +35° (jittered by ~2° per grip) from a reference direction ``CAP_REF_YAW_DEG`` about the
+axis; angles are counter-clockwise about the axis oriented along +palm normal (design §3.5).
+In a grip the tips turn rigidly with the cap; the cap's accumulated angle is the truth. Grips are
+centred on the nominal hold (``windup``: a grip of g starts at −g·windup), which keeps the tips
+within ±(g/2 + jitter) of it, inside the skeleton's reach for r/scale in 12–28 mm, tilts up to 20°
+and |g| up to 80° (checked in tests/test_synth.py).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dextwist.errors import InputError
+from dextwist.synth.motion import DEG, hold, n_frames, ramp, rotation
+from dextwist.synth.skeleton import FINGER_ORDER, HandSkeleton
+
+CAP_CENTER_MM = np.array([125.0, -12.0, 55.0])  # right-hand wrist frame, at hand scale 1
+CAP_REF_YAW_DEG = -10.0  # the 0° reference on the rim: +x turned by this about +z, then projected
+TIP_ANGLES_DEG = {"thumb": 180.0, "index": -35.0, "middle": 35.0}
+TRIPOD = ("thumb", "index", "middle")
+OPEN_SPAN_M = 0.097  # released: the largest tripod distance opens to this × hand scale
+LIFT_M = 0.004  # released tips also back off the rim plane by this × scale, toward the palm
+
+# Phase codes of ``truth_phase``.
+PHASE_OPEN, PHASE_APPROACH, PHASE_CLOSE, PHASE_HOLD, PHASE_TWIST, PHASE_RELEASE, PHASE_RETURN = range(7)
+
+# Joint-space poses (deg), rows thumb, index, middle, ring, little (see skeleton.FINGER_ORDER).
+OPEN_POSE_DEG = np.array(
+    [[-12.0, -5.0, 5.0, 5.0], [-6.0, 8.0, 10.0, 7.0], [0.0, 8.0, 10.0, 7.0], [5.0, 10.0, 12.0, 8.0],
+     [10.0, 12.0, 12.0, 8.0]]
+)
+RING_LITTLE_GRIP_DEG = np.array([[4.0, 45.0, 60.0, 40.0], [8.0, 50.0, 60.0, 40.0]])
+GRIP_GUESS_DEG = {"thumb": (32.0, -8.0, 45.0, 42.0), "index": (-8.0, 15.0, 65.0, 43.0),
+                  "middle": (8.0, 15.0, 65.0, 43.0)}
+
+
+@dataclass(frozen=True)
+class Cap:
+    """The virtual cap in the (right-hand) wrist frame: centre (3,) m, unit axis (3,), rim radius m.
+
+    ``e0``, ``e1`` (3,): in-plane unit vectors; a rim point at angle α is c + r (cos α e0 + sin α e1).
+    """
+
+    center: np.ndarray
+    axis: np.ndarray
+    e0: np.ndarray
+    e1: np.ndarray
+    radius: float
+
+    def rim(self, angle: np.ndarray) -> np.ndarray:
+        """(..., 3) rim points at angles (...,) rad."""
+        a = np.asarray(angle, float)[..., None]
+        return self.center + self.radius * (np.cos(a) * self.e0 + np.sin(a) * self.e1)
+
+    def radial(self, angle: np.ndarray) -> np.ndarray:
+        """(..., 3) outward unit vectors at angles (...,) rad."""
+        a = np.asarray(angle, float)[..., None]
+        return np.cos(a) * self.e0 + np.sin(a) * self.e1
+
+
+def place_cap(scale: float, radius: float, tilt_deg: float, tilt_azimuth: float) -> Cap:
+    """The cap for a hand of ``scale``: radius m, axis tilted by ``tilt_deg`` toward ``tilt_azimuth`` rad."""
+    z = np.array([0.0, 0.0, 1.0])
+    tilt_dir = np.array([np.cos(tilt_azimuth), np.sin(tilt_azimuth), 0.0])
+    axis = rotation(tilt_dir, tilt_deg * DEG) @ z
+    ref = rotation(z, CAP_REF_YAW_DEG * DEG) @ np.array([1.0, 0.0, 0.0])
+    e0 = ref - axis * float(axis @ ref)
+    e0 /= np.linalg.norm(e0)
+    return Cap(CAP_CENTER_MM * scale * 1e-3, axis, e0, np.cross(axis, e0), float(radius))
+
+
+def grip_angles(rng: np.random.Generator, n_grips: int, grip_deg: tuple[float, float], direction: str
+                ) -> np.ndarray:
+    """(n_grips,) signed grip angles (rad): magnitudes uniform in ``grip_deg``, signs by ``direction``.
+
+    ``mixed`` draws random signs and makes sure both occur when there are two grips or more.
+    """
+    if direction not in ("positive", "negative", "mixed"):
+        raise InputError(f"direction must be 'positive', 'negative' or 'mixed', got {direction!r}")
+    if n_grips < 1:
+        raise InputError(f"n_grips must be at least 1, got {n_grips}")
+    mag = rng.uniform(grip_deg[0], grip_deg[1], n_grips) * DEG
+    if direction == "positive":
+        sign = np.ones(n_grips)
+    elif direction == "negative":
+        sign = -np.ones(n_grips)
+    else:
+        sign = rng.choice([-1.0, 1.0], n_grips)
+        if n_grips >= 2 and abs(sign.sum()) == n_grips:
+            sign[rng.integers(n_grips)] *= -1.0
+    return sign * mag
+
+
+@dataclass
+class TwistMotion:
+    """A twist session in the right-hand wrist frame.
+
+    q (T, 20) rad hand poses; theta (T,) rad cap angle; active (T,) bool tips on the rim;
+    phase (T,) int8 (``PHASE_*``); grips (G,) rad signed grip angles; cap; tip_error (T, 3) m of
+    thumb, index, middle against their targets (0 where the pose is interpolated in joint space);
+    targets (T, 3, 3) m tip targets (NaN where interpolated in joint space).
+    """
+
+    q: np.ndarray
+    theta: np.ndarray
+    active: np.ndarray
+    phase: np.ndarray
+    grips: np.ndarray
+    cap: Cap
+    tip_error: np.ndarray
+    targets: np.ndarray
+
+
+def twist_session(
+    rng: np.random.Generator,
+    skeleton: HandSkeleton,
+    rate: float,
+    grips: np.ndarray,
+    cap: Cap,
+    windup: float = 0.5,
+    twist_speed_dps: tuple[float, float] = (70.0, 140.0),
+) -> TwistMotion:
+    """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad)."""
+    if skeleton.hand != "right":
+        raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
+    s = skeleton.scale
+    base = np.array([TIP_ANGLES_DEG[f] for f in TRIPOD]) * DEG
+    span_chord = 2.0 * np.sin(np.ptp(base[:2]) / 2.0)  # thumb–index chord per unit radius
+    open_radius = OPEN_SPAN_M * s / span_chord
+    # fixed wrist-frame release offsets: radially outward at the nominal hold, and off the rim plane
+    offsets = (open_radius - cap.radius) * cap.radial(base) - LIFT_M * s * cap.axis
+
+    def jitter() -> np.ndarray:
+        return base + np.clip(rng.normal(0.0, 2.0, 3), -4.0, 4.0) * DEG
+
+    # per-frame state: phi (hand angle about the axis), b (0 on the rim … 1 released), alpha (3,)
+    phis: list[np.ndarray] = []
+    bs: list[np.ndarray] = []
+    alphas: list[np.ndarray] = []
+    thetas: list[np.ndarray] = []
+    phases: list[np.ndarray] = []
+
+    def add(n: int, phi, b, alpha, theta, phase: int) -> None:
+        phis.append(np.broadcast_to(phi, (n,)).astype(float))
+        bs.append(np.broadcast_to(b, (n,)).astype(float))
+        alphas.append(np.broadcast_to(alpha, (n, 3)).astype(float))
+        thetas.append(np.broadcast_to(theta, (n,)).astype(float))
+        phases.append(np.full(n, phase, np.int8))
+
+    def dur(lo: float, hi: float) -> int:
+        return n_frames(rng.uniform(lo, hi), rate)
+
+    theta = 0.0
+    alpha = jitter()
+    phi = -windup * grips[0]
+    n_open0, n_app = dur(0.4, 0.8), dur(0.6, 0.8)
+    add(n_open0, phi, 1.0, alpha, theta, PHASE_OPEN)  # joint space (open hand)
+    add(n_app, phi, 1.0, alpha, theta, PHASE_APPROACH)  # joint space, last frame = pre-grasp
+    for k, g in enumerate(grips):
+        n = dur(0.35, 0.45)
+        add(n, phi, 1.0 - ramp(0.0, 1.0, n), alpha, theta, PHASE_CLOSE)
+        phases[-1][-1] = PHASE_HOLD  # the frame the tips reach the rim
+        add(dur(0.1, 0.3), phi, 0.0, alpha, theta, PHASE_HOLD)
+        n = n_frames(max(0.35, abs(g) / (rng.uniform(*twist_speed_dps) * DEG)), rate)
+        add(n, phi + ramp(0.0, g, n), 0.0, alpha, theta + ramp(0.0, g, n), PHASE_TWIST)
+        phi, theta = phi + g, theta + g
+        add(dur(0.1, 0.3), phi, 0.0, alpha, theta, PHASE_HOLD)
+        n = dur(0.25, 0.35)
+        add(n, phi, ramp(0.0, 1.0, n), alpha, theta, PHASE_RELEASE)
+        if k + 1 < len(grips):
+            phi_next, alpha_next = -windup * grips[k + 1], jitter()
+            n = n_frames(max(0.3, abs(phi_next - phi) / (150 * DEG)), rate)
+            add(n, ramp(phi, phi_next, n), 1.0, ramp(alpha, alpha_next, n), theta, PHASE_RETURN)
+            phi, alpha = phi_next, alpha_next
+            add(dur(0.05, 0.25), phi, 1.0, alpha, theta, PHASE_RETURN)
+    n_back, n_end = dur(0.6, 0.8), dur(0.4, 0.7)
+    add(n_back, phi, 1.0, alpha, theta, PHASE_OPEN)
+    add(n_end, phi, 1.0, alpha, theta, PHASE_OPEN)
+
+    phi_t, b_t, alpha_t = np.concatenate(phis), np.concatenate(bs), np.concatenate(alphas)
+    theta_t, phase_t = np.concatenate(thetas), np.concatenate(phases)
+    T = len(phi_t)
+    i0 = n_open0 + n_app - 1  # first Cartesian frame (the pre-grasp)
+    i1 = T - n_back - n_end  # one past the last Cartesian frame
+    cart = np.zeros(T, bool)
+    cart[i0:i1] = True
+
+    # tip targets: rim points turned with the hand angle, plus the release offsets
+    targets = np.full((T, 3, 3), np.nan)
+    ang = phi_t[cart, None] + alpha_t[cart]  # (Tc, 3)
+    targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets[None]
+    on_rim = cart & (b_t == 0.0)
+    targets[on_rim] = cap.rim(phi_t[on_rim, None] + alpha_t[on_rim])
+
+    q = np.zeros((T, 20))
+    err = np.zeros((T, 3))
+    for k, f in enumerate(TRIPOD):
+        j = FINGER_ORDER.index(f)
+        qf, e = skeleton.solve_tip_path(f, targets[cart, k], np.array(GRIP_GUESS_DEG[f]) * DEG)
+        q[cart, 4 * j : 4 * j + 4] = qf
+        err[cart, k] = e
+    q_open = OPEN_POSE_DEG.reshape(-1) * DEG
+    q_ring_little = RING_LITTLE_GRIP_DEG.reshape(-1) * DEG + rng.normal(0.0, 3.0 * DEG, 8)
+    q[cart, 12:] = q_ring_little
+    q_pre, q_last = q[i0].copy(), q[i1 - 1].copy()
+    q_pre[12:] = q_last[12:] = q_ring_little
+    q[:n_open0] = hold(q_open, n_open0)
+    q[n_open0 : i0 + 1] = ramp(q_open, q_pre, n_app)
+    q[i1 : i1 + n_back] = ramp(q_last, q_open, n_back)
+    q[i1 + n_back :] = hold(q_open, n_end)
+    active = on_rim & np.isin(phase_t, (PHASE_HOLD, PHASE_TWIST))
+    return TwistMotion(q, theta_t, active, phase_t, np.asarray(grips, float), cap, err, targets)
