@@ -23,7 +23,7 @@ class Method:
     """A labelled configuration: a base config plus field changes (nested as dicts)."""
 
     label: str
-    config: str = "allegro_right"
+    config: str = "default"
     changes: dict[str, Any] = field(default_factory=dict)
 
     def build(self) -> RetargeterConfig:
@@ -39,7 +39,7 @@ def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
-def standard_methods(config: str = "allegro_right", solvers: Sequence[str] = ("fd",),
+def standard_methods(config: str = "default", solvers: Sequence[str] = ("fd",),
                      refine: Sequence[str] = ("warm",)) -> list[Method]:
     """The vector baseline, then DexTwist with each solver (and refine mode)."""
     out = [Method("Vector retargeting", config, {"mode": "vector"})]

@@ -33,3 +33,15 @@ def fd_jacobian(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
         e[i] = eps
         J[:, i] = (np.asarray(f(x + e)).ravel() - np.asarray(f(x - e)).ravel()) / (2 * eps)
     return J
+
+
+def shared_data(name: str):
+    """Path of a file in ../shared/data beside the repository (or $DEXTWIST_SHARED/data)."""
+    import os
+    from pathlib import Path
+
+    root = Path(os.environ.get("DEXTWIST_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+    return root / "data" / name
+
+
+REAL_RECORDING = "mediapipe_right_hand_621.npz"

@@ -12,7 +12,7 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
     p.add_argument("--robot", default=None, help="bundled robot name or role-file path "
                    "(default: the config's robot)")
     p.add_argument("--config", default=None, help="bundled config name or TOML path "
-                   "(default: the robot's bundled config, else allegro_right)")
+                   "(default: the robot's bundled config, else the bundled default)")
     p.add_argument("--solver", default=None, help="solver backend for the twist refinement "
                    "(see `dextwist bench` for the registered ones)")
     p.add_argument("--qp-solver", default=None, help="QP solver for gn_qp (daqp, osqp, proxqp, ...)")
@@ -26,7 +26,7 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     """The config named by --config/--robot with the command line's changes applied."""
     from dextwist.pipeline.config import bundled_configs
 
-    name = args.config or (args.robot if args.robot in bundled_configs() else "allegro_right")
+    name = args.config or (args.robot if args.robot in bundled_configs() else "default")
     cfg = load_config(name)
     changes: dict = {}
     if args.robot:
@@ -46,7 +46,7 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
 def method_config_name(args: argparse.Namespace) -> str:
     from dextwist.pipeline.config import bundled_configs
 
-    return args.config or (args.robot if args.robot in bundled_configs() else "allegro_right")
+    return args.config or (args.robot if args.robot in bundled_configs() else "default")
 
 
 __all__ = ["Method", "add_pipeline_arguments", "config_from_args", "method_config_name"]

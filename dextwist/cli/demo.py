@@ -17,7 +17,7 @@ from dextwist.runner import run_recording, save_result
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="allegro_right")
+    p.add_argument("--robot", default=None, help="bundled robot (default: the default config's)")
     p.add_argument("--solver", default="gn_qp")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("-o", "--out-dir", default=None, help="where to keep the recording and result "
@@ -34,7 +34,9 @@ def run(args: argparse.Namespace) -> int:
     rec = load_recording(rec_path)
     print(f"generated {rec_path}: {len(rec)} frames at {rec.rate:.0f} Hz, "
           f"true total twist {np.degrees(rec.truth['truth_theta'][-1]):.1f} deg over 4 grips")
-    cfg = load_config(args.robot)
+    cfg = load_config(args.robot or "default")
+    if args.robot and cfg.robot != args.robot:
+        cfg = cfg.replace(robot=args.robot)
     for mode in ("vector", "dextwist"):
         from dextwist.evaluation import apply_changes
         from dextwist.pipeline.config import SolverConfig
@@ -45,8 +47,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {mode:9s}: theta_task {np.degrees(res['theta_task'][-1]):7.1f} deg, "
               f"theta_robot {np.degrees(res['theta_robot'][-1]):7.1f} deg, "
               f"median {np.median(res['solve_time']) * 1e3:.3f} ms/frame -> {path}")
-    methods = standard_methods(args.robot, (args.solver,))
+    methods = standard_methods(args.robot or "default", (args.solver,))
     rows = evaluate(methods, [rec])
     print()
-    print(format_table([(lbl, m) for lbl, m, _ in rows], f"{args.robot}, this recording, gate active"))
+    print(format_table([(lbl, m) for lbl, m, _ in rows], f"{cfg.robot}, this recording, gate active"))
     return 0

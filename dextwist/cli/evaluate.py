@@ -11,7 +11,7 @@ from dextwist.metrics import format_table
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default=None, help="bundled robot (default allegro_right)")
+    p.add_argument("--robot", default=None, help="bundled robot or role file (default: the default config's)")
     p.add_argument("--config", default=None, help="config name or TOML path")
     p.add_argument("--solvers", default="fd", help="comma-separated solver backends (default: fd)")
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")

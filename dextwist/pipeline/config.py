@@ -65,9 +65,10 @@ class ArmConfig:
 
 @dataclass(frozen=True)
 class RetargeterConfig:
-    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path."""
+    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path (required:
+    ``load_config("default")`` gives the bundled default)."""
 
-    robot: str = "allegro_right"
+    robot: str = ""
     mode: str = "dextwist"
     solver: SolverConfig = field(default_factory=SolverConfig)
     vector: VectorConfig = field(default_factory=VectorConfig)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dextwist.errors import DegenerateTripodError, InputError
+from dextwist.errors import ConfigError, DegenerateTripodError, InputError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.frame import HandFrame
 from dextwist.human.palm import operator_frame, palm_frame, palm_length
@@ -66,7 +66,9 @@ class Retargeter:
     """
 
     def __init__(self, config: RetargeterConfig | None = None) -> None:
-        self.config = cfg = config or RetargeterConfig()
+        self.config = cfg = config or load_config("default")
+        if not cfg.robot:
+            raise ConfigError("the config names no robot (set `robot = ...`)")
         self.hand = RobotHand.load(cfg.robot)
         self.desc = self.hand.desc
         self.vector_objective = VectorObjective(self.hand, self.desc.vector_fingers, cfg.vector.huber_delta,
@@ -81,7 +83,7 @@ class Retargeter:
         self.reset()
 
     @classmethod
-    def from_config(cls, name_or_path: str | os.PathLike = "allegro_right", **overrides) -> Retargeter:
+    def from_config(cls, name_or_path: str | os.PathLike = "default", **overrides) -> Retargeter:
         """A retargeter from a bundled config name or TOML path; keyword overrides replace top-level
         fields (``mode``, ``robot``, ``solver``, ...)."""
         cfg = load_config(name_or_path)

@@ -206,7 +206,9 @@ def twist_session(
     err = np.zeros((T, 3))
     for k, f in enumerate(TRIPOD):
         j = FINGER_ORDER.index(f)
-        qf, e = skeleton.solve_tip_path(f, targets[cart, k], np.array(GRIP_GUESS_DEG[f]) * DEG)
+        qf, e = skeleton.solve_tip_path(
+            f, targets[cart, k], np.array(GRIP_GUESS_DEG[f]) * DEG, tol=np.where(on_rim[cart], 5e-5, np.inf)
+        )
         q[cart, 4 * j : 4 * j + 4] = qf
         err[cart, k] = e
     q_open = OPEN_POSE_DEG.reshape(-1) * DEG

@@ -189,13 +189,15 @@ class HandSkeleton:
         reg: float = 1e-3,
         chunk: int = 12,
         iters: int = 12,
-        tol: float = 5e-5,
+        tol: float | np.ndarray = 5e-5,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Angles (N, 4) rad for a path of tip targets (N, 3) m, and the tip errors (N,) m.
 
         Warm-started along the path: chunks of ``chunk`` frames are solved together by a projected
         Levenberg–Marquardt from the previous chunk's last solution; frames left above ``tol`` are
         re-solved by ``scipy.optimize.least_squares`` (bounded), warm-started from their neighbour.
+        ``tol`` (m) may be given per frame (N,); ``inf`` accepts the Levenberg–Marquardt result as is
+        (targets that are only approximately wanted, possibly out of reach).
         """
         targets = np.asarray(p_tips_in_wrist, float).reshape(-1, 3)
         if self.hand == "left":
@@ -206,6 +208,7 @@ class HandSkeleton:
         q_prev = _reduce(finger, default_pose()[FINGER_ORDER.index(finger)] if q0 is None else q0)
         q_ref = q_prev.copy()
         n = len(targets)
+        tols = np.broadcast_to(np.asarray(tol, float), (n,))
         out = np.zeros((n, free.sum()))
         err = np.zeros(n)
         for s0 in range(0, n, chunk):
@@ -213,7 +216,7 @@ class HandSkeleton:
             q = np.repeat(q_prev[None], len(tg), axis=0)
             q = _lm_batch(chain, finger, tg, q, q_ref, lo, hi, reg, iters)
             e = np.linalg.norm(chain.tip(_expand(finger, q)) - tg, axis=-1)
-            for i in np.flatnonzero(e > tol):
+            for i in np.flatnonzero(e > tols[s0 : s0 + len(tg)]):
                 start = q[i - 1] if i > 0 else q_prev
                 q[i], e[i] = _scipy_solve(chain, finger, tg[i], start, q_ref, lo, hi, reg)
             out[s0 : s0 + len(tg)] = q
