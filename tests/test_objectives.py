@@ -19,7 +19,7 @@ def test_vector_residual_is_the_anyteleop_loss(any_robot, rng):
     q = random_q(any_robot, rng)
     r = obj.residual(q)
     k = len(obj.roles)
-    loss = smooth_l1(np.linalg.norm(obj.vectors(q) - obj.target, axis=1), obj.delta).sum()
+    loss = smooth_l1(np.linalg.norm(obj.vectors(q) - obj.target, axis=1), obj.delta).mean()
     assert np.isclose(r[: 3 * k] @ r[: 3 * k], loss)
     assert np.isclose(r @ r, loss + obj.beta * np.sum((q - obj.q_prev) ** 2))
     assert np.isclose(obj.vector_loss(q), loss)

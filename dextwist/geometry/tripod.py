@@ -10,6 +10,7 @@ the palm frame per unit tip motion (3, 9), so that dR_tool = [dw · dp]× R_tool
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -23,6 +24,8 @@ MIN_AREA = 1e-5  # m²: smaller triangle area → degenerate
 TRIPOD_ROLES: tuple[str, ...] = ("thumb", "index", "middle")
 
 PAIRS: tuple[tuple[int, int], ...] = ((0, 1), (0, 2), (1, 2))
+_I = np.array([0, 0, 1])
+_J = np.array([1, 2, 2])
 
 
 class TripodJacobians(NamedTuple):
@@ -76,40 +79,44 @@ def tripod_geometry(
     previous-axis logic of the callers must not use them); with ``strict=True`` it raises
     :class:`DegenerateTripodError` instead.
     """
-    P = np.stack([p_th, p_ind, p_mid]).astype(float)
-    c = P.mean(axis=0)
-    D = P[[0, 0, 1]] - P[[1, 2, 2]]
-    d = np.sqrt(np.einsum("ij,ij->i", D, D))
-    u = P[1] - P[0]
-    v = P[2] - P[0]
+    return tripod_from_stack(np.array([p_th, p_ind, p_mid], dtype=float), jacobian=jacobian,
+                             strict=strict)
+
+
+def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = False) -> Tripod:
+    """:func:`tripod_geometry` of a (3, 3) array whose rows are the thumb, index and middle tips.
+
+    (The hot path of the pipeline: written for few numpy calls.)
+    """
+    c = P.sum(axis=0) / 3.0
+    D = P[_I] - P[_J]
+    d = np.sqrt((D * D).sum(axis=1))
+    u = D[0] * -1.0
+    v = D[1] * -1.0
     n = cross(u, v)
-    n_norm = float(np.sqrt(n @ n))
+    n_norm = math.sqrt(n @ n)
     area = 0.5 * n_norm
-    finite = bool(np.all(np.isfinite(P)))
-    degenerate = (not finite) or float(np.min(d)) < MIN_TIP_DISTANCE or area < MIN_AREA
-    if degenerate:
+    d_min = min(d.tolist())
+    finite = math.isfinite(n_norm) and math.isfinite(d_min) and math.isfinite(c.sum())
+    if not finite or d_min < MIN_TIP_DISTANCE or area < MIN_AREA:
         if strict:
             raise DegenerateTripodError(
-                f"degenerate tripod: smallest tip distance {np.min(d) * 1e3:.1f} mm, "
+                f"degenerate tripod: smallest tip distance {d_min * 1e3:.1f} mm, "
                 f"area {area * 1e6:.1f} mm² (need ≥ {MIN_TIP_DISTANCE * 1e3:.0f} mm and "
                 f"≥ {MIN_AREA * 1e6:.0f} mm²)"
             )
         if not finite:
-            c = np.zeros(3)
-            d = np.zeros(3)
-        return Tripod(c, np.array([0.0, 0.0, 1.0]), d, np.eye(3), area if finite else 0.0,
-                      float(np.min(d)), True, None)
+            c, d, area, d_min = np.zeros(3), np.zeros(3), 0.0, 0.0
+        return Tripod(c, np.array([0.0, 0.0, 1.0]), d, np.eye(3), area, d_min, True, None)
     a = n / n_norm
     w = P[0] - c
-    w_perp = w - a * float(a @ w)
-    wp_norm = float(np.sqrt(w_perp @ w_perp))
+    w_perp = w - a * (a @ w)
+    wp_norm = math.sqrt(w_perp @ w_perp)
     x = w_perp / wp_norm
     y = cross(a, x)
-    R = np.column_stack([x, y, a])
-    jac = None
-    if jacobian:
-        jac = _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d)
-    return Tripod(c, a, d, R, area, float(np.min(d)), False, jac)
+    R = np.array([x, y, a]).T
+    jac = _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) if jacobian else None
+    return Tripod(c, a, d, R, area, d_min, False, jac)
 
 
 def _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) -> TripodJacobians:
@@ -130,8 +137,3 @@ def _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) -> TripodJaco
     # angular velocity of [x y z]: ω = x (z·ẏ) + y (x·ż) + z (y·ẋ)
     dw = np.outer(x, a @ dy) + np.outer(y, x @ da) + np.outer(a, y @ dx)
     return TripodJacobians(dc, da, de, dw)
-
-
-def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = False) -> Tripod:
-    """:func:`tripod_geometry` of a (3, 3) array whose rows are thumb, index, middle tips."""
-    return tripod_geometry(P[0], P[1], P[2], jacobian=jacobian, strict=strict)

@@ -29,6 +29,11 @@ class IntentConfig:
         outlier_deg: a normal further than this from a_task adds no twist.
         glitch_speed: a tip faster than this (m/s) for one frame is a glitch and is ignored.
         glitch_frames: after this many consecutive glitch frames the jump is accepted as real.
+        open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
+            settled value is opening or closing, not turning: such frames add no twist (0
+            disables). While the tripod closes further the settled value and the reference follow
+            it; while it opens the reference of the last rigid frame is kept (so a noise blip
+            loses no twist); while it holds the settled value follows slowly (``open_follow``).
         filter_min_cutoff, filter_beta: One-Euro filter of the tips (``filter=False`` disables it).
         default_rate: frame rate (Hz) assumed for the first frame's interval.
     """
@@ -38,6 +43,9 @@ class IntentConfig:
     outlier_deg: float = 45.0
     glitch_speed: float = 1.5
     glitch_frames: int = 3
+    open_tol: float = 0.006
+    open_follow: float = 0.05
+    open_raw: bool = True
     filter: bool = True
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
@@ -101,6 +109,8 @@ class IntentEstimator:
         self._t_last: float | None = None  # time of the last valid frame
         self._t_prev: float | None = None  # time of the previous frame (valid or not)
         self._P_last_raw: np.ndarray | None = None
+        self._e_grip: float | None = None
+        self._t_ref = 0.0  # time of the reference tips _P_prev
         self._glitches = 0
 
     # ------------------------------------------------------------------------------------------
@@ -149,7 +159,8 @@ class IntentEstimator:
             a = tri.normal if tri.normal @ Z_PALM >= 0 else -tri.normal
             self._a_task = a.copy()
             self._a_prev = a.copy()
-            self._P_prev = P - P.mean(axis=0)
+            self._P_prev, self._t_ref = P - P.mean(axis=0), t
+            self._e_grip = self._closure_mean(P)
             self._theta_at_activation = self.theta_task
             self.episode += 1
             return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
@@ -158,8 +169,17 @@ class IntentEstimator:
             return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
         # active, continuing
         P_c = P - P.mean(axis=0)
+        if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
+            dev = self._closure_mean(P) - self._e_grip
+            if dev < -c.open_tol:  # closing further: the grip and the reference follow the tips
+                self._e_grip += 0.5 * dev
+                self._P_prev, self._t_ref = P_c, t
+                return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+            if dev > c.open_tol:  # opening: keep the last rigid reference, add no twist (yet)
+                return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+            self._e_grip += c.open_follow * dev
         if gap or self._P_prev is None:
-            self._P_prev = P_c
+            self._P_prev, self._t_ref = P_c, t
             return self._state(False, False, 0.0, valid=True, relatched=True, P=P)
         if tri.degenerate:
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -168,14 +188,20 @@ class IntentEstimator:
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         self._a_prev = a
         dtheta = float(self._a_task @ log3(best_rotation(self._P_prev, P_c)))
-        lim = c.dtheta_max * dt_frame
-        dtheta = float(np.clip(dtheta, -lim, lim))
+        lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
+        dtheta = min(max(dtheta, -lim), lim)
         self.theta_task += dtheta
-        self._P_prev = P_c
+        self._P_prev, self._t_ref = P_c, t
         if c.axis_smoothing > 0:
             m = (1.0 - c.axis_smoothing) * self._a_task + c.axis_smoothing * a
             self._a_task = m / np.linalg.norm(m)
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
+
+    def _closure_mean(self, P: np.ndarray) -> float:
+        """Mean pairwise tip distance (m) of the raw (``open_raw``: less lag) or filtered tips."""
+        Q = self._P_last_raw if self.config.open_raw and self._P_last_raw is not None else P
+        D = Q[[0, 0, 1]] - Q[[1, 2, 2]]
+        return float(np.sqrt((D * D).sum(axis=1)).sum()) / 3.0
 
     def _state(self, activated: bool, deactivated: bool, dtheta: float, *, valid: bool,
                relatched: bool, P: np.ndarray | None) -> IntentState:

@@ -7,7 +7,8 @@ expression graphs are built once per (robot, objective type, structure) and cach
 per frame only ``params`` change. Parameter layouts (all float, in this order):
 
 - :class:`~dextwist.objectives.vector.VectorObjective` (x = q, n):
-  targets (k·3, row by row as ``target.ravel()``), q_prev (n), huber δ, √β.
+  targets (k·3, row by row as ``target.ravel()``), q_prev (n), huber δ, √β, and the factor w of the
+  vector blocks (the objective's ``_w``: 1/√k when the loss is the mean over the k vectors, else 1).
 - :class:`~dextwist.objectives.twist.TwistObjective` (x = δ on the refined joints):
   q_nominal (n), θ_target, R_ref (9, row-major), a_ref (3), e_ref (3), c_ref (3), sign,
   √w_rot, √w_conn, √w_axis, √w_pos, √w_reg, squeeze.
@@ -23,6 +24,8 @@ tripod its values are not finite, which solvers treat as a rejected step.
 from __future__ import annotations
 
 import hashlib
+import math
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,6 +33,8 @@ import numpy as np
 
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.objectives.base import Objective
+from dextwist.objectives.twist import TwistObjective
+from dextwist.objectives.vector import VectorObjective
 from dextwist.robot.symbolic import hand_kinematics, require_casadi
 
 _LOG_EPS = 1e-4  # ‖v‖ (= sin θ) below which log3 uses its series
@@ -45,20 +50,21 @@ class SymbolicResidual:
         jacobian: casadi.Function (x, p) → (r (m,), J (m, n)) by automatic differentiation.
         params: p (m_p,) for the objective's current targets, references and weights.
         key: identifies the expression graph (same key ⇒ same functions); backends cache on it.
+        n_x, n_r: sizes of x and r.
     """
 
     function: Any
     jacobian: Any
     params: np.ndarray
     key: str
+    n_x: int = -1  # number of variables (read from ``function`` when not given)
+    n_r: int = -1  # number of residuals
 
-    @property
-    def n_x(self) -> int:
-        return int(self.function.size1_in(0))
-
-    @property
-    def n_r(self) -> int:
-        return int(self.function.size1_out(0))
+    def __post_init__(self) -> None:
+        if self.n_x < 0:
+            self.n_x = int(self.function.size1_in(0))
+        if self.n_r < 0:
+            self.n_r = int(self.function.size1_out(0))
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         """r(x) (m,) for the stored params (numpy in, numpy out)."""
@@ -70,13 +76,27 @@ class SymbolicResidual:
         return np.asarray(r).ravel(), np.asarray(J)
 
 
-# structure key → (function, jacobian, key string)
-_CACHE: dict[tuple, tuple[Any, Any, str]] = {}
+# structure key → (function, jacobian, key string, n_x, n_r)
+_CACHE: dict[tuple, tuple[Any, Any, str, int, int]] = {}
+# objective → (the objects its structure was read from, the graphs): skips rebuilding the key per frame
+_BY_OBJECT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def clear_cache() -> None:
     """Forget the built expression graphs (tests)."""
     _CACHE.clear()
+    _BY_OBJECT.clear()
+
+
+def _graph(obj: Any, build: Any) -> tuple[Any, Any, str, int, int]:
+    """The cached graphs of ``obj``'s structure (hand, tip frames, refined joints)."""
+    src = (obj.hand, obj._fids, getattr(obj, "idx", None))
+    hit = _BY_OBJECT.get(obj)
+    if hit is not None and all(a is b for a, b in zip(hit[0], src, strict=True)):
+        return hit[1]
+    out = build(obj)
+    _BY_OBJECT[obj] = (src, out)
+    return out
 
 
 def _robot_key(hand: Any) -> tuple:
@@ -84,13 +104,13 @@ def _robot_key(hand: Any) -> tuple:
     return (str(d.urdf), d.palm_frame, hand.n)
 
 
-def _finish(name: str, x: Any, p: Any, r: Any, skey: tuple) -> tuple[Any, Any, str]:
+def _finish(name: str, x: Any, p: Any, r: Any, skey: tuple) -> tuple[Any, Any, str, int, int]:
     ca = require_casadi()
     f = ca.Function(f"{name}_residual", [x, p], [r], ["x", "p"], ["r"])
     J = ca.jacobian(r, x)
     fj = ca.Function(f"{name}_residual_jacobian", [x, p], [r, J], ["x", "p"], ["r", "J"])
     key = f"{name}:" + hashlib.sha1(repr(skey).encode()).hexdigest()[:16]
-    return f, fj, key
+    return f, fj, key, int(x.numel()), int(r.numel())
 
 
 # ---------------------------------------------------------------------------------- building blocks
@@ -143,7 +163,7 @@ def tripod_sym(p_th: Any, p_ind: Any, p_mid: Any, sign: Any = 1.0) -> dict[str, 
 
 
 # ---------------------------------------------------------------------------------- the objectives
-def _vector_graph(obj: Any) -> tuple[Any, Any, str]:
+def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
     ca = require_casadi()
     hand = obj.hand
     fids = tuple(int(f) for f in obj._fids)
@@ -152,11 +172,12 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str]:
         return _CACHE[skey]
     n, k = hand.n, len(fids) - 1
     q = ca.SX.sym("q", n)
-    p = ca.SX.sym("p", 3 * k + n + 2)
+    p = ca.SX.sym("p", 3 * k + n + 3)
     target = p[: 3 * k]
     q_prev = p[3 * k : 3 * k + n]
     delta = p[3 * k + n]
     sqrt_beta = p[3 * k + n + 1]
+    w_vec = p[3 * k + n + 2]
     P = hand_kinematics(hand).frame_positions(q, fids)
     blocks = []
     g_quad = ca.sqrt(0.5 / delta)
@@ -165,21 +186,18 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str]:
         nrm = ca.sqrt(ca.fmax(_dot(u, u), 1e-24))
         # above δ: g = sqrt(n − δ/2)/n; the fmax keeps the masked branch finite (and is exact above δ)
         g_lin = ca.sqrt(ca.fmax(nrm - 0.5 * delta, 0.5 * delta)) / nrm
-        blocks.append(ca.if_else(nrm <= delta, g_quad, g_lin) * u)
+        blocks.append((w_vec * ca.if_else(nrm <= delta, g_quad, g_lin)) * u)
     r = ca.vertcat(*blocks, sqrt_beta * (q - q_prev))
     _CACHE[skey] = out = _finish("vector", q, p, r, skey)
     return out
 
 
 def _vector_params(obj: Any) -> np.ndarray:
-    return np.concatenate([
-        np.asarray(obj.target, dtype=float).ravel(),
-        np.asarray(obj.q_prev, dtype=float).ravel(),
-        [obj.delta, np.sqrt(obj.beta)],
-    ])
+    return np.concatenate((np.ravel(obj.target), obj.q_prev,
+                           (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0)))))
 
 
-def _twist_graph(obj: Any) -> tuple[Any, Any, str]:
+def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
     ca = require_casadi()
     hand = obj.hand
     fids = tuple(int(f) for f in obj._fids)
@@ -220,33 +238,22 @@ def _twist_params(obj: Any) -> np.ndarray:
     if obj.ref is None:
         raise RuntimeError("TwistObjective.latch() must be called before solving")
     ref, w = obj.ref, obj.weights
-    p = np.zeros(obj.hand.n + _TWIST_NP)
-    n = obj.hand.n
-    p[:n] = obj.q_nominal
-    p[n] = obj.theta_target
-    p[n + 1 : n + 10] = np.asarray(ref.R_ref, dtype=float).ravel()
-    p[n + 10 : n + 13] = ref.a_ref
-    p[n + 13 : n + 16] = ref.e_ref
-    p[n + 16 : n + 19] = ref.c_ref
-    p[n + 19] = ref.sign
-    p[n + 20 : n + 25] = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
-    p[n + 25] = w.squeeze
-    return p
+    tail = (float(ref.sign), math.sqrt(w.w_rot), math.sqrt(w.w_conn), math.sqrt(w.w_axis),
+            math.sqrt(w.w_pos), math.sqrt(w.w_reg), float(w.squeeze))
+    return np.concatenate((obj.q_nominal, (obj.theta_target,), np.ravel(ref.R_ref), ref.a_ref, ref.e_ref,
+                           ref.c_ref, tail)).astype(float, copy=False)
 
 
 def symbolic_form(objective: Objective) -> SymbolicResidual:
     """The :class:`SymbolicResidual` of a VectorObjective or TwistObjective in its current state."""
     require_casadi()
-    from dextwist.objectives.twist import TwistObjective
-    from dextwist.objectives.vector import VectorObjective
-
     if isinstance(objective, VectorObjective):
-        f, fj, key = _vector_graph(objective)
-        return SymbolicResidual(f, fj, _vector_params(objective), key)
+        f, fj, key, n_x, n_r = _graph(objective, _vector_graph)
+        return SymbolicResidual(f, fj, _vector_params(objective), key, n_x, n_r)
     if isinstance(objective, TwistObjective):
         if tuple(TRIPOD_ROLES) != ("thumb", "index", "middle"):  # pragma: no cover - a fixed contract
             raise RuntimeError("the twist objective expects the tips in thumb, index, middle order")
-        f, fj, key = _twist_graph(objective)
-        return SymbolicResidual(f, fj, _twist_params(objective), key)
+        f, fj, key, n_x, n_r = _graph(objective, _twist_graph)
+        return SymbolicResidual(f, fj, _twist_params(objective), key, n_x, n_r)
     raise TypeError(f"no symbolic form for {type(objective).__name__}; "
                     "supported: VectorObjective, TwistObjective")

@@ -1,14 +1,15 @@
 """Vector retargeting (design §3.8, AnyTeleop's objective) as residuals over the full q (n,).
 
-J(q) = Σ_k L_δ(‖v_k(q) − s·v̂_k‖) + β ‖q − q_prev‖², with L_δ the smooth-L1 (Huber/δ) loss as in
-dex-retargeting (n²/(2δ) below δ, n − δ/2 above), with v_k(q) the vector from the robot's
+J(q) = (1/K) Σ_k L_δ(‖v_k(q) − s·v̂_k‖) + β ‖q − q_prev‖², with L_δ the smooth-L1 (Huber/δ) loss
+averaged over the K vectors exactly as dex-retargeting does (n²/(2δ) below δ, n − δ/2 above), with v_k(q) the vector from the robot's
 origin frame to fingertip k in the robot palm frame and v̂_k the human wrist→tip vector, rotated into
-the robot palm frame. The loss is written as a residual vector ρ_k = g(‖u‖) u (u = v − s v̂),
-g(n) = sqrt(L_δ(n))/n, so ‖ρ_k‖² = L_δ(‖u‖) exactly and Gauss-Newton sees a smooth residual.
+the robot palm frame. The loss is written as a residual vector ρ_k = g(‖u‖) u / √K (u = v − s v̂),
+g(n) = sqrt(L_δ(n))/n, so ‖ρ_k‖² = L_δ(‖u‖)/K exactly and Gauss-Newton sees a smooth residual.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -43,6 +44,12 @@ class VectorObjective(Objective):
         self.target = np.zeros((len(self.roles), 3))
         self.q_prev = hand.neutral()
         self._smooth_jac = np.sqrt(self.beta) * np.eye(self.n_var)
+        self._w = 1.0 / math.sqrt(len(self.roles))  # mean over the vectors
+        self._sb = math.sqrt(self.beta)
+        self._k3 = 3 * len(self.roles)
+        self._m = self._k3 + self.n_var
+        self._J = np.zeros((self._m, self.n_var))
+        self._J[self._k3 :] = self._smooth_jac
 
     def set_target(self, v_target_in_palm: np.ndarray, q_prev: np.ndarray) -> None:
         """Scaled human vectors (k, 3) in the robot palm frame, and the previous command (n,)."""
@@ -55,36 +62,50 @@ class VectorObjective(Objective):
         return P[:-1] - P[-1]
 
     def _scale(self, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """g(n) and g'(n) for the Huber residual (vectorised, n ≥ 0)."""
+        """g(n) and g'(n) for the loss residual (n ≥ 0), times the 1/√K of the mean.
+
+        Written with scalar math: K is small and numpy's per-call overhead dominates here.
+        """
         d = self.delta
-        n_safe = np.maximum(n, 1e-12)
-        quad = n <= d
-        h = smooth_l1(n_safe, d)
-        g = np.where(quad, np.sqrt(0.5 / d), np.sqrt(h) / n_safe)
-        # d/dn [sqrt(h)/n] = (h'/(2 sqrt h))/n - sqrt(h)/n², h' = 1 above δ
-        gp = np.where(quad, 0.0, (1.0 / (2.0 * np.sqrt(h))) / n_safe - np.sqrt(h) / n_safe**2)
-        return g, gp
+        w = self._w
+        g, gp = [], []
+        for ni in n.tolist():
+            if ni <= d:
+                g.append(w * math.sqrt(0.5 / d))
+                gp.append(0.0)
+            else:
+                sh = math.sqrt(ni - 0.5 * d)
+                g.append(w * sh / ni)
+                # d/dn [sqrt(h)/n] = h'/(2 sqrt(h) n) - sqrt(h)/n², h' = 1 above δ
+                gp.append(w * (0.5 / (sh * ni) - sh / (ni * ni)))
+        return np.array(g), np.array(gp)
 
     def residual(self, q: np.ndarray) -> np.ndarray:
-        U = self.vectors(q) - self.target
-        g, _ = self._scale(np.linalg.norm(U, axis=1))
-        return np.concatenate([(g[:, None] * U).ravel(), np.sqrt(self.beta) * (q - self.q_prev)])
+        P = self.hand.frame_positions(q, self._fids)
+        U = (P[:-1] - P[-1]) - self.target
+        g, _ = self._scale(np.sqrt((U * U).sum(axis=1)))
+        r = np.empty(self._m)
+        r[: self._k3] = (U * g[:, None]).ravel()
+        r[self._k3 :] = self._sb * (q - self.q_prev)
+        return r
 
     def residual_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         P, JP = self.hand.frame_jacobians(q, self._fids)
         U = (P[:-1] - P[-1]) - self.target
         JU = JP[:-1] - JP[-1]  # (k, 3, n)
-        n = np.sqrt(np.einsum("ij,ij->i", U, U))
+        n = np.sqrt((U * U).sum(axis=1))
         g, gp = self._scale(n)
         u_hat = U / np.maximum(n, 1e-12)[:, None]
-        uJ = np.einsum("ki,kin->kn", u_hat, JU)  # (k, n): d‖u‖/dq
+        uJ = (u_hat[:, :, None] * JU).sum(axis=1)  # (k, n): d‖u‖/dq
         JR = g[:, None, None] * JU + (gp[:, None] * U)[:, :, None] * uJ[:, None, :]
-        k3 = 3 * len(self.roles)
-        sb = np.sqrt(self.beta)
-        r = np.concatenate([(g[:, None] * U).ravel(), sb * (q - self.q_prev)])
-        J = np.vstack([JR.reshape(k3, self.n_var), self._smooth_jac])
-        return r, J
+        r = np.empty(self._m)
+        r[: self._k3] = (U * g[:, None]).ravel()
+        r[self._k3 :] = self._sb * (q - self.q_prev)
+        J = self._J
+        J[: self._k3] = JR.reshape(self._k3, self.n_var)
+        return r, J.copy()
 
     def vector_loss(self, q: np.ndarray) -> float:
-        """Σ L_δ(‖v(q) − target‖) (m), without the smoothing term (dex-retargeting's vector loss)."""
-        return float(smooth_l1(np.linalg.norm(self.vectors(q) - self.target, axis=1), self.delta).sum())
+        """Mean L_δ(‖v(q) − target‖) (m) over the vectors, without the smoothing term: the loss value
+        dex-retargeting reports."""
+        return float(smooth_l1(np.linalg.norm(self.vectors(q) - self.target, axis=1), self.delta).mean())

@@ -25,8 +25,9 @@ try:  # casadi is an optional dependency (extra "casadi")
 except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
     ca = None
 
-_REVOLUTE = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
-_PRISMATIC = {"JointModelPX": (1.0, 0.0, 0.0), "JointModelPY": (0.0, 1.0, 0.0), "JointModelPZ": (0.0, 0.0, 1.0)}
+_UNIT = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+_REVOLUTE = {f"JointModelR{a}": u for a, u in zip("XYZ", _UNIT, strict=True)}
+_PRISMATIC = {f"JointModelP{a}": u for a, u in zip("XYZ", _UNIT, strict=True)}
 
 
 def require_casadi() -> Any:

@@ -15,7 +15,7 @@ from typing import Any
 from dextwist.errors import ConfigError
 
 OBJECT_KINDS = ("cap", "key", "knob")
-HOLD_BASE = ("never", "grip", "always")
+HOLD_BASE = ("never", "grip", "object")
 
 #: Continuous torque (N·m) of the real motors where the URDF's ``effort`` is a placeholder. The Allegro
 #: descriptions say ``effort="15"``; Wonik's motors deliver about 0.7 N·m (stall torque of the v4 joint
@@ -40,7 +40,8 @@ class HandSimConfig:
             jumping.
         base_max_force: the largest force (N) the fixed constraint that carries the hand may apply.
         hold_base: ``"never"`` the hand's base follows the arm command every frame; ``"grip"`` it is held
-            still while the tripod gate is on; ``"always"`` it stays where the first frame put it.
+            still while the tripod gate is on; ``"object"`` it is held still from the frame the object is placed
+            (the first grip) onward.
         lateral_friction, spinning_friction, rolling_friction: friction of the fingertip links (the
             tripod's distal links).
         contact_stiffness, contact_damping: soft-contact parameters of the fingertips (N/m, N·s/m); None
@@ -97,7 +98,9 @@ class ObjectConfig:
             about it) or ``"circumcentre"`` (through the centre of the circle through the three tip
             spheres, so all three touch a round rim).
         height: object length along the axis (m); ``top_margin``: how far (m) its palm-side face is above
-            the tip-sphere centres (toward the palm).
+            the tip-sphere centres (toward the palm); negative: below them, so the rim meets the lower
+            half of the tip spheres and the distal links' boxes (wider than the spheres on the Allegro
+            description) stay clear of the object.
         mass: mass of the turning part (kg).
         friction_torque: Coulomb friction (N·m) of the object's joint (a velocity motor with zero target
             and this force limit).
@@ -114,7 +117,7 @@ class ObjectConfig:
     interference: float = 0.0015
     centre: str = "centroid"
     height: float = 0.025
-    top_margin: float = 0.006
+    top_margin: float = -0.003
     mass: float = 0.05
     friction_torque: float = 0.02
     damping: float = 1e-4
@@ -142,7 +145,7 @@ class ObjectConfig:
 def object_defaults(kind: str) -> ObjectConfig:
     """The default object of a kind: the knob is short, stiffer and more damped than the cap."""
     if kind == "knob":
-        return ObjectConfig(kind="knob", height=0.012, top_margin=0.004, friction_torque=0.04, damping=2e-4,
+        return ObjectConfig(kind="knob", height=0.012, friction_torque=0.04, damping=2e-4,
                             mass=0.08)
     if kind == "key":
         return ObjectConfig(kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-5)

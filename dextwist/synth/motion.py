@@ -46,8 +46,14 @@ def rotation(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     return np.eye(3) + np.sin(ang) * K + (1.0 - np.cos(ang)) * (K @ K)
 
 
-def smooth_noise(rng: np.random.Generator, t: np.ndarray, amplitude: float, periods: tuple[float, float],
-                 n_terms: int = 3, dims: int = 3) -> np.ndarray:
+def smooth_noise(
+    rng: np.random.Generator,
+    t: np.ndarray,
+    amplitude: float,
+    periods: tuple[float, float],
+    n_terms: int = 3,
+    dims: int = 3,
+) -> np.ndarray:
     """(T, dims) a smooth random signal: sums of sinusoids with random periods (s) and phases.
 
     Each dimension has a peak amplitude of about ``amplitude`` (the terms' amplitudes sum to it).
@@ -91,8 +97,12 @@ def wrist_poses(
     return out
 
 
-def palm_down_base(rng: np.random.Generator, pitch_deg: tuple[float, float] = (0.0, 15.0),
-                   yaw_deg: float = 25.0, roll_deg: float = 8.0) -> np.ndarray:
+def palm_down_base(
+    rng: np.random.Generator,
+    pitch_deg: tuple[float, float] = (0.0, 15.0),
+    yaw_deg: float = 25.0,
+    roll_deg: float = 8.0,
+) -> np.ndarray:
     """(3, 3) R_wrist_to_world with the palm facing down (wrist +z → world −z), fingers forward (+x).
 
     The fingers pitch down by ``pitch_deg`` (range), the hand yaws by up to ±``yaw_deg`` about the

@@ -28,20 +28,32 @@ CAP_CENTER_MM = np.array([125.0, -12.0, 55.0])  # right-hand wrist frame, at han
 CAP_REF_YAW_DEG = -10.0  # the 0° reference on the rim: +x turned by this about +z, then projected
 TIP_ANGLES_DEG = {"thumb": 180.0, "index": -35.0, "middle": 35.0}
 TRIPOD = ("thumb", "index", "middle")
-OPEN_SPAN_M = 0.097  # released: the largest tripod distance opens to this × hand scale
+OPEN_SPAN_M = 0.100  # released: the largest tripod distance opens to this × hand scale
 LIFT_M = 0.004  # released tips also back off the rim plane by this × scale, toward the palm
+# Released tips leave the rim outward, each along its radial direction turned in the cap plane by this
+# (deg): the thumb toward the wrist and its own side, the index a little more distally.
+RELEASE_TURN_DEG = {"thumb": 30.0, "index": 15.0, "middle": -5.0}
+RELEASE_SHARE = {"thumb": 1.0, "index": 0.6, "middle": 0.6}  # relative lengths of the release moves
 
 # Phase codes of ``truth_phase``.
 PHASE_OPEN, PHASE_APPROACH, PHASE_CLOSE, PHASE_HOLD, PHASE_TWIST, PHASE_RELEASE, PHASE_RETURN = range(7)
 
 # Joint-space poses (deg), rows thumb, index, middle, ring, little (see skeleton.FINGER_ORDER).
 OPEN_POSE_DEG = np.array(
-    [[-12.0, -5.0, 5.0, 5.0], [-6.0, 8.0, 10.0, 7.0], [0.0, 8.0, 10.0, 7.0], [5.0, 10.0, 12.0, 8.0],
-     [10.0, 12.0, 12.0, 8.0]]
+    [
+        [-12.0, -5.0, 5.0, 5.0],
+        [-6.0, 8.0, 10.0, 7.0],
+        [0.0, 8.0, 10.0, 7.0],
+        [5.0, 10.0, 12.0, 8.0],
+        [10.0, 12.0, 12.0, 8.0],
+    ]
 )
 RING_LITTLE_GRIP_DEG = np.array([[4.0, 45.0, 60.0, 40.0], [8.0, 50.0, 60.0, 40.0]])
-GRIP_GUESS_DEG = {"thumb": (32.0, -8.0, 45.0, 42.0), "index": (-8.0, 15.0, 65.0, 43.0),
-                  "middle": (8.0, 15.0, 65.0, 43.0)}
+GRIP_GUESS_DEG = {
+    "thumb": (32.0, -8.0, 45.0, 42.0),
+    "index": (-8.0, 15.0, 65.0, 43.0),
+    "middle": (8.0, 15.0, 65.0, 43.0),
+}
 
 
 @dataclass(frozen=True)
@@ -79,8 +91,28 @@ def place_cap(scale: float, radius: float, tilt_deg: float, tilt_azimuth: float)
     return Cap(CAP_CENTER_MM * scale * 1e-3, axis, e0, np.cross(axis, e0), float(radius))
 
 
-def grip_angles(rng: np.random.Generator, n_grips: int, grip_deg: tuple[float, float], direction: str
-                ) -> np.ndarray:
+def release_offsets(cap: Cap, base: np.ndarray, span: float, lift: float) -> np.ndarray:
+    """(3, 3) wrist-frame offsets (m) of the released thumb, index, middle tips from their rim points.
+
+    Outward along ``RELEASE_TURN_DEG``-turned radial directions at the nominal hold angles ``base``
+    (3,) rad, by one length found so that the largest tripod distance becomes ``span`` m; plus
+    ``lift`` m back off the rim plane (toward the palm).
+    """
+    dirs = cap.radial(base + np.array([RELEASE_TURN_DEG[f] for f in TRIPOD]) * DEG)
+    dirs *= np.array([RELEASE_SHARE[f] for f in TRIPOD])[:, None]
+    rim = cap.rim(base)
+    lo, hi = 0.0, 4.0 * span
+    for _ in range(50):
+        m = 0.5 * (lo + hi)
+        p = rim + m * dirs
+        d = max(np.linalg.norm(p[i] - p[j]) for i, j in ((0, 1), (0, 2), (1, 2)))
+        lo, hi = (m, hi) if d < span else (lo, m)
+    return hi * dirs - lift * cap.axis
+
+
+def grip_angles(
+    rng: np.random.Generator, n_grips: int, grip_deg: tuple[float, float], direction: str
+) -> np.ndarray:
     """(n_grips,) signed grip angles (rad): magnitudes uniform in ``grip_deg``, signs by ``direction``.
 
     ``mixed`` draws random signs and makes sure both occur when there are two grips or more.
@@ -135,10 +167,7 @@ def twist_session(
         raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
     s = skeleton.scale
     base = np.array([TIP_ANGLES_DEG[f] for f in TRIPOD]) * DEG
-    span_chord = 2.0 * np.sin(np.ptp(base[:2]) / 2.0)  # thumb–index chord per unit radius
-    open_radius = OPEN_SPAN_M * s / span_chord
-    # fixed wrist-frame release offsets: radially outward at the nominal hold, and off the rim plane
-    offsets = (open_radius - cap.radius) * cap.radial(base) - LIFT_M * s * cap.axis
+    offsets = release_offsets(cap, base, OPEN_SPAN_M * s, LIFT_M * s)
 
     def jitter() -> np.ndarray:
         return base + np.clip(rng.normal(0.0, 2.0, 3), -4.0, 4.0) * DEG

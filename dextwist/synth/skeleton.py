@@ -103,6 +103,22 @@ class Chain:
         """(..., 3) wrist-frame tip position (m)."""
         return self.points(angles)[..., 2, :]
 
+    def tip_jacobian(self, angles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tip (..., 3) m and its Jacobian (..., 3, 4) m/rad with respect to (abd, flex1, flex2, flex3)."""
+        a = np.asarray(angles, float)
+        abd = a[..., 0:1]
+        theta = np.cumsum(a[..., 1:4], axis=-1)
+        c, s = np.cos(theta) * self.lengths, np.sin(theta) * self.lengths  # (..., 3) scaled by L
+        ca, sa = np.cos(abd), np.sin(abd)
+        tip_local = np.stack([c.sum(-1) * ca[..., 0], c.sum(-1) * sa[..., 0], s.sum(-1)], axis=-1)
+        d_abd = np.stack([-tip_local[..., 1], tip_local[..., 0], np.zeros_like(tip_local[..., 0])], axis=-1)
+        # flex_k moves every bone j ≥ k: reversed cumulative sums of the bones' derivatives
+        sr = np.cumsum(s[..., ::-1], axis=-1)[..., ::-1]
+        cr = np.cumsum(c[..., ::-1], axis=-1)[..., ::-1]
+        d_flex = np.stack([-sr * ca, -sr * sa, cr], axis=-2)  # (..., 3 xyz, 3 flexions)
+        J_local = np.concatenate([d_abd[..., None], d_flex], axis=-1)
+        return self.base + tip_local @ self.R_base.T, self.R_base @ J_local
+
 
 @dataclass(frozen=True)
 class HandSkeleton:
@@ -187,17 +203,17 @@ class HandSkeleton:
         q0: np.ndarray | None = None,
         *,
         reg: float = 1e-3,
-        chunk: int = 12,
-        iters: int = 12,
-        tol: float | np.ndarray = 5e-5,
+        chunk: int = 64,
+        tol: float | np.ndarray = 1e-5,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Angles (N, 4) rad for a path of tip targets (N, 3) m, and the tip errors (N,) m.
+        """Angles (N, 4) rad for a path of tip targets (N, 3) m (wrist frame), and the tip errors (N,) m.
 
         Warm-started along the path: chunks of ``chunk`` frames are solved together by a projected
-        Levenberg–Marquardt from the previous chunk's last solution; frames left above ``tol`` are
-        re-solved by ``scipy.optimize.least_squares`` (bounded), warm-started from their neighbour.
-        ``tol`` (m) may be given per frame (N,); ``inf`` accepts the Levenberg–Marquardt result as is
-        (targets that are only approximately wanted, possibly out of reach).
+        Levenberg–Marquardt (analytic Jacobians; ``reg`` m/rad pulls toward ``q0``, which settles the
+        thumb's redundant degree of freedom), started from the previous chunk's last solution, then
+        polished by minimum-norm Gauss–Newton steps on the tip alone. Frames still above ``tol`` (m;
+        scalar or (N,); ``inf`` accepts the result as is, for targets only roughly wanted) are re-solved
+        by ``scipy.optimize.least_squares`` (bounded), warm-started from their neighbour.
         """
         targets = np.asarray(p_tips_in_wrist, float).reshape(-1, 3)
         if self.hand == "left":
@@ -206,16 +222,16 @@ class HandSkeleton:
         free = _free_mask(finger)
         lo, hi = chain.limits[free, 0], chain.limits[free, 1]
         q_prev = _reduce(finger, default_pose()[FINGER_ORDER.index(finger)] if q0 is None else q0)
+        q_prev = np.clip(q_prev, lo, hi)
         q_ref = q_prev.copy()
         n = len(targets)
         tols = np.broadcast_to(np.asarray(tol, float), (n,))
-        out = np.zeros((n, free.sum()))
+        out = np.zeros((n, int(free.sum())))
         err = np.zeros(n)
         for s0 in range(0, n, chunk):
             tg = targets[s0 : s0 + chunk]
             q = np.repeat(q_prev[None], len(tg), axis=0)
-            q = _lm_batch(chain, finger, tg, q, q_ref, lo, hi, reg, iters)
-            e = np.linalg.norm(chain.tip(_expand(finger, q)) - tg, axis=-1)
+            q, e = _lm_batch(chain, finger, tg, q, q_ref, lo, hi, reg)
             for i in np.flatnonzero(e > tols[s0 : s0 + len(tg)]):
                 start = q[i - 1] if i > 0 else q_prev
                 q[i], e[i] = _scipy_solve(chain, finger, tg[i], start, q_ref, lo, hi, reg)
@@ -243,43 +259,71 @@ def _expand(finger: str, q: np.ndarray) -> np.ndarray:
     return np.concatenate([q, DIP_PER_PIP * q[..., 2:3]], axis=-1)
 
 
+def _tip_jac(chain: Chain, finger: str, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tip (..., 3) and Jacobian (..., 3, m) with respect to the free angles."""
+    p, J = chain.tip_jacobian(_expand(finger, q))
+    if finger != "thumb":
+        J = J[..., :3] + np.concatenate([np.zeros((*J.shape[:-1], 2)), DIP_PER_PIP * J[..., 3:4]], axis=-1)
+    return p, J
+
+
 def _residual(chain: Chain, finger: str, q: np.ndarray, tg: np.ndarray, q_ref: np.ndarray, reg: float):
     r_tip = chain.tip(_expand(finger, q)) - tg
     return np.concatenate([r_tip, reg * (q - q_ref)], axis=-1)
 
 
-def _lm_batch(chain, finger, tg, q, q_ref, lo, hi, reg, iters, h=1e-6):
-    """Projected Levenberg–Marquardt on N problems at once (finite-difference Jacobians)."""
+def _lm_batch(chain, finger, tg, q, q_ref, lo, hi, reg, iters=30, polish=3, eps=1e-7):
+    """Projected Levenberg–Marquardt on N problems at once, then minimum-norm polishing; (q, tip errors)."""
     m = q.shape[1]
+    eye = np.eye(m)
     lam = np.full(len(q), 1e-4)
-    r = _residual(chain, finger, q, tg, q_ref, reg)
-    cost = np.sum(r**2, axis=1)
+    p, J = _tip_jac(chain, finger, q)
+    r = p - tg
+    cost = np.sum(r**2, axis=1) + reg**2 * np.sum((q - q_ref) ** 2, axis=1)
     for _ in range(iters):
-        J = np.empty((len(q), r.shape[1], m))
-        for j in range(m):
-            dq = q.copy()
-            dq[:, j] += h
-            J[:, :, j] = (_residual(chain, finger, dq, tg, q_ref, reg) - r) / h
-        JtJ = np.einsum("nri,nrj->nij", J, J)
-        Jtr = np.einsum("nri,nr->ni", J, r)
-        A = JtJ + lam[:, None, None] * np.eye(m)
-        step = -np.linalg.solve(A, Jtr[..., None])[..., 0]
-        q_new = np.clip(q + step, lo, hi)
-        r_new = _residual(chain, finger, q_new, tg, q_ref, reg)
-        cost_new = np.sum(r_new**2, axis=1)
+        g = np.einsum("nri,nr->ni", J, r) + reg**2 * (q - q_ref)
+        A = np.einsum("nri,nrj->nij", J, J) + (reg**2 + lam)[:, None, None] * eye
+        q_new = np.clip(q - np.linalg.solve(A, g[..., None])[..., 0], lo, hi)
+        p_new, J_new = _tip_jac(chain, finger, q_new)
+        r_new = p_new - tg
+        cost_new = np.sum(r_new**2, axis=1) + reg**2 * np.sum((q_new - q_ref) ** 2, axis=1)
         better = cost_new < cost
-        q[better], r[better], cost[better] = q_new[better], r_new[better], cost_new[better]
-        lam = np.where(better, lam * 0.3, lam * 10.0)
-    return q
+        moved = np.max(np.abs(q_new - q), axis=1)
+        q[better], r[better], J[better], cost[better] = (
+            q_new[better],
+            r_new[better],
+            J_new[better],
+            cost_new[better],
+        )
+        lam = np.where(better, np.maximum(lam * 0.3, 1e-9), lam * 10.0)
+        if np.all(~better | (moved < eps)):
+            break
+    for _ in range(polish):  # Gauss–Newton on the tip alone, minimum-norm steps (no drift in the null space)
+        JJt = np.einsum("nri,nsi->nrs", J, J) + 1e-12 * np.eye(3)
+        step = np.einsum("nri,nr->ni", J, np.linalg.solve(JJt, r[..., None])[..., 0])
+        q_new = np.clip(q - step, lo, hi)
+        p_new, J_new = _tip_jac(chain, finger, q_new)
+        r_new = p_new - tg
+        better = np.sum(r_new**2, axis=1) < np.sum(r**2, axis=1)
+        q[better], r[better], J[better] = q_new[better], r_new[better], J_new[better]
+    return q, np.linalg.norm(r, axis=1)
 
 
 def _scipy_solve(chain, finger, tg, q0, q_ref, lo, hi, reg) -> tuple[np.ndarray, float]:
     x0 = np.clip(q0, lo + 1e-9, hi - 1e-9)
     sol = least_squares(
-        lambda x: _residual(chain, finger, x, tg, q_ref, reg), x0, bounds=(lo, hi), xtol=1e-12, ftol=1e-12
+        lambda x: _residual(chain, finger, x, tg, q_ref, reg),
+        x0,
+        jac=lambda x: np.vstack([_tip_jac(chain, finger, x)[1], reg * np.eye(len(x))]),
+        bounds=(lo, hi),
+        xtol=1e-12,
+        ftol=1e-12,
     )
-    e = float(np.linalg.norm(chain.tip(_expand(finger, sol.x)) - tg))
-    return sol.x, e
+    x = sol.x
+    q, e = _lm_batch(chain, finger, tg[None], x[None].copy(), q_ref, lo, hi, reg, iters=0)
+    if e[0] < np.linalg.norm(chain.tip(_expand(finger, x)) - tg):
+        x = q[0]
+    return x, float(np.linalg.norm(chain.tip(_expand(finger, x)) - tg))
 
 
 # ---- poses and layouts ---------------------------------------------------------------------------
@@ -287,10 +331,18 @@ def _scipy_solve(chain, finger, tg, q0, q_ref, lo, hi, reg) -> tuple[np.ndarray,
 
 def default_pose() -> np.ndarray:
     """(5, 4) rad: a relaxed, slightly open hand (the IK's default warm start)."""
-    return np.array(
-        [[0.0, 10.0, 10.0, 10.0], [-4.0, 20.0, 25.0, 17.0], [0.0, 20.0, 25.0, 17.0],
-         [4.0, 20.0, 25.0, 17.0], [8.0, 20.0, 25.0, 17.0]]
-    ) * DEG
+    return (
+        np.array(
+            [
+                [0.0, 10.0, 10.0, 10.0],
+                [-4.0, 20.0, 25.0, 17.0],
+                [0.0, 20.0, 25.0, 17.0],
+                [4.0, 20.0, 25.0, 17.0],
+                [8.0, 20.0, 25.0, 17.0],
+            ]
+        )
+        * DEG
+    )
 
 
 def to_layout(kp25: np.ndarray, layout: str, scale: float = 1.0) -> np.ndarray:

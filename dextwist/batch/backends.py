@@ -1,0 +1,194 @@
+"""Execution backends: run batch tasks serially, on a local process pool, or on Ray.
+
+Every backend is an iterator of :class:`~dextwist.batch.tasks.TaskOutcome` in completion order, one per
+task, exactly once, whatever happens to the workers:
+
+- :func:`run_serial` — in this process, in order (debugging, and the reference for the others);
+- :func:`run_pool` — local worker processes (spawned; every core by default), each a single-process
+  ``concurrent.futures.ProcessPoolExecutor`` given one task at a time. When a worker process dies, its
+  executor breaks (``BrokenProcessPool``): exactly the task it was running is known, it is resubmitted to
+  a fresh process, and after ``retries`` deaths it is reported as failed; the other workers go on;
+- :func:`run_ray` — one Ray task per recording (``num_cpus=1``, ``max_retries=retries``: Ray resubmits a
+  task whose worker died). ``address="local"`` starts a private local Ray with ``num_cpus`` CPUs (and
+  stops it afterwards); any other address (``auto``, ``ray://head:10001``, ``10.0.0.5:6379``) connects to
+  a running cluster, to which the recordings are shipped as bytes (the workers need no shared
+  filesystem, and the driver writes every result).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections import deque
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from dextwist.batch import tasks as _tasks
+from dextwist.batch.tasks import BatchTask, ProgressFn, TaskOutcome, run_task
+from dextwist.pipeline.config import RetargeterConfig
+
+BACKENDS = ("serial", "pool", "ray")
+
+
+def default_workers() -> int:
+    """Every core this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+# ---- serial ----------------------------------------------------------------------------------------
+def run_serial(tasks: Sequence[BatchTask], config: RetargeterConfig, *, progress: ProgressFn | None = None,
+               chunk_frames: int = 0) -> Iterator[TaskOutcome]:
+    for t in tasks:
+        yield run_task(t, config, progress=progress, chunk_frames=chunk_frames)
+
+
+# ---- local process pool ----------------------------------------------------------------------------
+_QUEUE = None
+
+
+def _init_pool_worker(queue) -> None:
+    global _QUEUE
+    _QUEUE = queue
+    _tasks.IN_WORKER = True
+
+
+def _pool_progress(index: int, frames: int) -> None:
+    _QUEUE.put((index, frames))
+
+
+def _pool_entry(task: BatchTask, config: RetargeterConfig, chunk_frames: int, attempts: int) -> TaskOutcome:
+    return run_task(task, config, progress=_pool_progress, chunk_frames=chunk_frames, attempts=attempts)
+
+
+class _Slot:
+    """One worker process: a single-process executor with its own progress queue.
+
+    A pool of independent single-process executors, each given one task at a time, knows exactly which
+    task a dead worker was running (a shared ``ProcessPoolExecutor`` breaks as a whole and cannot say).
+    """
+
+    def __init__(self, ctx) -> None:
+        # its own queue: a worker killed while writing could leave a shared queue's lock held
+        self.queue = ctx.SimpleQueue()
+        self.executor = ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_pool_worker,
+                                            initargs=(self.queue,))
+
+    def drain(self, progress: ProgressFn | None) -> None:
+        while not self.queue.empty():
+            index, frames = self.queue.get()
+            if progress is not None:
+                progress(index, frames)
+
+    def close(self) -> None:
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+def run_pool(tasks: Sequence[BatchTask], config: RetargeterConfig, *, workers: int | None = None,
+             retries: int = 2, progress: ProgressFn | None = None, chunk_frames: int = 0,
+             start_method: str = "spawn") -> Iterator[TaskOutcome]:
+    """Run the tasks on ``workers`` local processes (default: every core), one task per process at a time.
+
+    A task whose worker process died (``BrokenProcessPool``) is resubmitted to a fresh process, up to
+    ``retries`` times; after that it is reported as failed and the batch goes on.
+    """
+    ctx = mp.get_context(start_method)
+    todo: deque[BatchTask] = deque(tasks)
+    died: dict[int, int] = {t.index: 0 for t in tasks}
+    slots: list[_Slot | None] = [None] * max(1, min(workers or default_workers(), len(todo)))
+    inflight: dict = {}  # future → (slot number, task)
+    try:
+        while todo or inflight:
+            busy = {k for k, _ in inflight.values()}
+            for k in range(len(slots)):
+                if k in busy or not todo:
+                    continue
+                if slots[k] is None:
+                    slots[k] = _Slot(ctx)
+                t = todo.popleft()
+                fut = slots[k].executor.submit(_pool_entry, t, config, chunk_frames, died[t.index] + 1)
+                inflight[fut] = (k, t)
+            done, _ = wait(list(inflight), timeout=0.2, return_when=FIRST_COMPLETED)
+            for slot in slots:
+                if slot is not None:
+                    slot.drain(progress)
+            for fut in done:
+                k, t = inflight.pop(fut)
+                try:
+                    out = fut.result()
+                except BrokenProcessPool:
+                    slots[k].close()
+                    slots[k] = None  # a fresh process next time
+                    died[t.index] += 1
+                    if died[t.index] > retries:
+                        yield TaskOutcome(t.index, t.name, t.output, "failed", attempts=died[t.index],
+                                          error=f"worker process died while retargeting it "
+                                                f"({died[t.index]} attempts)")
+                    else:
+                        todo.appendleft(t)
+                    continue
+                except Exception as e:  # e.g. a result that cannot be pickled back
+                    out = TaskOutcome(t.index, t.name, t.output, "failed", attempts=died[t.index] + 1,
+                                      error=f"{type(e).__name__}: {e}")
+                yield out
+    finally:
+        for slot in slots:
+            if slot is not None:
+                slot.close()
+
+
+# ---- Ray -------------------------------------------------------------------------------------------
+def _import_ray():
+    try:
+        import ray
+    except ImportError as e:
+        raise ImportError("the Ray backend needs Ray: pip install 'dextwist[ray]' "
+                          "(or pip install 'ray[default]')") from e
+    return ray
+
+
+def _ray_entry(task: BatchTask, config: RetargeterConfig, chunk_frames: int) -> TaskOutcome:
+    _tasks.IN_WORKER = True
+    return run_task(task, config, chunk_frames=0)
+
+
+def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: str = "local",
+            num_cpus: int | None = None, retries: int = 2, progress: ProgressFn | None = None,
+            chunk_frames: int = 0, ship_inputs: bool | None = None) -> Iterator[TaskOutcome]:
+    """Run the tasks on Ray: ``address="local"`` starts a local Ray with ``num_cpus`` CPUs (default all
+    cores); another address connects to that cluster. ``ship_inputs`` (default: only for a cluster) sends
+    the recordings' bytes with the tasks instead of their paths."""
+    ray = _import_ray()
+    started = False
+    if not ray.is_initialized():
+        if address == "local":
+            ray.init(num_cpus=num_cpus or default_workers(), include_dashboard=False,
+                     configure_logging=False, log_to_driver=False)
+        else:
+            ray.init(address=address, configure_logging=False, log_to_driver=False)
+        started = True
+    try:
+        if ship_inputs is None:
+            ship_inputs = address != "local"
+        remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=False)(_ray_entry)
+        cfg_ref = ray.put(config)
+        refs = {}
+        for t in tasks:
+            refs[remote.remote(t.with_payload() if ship_inputs else t, cfg_ref, chunk_frames)] = t
+        while refs:
+            done, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
+            for ref in done:
+                t = refs.pop(ref)
+                try:
+                    out = ray.get(ref)
+                except Exception as e:  # the worker died more than `retries` times, or Ray failed
+                    first = str(e).strip().splitlines()[0] if str(e).strip() else ""
+                    out = TaskOutcome(t.index, t.name, t.output, "failed", attempts=retries + 1,
+                                      error=f"{type(e).__name__}: {first}")
+                yield out
+    finally:
+        if started:
+            ray.shutdown()

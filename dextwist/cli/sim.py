@@ -1,0 +1,105 @@
+"""``dextwist sim REC.npz -o RESULT.npz``: retarget a recording with PyBullet physics (docs/simulation.md).
+
+Writes the result contract of :mod:`dextwist.runner` plus the simulation's arrays (``object_angle``,
+``contact_force``, ``contact_slip``, ``q_actual``, ...; see :mod:`dextwist.sim.episode`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.sim.config import HOLD_BASE, OBJECT_KINDS, SimConfig, sim_config
+
+
+def add_sim_arguments(p: argparse.ArgumentParser) -> None:
+    """Simulation options shared by ``sim`` and ``sim-eval``."""
+    g = p.add_argument_group("simulation (defaults: docs/simulation.md)")
+    g.add_argument("--object", choices=OBJECT_KINDS, default="cap", help="object to turn (default cap)")
+    g.add_argument("--radius", default=None, help="object radius in m, or 'auto' (sized to the tripod)")
+    g.add_argument("--centre", choices=["centroid", "circumcentre"], default=None,
+                   help="object axis through the tripod's centroid or its tip spheres' circumcentre")
+    g.add_argument("--interference", type=float, default=None, help="rim inside the tip spheres at "
+                   "placement (m)")
+    g.add_argument("--friction-torque", type=float, default=None, help="object joint friction (N·m)")
+    g.add_argument("--max-torque", default=None, help="finger servo torque limit: N·m, 'auto' or 'urdf'")
+    g.add_argument("--tip-friction", type=float, default=None, help="fingertip lateral friction μ")
+    g.add_argument("--hold-base", choices=HOLD_BASE, default=None,
+                   help="hold the hand's base still: never, during grips, or from the object's placement on")
+    g.add_argument("--time-step", type=float, default=None, help="physics step (s), default 1/240")
+    g.add_argument("--squeeze", type=float, default=None, help="retargeter change: the twist objective's "
+                   "closure squeeze factor (TwistWeights.squeeze, < 1 presses the object)")
+
+
+def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
+    obj: dict = {}
+    if args.radius is not None:
+        obj["radius"] = args.radius if args.radius == "auto" else float(args.radius)
+    if args.centre:
+        obj["centre"] = args.centre
+    if args.interference is not None:
+        obj["interference"] = args.interference
+    if args.friction_torque is not None:
+        obj["friction_torque"] = args.friction_torque
+    hand: dict = {}
+    if args.max_torque is not None:
+        hand["max_torque"] = args.max_torque if args.max_torque in ("auto", "urdf") else float(args.max_torque)
+    if args.tip_friction is not None:
+        hand["lateral_friction"] = args.tip_friction
+    if args.hold_base:
+        hand["hold_base"] = args.hold_base
+    changes: dict = {"object": obj, "hand": hand, "gui": bool(getattr(args, "gui", False)),
+                     "realtime": bool(getattr(args, "gui", False))}
+    if args.time_step:
+        changes["time_step"] = args.time_step
+    return sim_config(args.object, **changes)
+
+
+def squeeze_changes(args: argparse.Namespace) -> dict:
+    """Retargeter changes (as for :func:`dextwist.evaluation.apply_changes`) from ``--squeeze``."""
+    return {} if args.squeeze is None else {"twist": {"weights": {"squeeze": float(args.squeeze)}}}
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("recording", help="recording .npz (design §5)")
+    p.add_argument("-o", "--output", required=True, help="result .npz to write")
+    p.add_argument("--plot", default=None, help="write the turning-angle figure here (.png/.pdf/.svg)")
+    p.add_argument("--gui", action="store_true", help="show Bullet's GUI (real time)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_pipeline_arguments(p)
+    add_sim_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dextwist.evaluation import apply_changes
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.recording import load_recording
+    from dextwist.runner import save_result
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import format_sim_table, grips, sim_metrics
+
+    rec = load_recording(args.recording)
+    cfg = apply_changes(config_from_args(args), squeeze_changes(args))
+    rt = Retargeter(cfg)
+    scfg = sim_config_from_args(args)
+    res = run_sim(rt, rec, scfg, progress=False if args.no_progress else None)
+    save_result(args.output, res)
+    m = sim_metrics([res])
+    label = f"{cfg.mode} [{cfg.solver.name}]" if cfg.mode == "dextwist" else "vector"
+    print(format_sim_table([(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, "
+                                         f"object {scfg.object.kind}"))
+    for g in grips(res):
+        print(f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
+              f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "
+              f"{100 * g.tips_share:.0f}%{' LOST' if g.lost else ''}")
+    if int(res["object_frame"]) < 0:
+        print("no grip activated: the object was never placed", file=sys.stderr)
+    if args.plot:
+        from dextwist.sim.plot import plot_sim
+
+        print(f"plot -> {plot_sim(res, args.plot)}")
+    print(f"-> {args.output}")
+    return 0

@@ -1,0 +1,150 @@
+"""A recording through a Retargeter, with PyBullet physics between its frames.
+
+Per frame t (the recording's own timestamps set the rate): the retargeter turns the human frame into a
+joint command q_t and an arm command; the hand's base constraint moves to the arm command (unless held,
+:attr:`HandSimConfig.hold_base`); at the frame where the first grip activates the object is placed at the
+robot tripod (:func:`dextwist.sim.objects.place_at_tripod`: its axis is the latched a_ref, taken from the
+robot palm frame to the world through the hand's actual pose); then physics runs
+round((t_{t+1} − t_t) / time_step) steps (240 Hz by default) with the joint targets ramped from q_{t−1}
+to q_t, and the state at the end is recorded.
+
+The result holds every array of :func:`dextwist.runner.run_recording` (the §5 result contract) plus:
+
+- ``object_angle`` (T,) rad: the object's joint angle, 0 at placement, counter-clockwise positive about
+  the object's axis (= a_ref, oriented along the robot palm normal, like θ_task and θ_robot); NaN before
+  the object is placed; ``object_velocity`` (T,) rad/s;
+- ``contact_force`` (T, 3) N: mean normal force over the frame's physics steps per tripod finger (thumb,
+  index, middle; all links of the finger); ``contact_tangential`` (T, 3) N: friction force;
+  ``contact_slip`` (T, 3) m: tangential sliding at the contact integrated over the frame's steps;
+  ``contact_frac`` (T, 3): the share of the frame's steps with contact; ``contact_other`` (T,) N: force
+  from the other links (palm, ring finger);
+- ``q_actual`` (T, n) rad: measured joints; ``q_target`` (T, n): the joint target sent at the frame's
+  last physics step (finite and within the limits, always); ``mount_actual`` (T, 4, 4): the mount
+  frame's actual pose in the world;
+- ``object_kind``, ``object_frame`` (frame index of the placement, −1 if no grip ever activated),
+  ``object_radius`` (m), ``object_height`` (m), ``object_pose`` (4, 4), ``object_tip_gaps`` (3,) m
+  (surface gap of each tip sphere at placement, negative = pressed in), ``sim_config`` (JSON),
+  ``n_substeps`` (T,).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+
+import numpy as np
+
+from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.pipeline.retargeter import RetargetResult, Retargeter
+from dextwist.recording import Recording
+from dextwist.runner import run_recording
+from dextwist.sim.config import SimConfig
+from dextwist.sim.contacts import ContactAccumulator, sample_contacts
+from dextwist.sim.objects import SimObject, add_object
+from dextwist.sim.scene import SimScene
+
+
+def _config_json(cfg: SimConfig) -> str:
+    return json.dumps(dataclasses.asdict(cfg), default=str)
+
+
+def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
+            scene: SimScene | None = None, progress: bool | None = None, reset: bool = True) -> dict[str, np.ndarray]:
+    """Retarget ``rec`` with ``rt`` and simulate it; returns the result arrays (module docstring).
+
+    Args:
+        rt: the retargeter (its robot is simulated).
+        rec: the recording; its timestamps set the control rate.
+        config: the simulation parameters (default :class:`SimConfig`).
+        scene: an existing scene of the same robot without objects (created and closed here if None).
+        progress: show a tqdm bar (default: only on a terminal and for recordings over 300 frames).
+        reset: reset the retargeter first.
+    """
+    cfg = config or SimConfig()
+    own = scene is None
+    if scene is None:
+        scene = SimScene(rt.desc, cfg)
+    T, n = len(rec), rt.hand.n
+    ts = rec.timestamps
+    dt0 = 1.0 / rec.rate
+    k = len(TRIPOD_ROLES)
+    nan = np.nan
+    out: dict[str, np.ndarray] = {
+        "object_angle": np.full(T, nan),
+        "object_velocity": np.full(T, nan),
+        "contact_force": np.zeros((T, k)),
+        "contact_tangential": np.zeros((T, k)),
+        "contact_slip": np.zeros((T, k)),
+        "contact_frac": np.zeros((T, k)),
+        "contact_other": np.zeros(T),
+        "q_actual": np.empty((T, n)),
+        "q_target": np.empty((T, n)),
+        "mount_actual": np.empty((T, 4, 4)),
+        "n_substeps": np.zeros(T, int),
+    }
+    state: dict = {"obj": None, "frame": -1}
+    acc = ContactAccumulator(k=k, dt=cfg.time_step)
+    bar = None
+    if progress is None:
+        progress = sys.stderr.isatty() and T > 300
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=T, desc=f"sim {rt.config.mode}", unit="frame", leave=False)
+
+    def on_frame(t: int, r: RetargetResult) -> None:
+        obj: SimObject | None = state["obj"]
+        q_cmd = r.q
+        if t == 0:
+            scene.reset(q_cmd, r.arm_cmd)
+        hold = cfg.hand.hold_base
+        if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and obj is None):
+            scene.set_base_target(r.arm_cmd)
+        ref = rt.twist_objective.ref
+        if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
+            a_world = scene.T_world_palm()[:3, :3] @ ref.a_ref
+            obj = state["obj"] = add_object(scene, cfg.object, axis=a_world)
+            state["frame"] = t
+        dt = ts[t] - ts[t - 1] if t > 0 else dt0
+        n_sub = max(1, int(round(dt / cfg.time_step)))
+        acc.reset()
+        cb = None if obj is None else (lambda _k: acc.add(sample_contacts(scene, obj, TRIPOD_ROLES)))
+        scene.step(n_sub, q_cmd, on_substep=cb)
+        out["n_substeps"][t] = n_sub
+        out["q_target"][t] = scene.q_target
+        out["q_actual"][t] = scene.q_actual()
+        out["mount_actual"][t] = scene.T_world_mount()
+        if obj is not None:
+            c = acc.result()
+            out["object_angle"][t] = obj.angle()
+            out["object_velocity"][t] = obj.velocity()
+            out["contact_force"][t] = c["force"]
+            out["contact_tangential"][t] = c["tangential"]
+            out["contact_slip"][t] = c["slip"]
+            out["contact_frac"][t] = c["frac"]
+            out["contact_other"][t] = c["other"]
+        if bar is not None:
+            bar.update(1)
+
+    try:
+        res = run_recording(rt, rec, reset=reset, on_frame=on_frame)
+    finally:
+        if bar is not None:
+            bar.close()
+        obj = state["obj"]
+        meta = {
+            "object_kind": np.array(cfg.object.kind),
+            "object_frame": np.array(state["frame"]),
+            "object_radius": np.array(obj.placement.radius if obj else nan),
+            "object_height": np.array(obj.placement.height if obj else nan),
+            "object_pose": obj.placement.T_world_object if obj else np.full((4, 4), nan),
+            "object_tip_gaps": obj.placement.tip_gaps if obj else np.full(3, nan),
+            "sim_config": np.array(_config_json(cfg)),
+            "tripod_roles": np.array(TRIPOD_ROLES),
+        }
+        if own:
+            scene.close()
+    res.update(out)
+    res.update(meta)
+    return res

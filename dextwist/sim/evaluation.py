@@ -1,0 +1,262 @@
+"""Physics evaluation (design §6, the analog of the paper's Table II): the simulated object's angle
+against the operator's intent θ_task.
+
+The object's joint angle plays the part of the paper's ArUco marker. It is compared with θ_task while the
+tripod gate is active, after aligning it by its value at the first activation (the object is placed
+there with angle 0, while θ_task may already be a little off zero): φ(t) = object(t) − object(t0) +
+θ_task(t0). Angles in radians in, degrees out; forces in N; slip in mm.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from dextwist.evaluation import Method
+from dextwist.metrics import pearson
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.recording import Recording
+from dextwist.sim.config import SimConfig
+
+#: a grip is lost when fewer than this many tripod tips touch ...
+LOST_MIN_TIPS = 2
+#: ... for more than this share of the grip's frames (a tip touches in a frame when it is in contact for
+#: at least half of the frame's physics steps)
+LOST_SHARE = 0.5
+
+
+def aligned_object_angle(r: dict[str, np.ndarray]) -> np.ndarray:
+    """φ (T,) rad: the object angle aligned to θ_task at the placement frame; NaN before placement."""
+    t0 = int(r["object_frame"])
+    if t0 < 0:
+        return np.full(len(r["theta_task"]), np.nan)
+    return r["object_angle"] - r["object_angle"][t0] + r["theta_task"][t0]
+
+
+@dataclass(frozen=True)
+class GripStats:
+    """One grip (episode) of one run: its frames, turns (rad) of intent, robot tripod and object, and
+    whether it was lost."""
+
+    episode: int
+    first: int
+    last: int
+    d_task: float
+    d_robot: float
+    d_object: float
+    tips_share: float
+    lost: bool
+
+
+def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
+    """Per-grip figures of one simulated run (only grips after the object's placement)."""
+    a = np.asarray(r["active"], bool)
+    ep = np.asarray(r["episode"])
+    phi = aligned_object_angle(r)
+    touching = np.asarray(r["contact_frac"]) >= 0.5
+    out = []
+    for k in np.unique(ep[a]):
+        idx = np.flatnonzero(a & (ep == k))
+        if not np.all(np.isfinite(phi[idx])):
+            continue
+        i0, i1 = idx[0], idx[-1]
+        before = i0 - 1 if i0 > 0 and np.isfinite(phi[i0 - 1]) else i0
+        share = float(np.mean(touching[idx].sum(axis=1) >= LOST_MIN_TIPS))
+        out.append(GripStats(int(k), int(i0), int(i1), float(r["theta_task"][i1] - r["theta_task"][before]),
+                             float(r["theta_robot"][i1] - r["theta_robot"][before]),
+                             float(phi[i1] - phi[before]), share, share < 1.0 - LOST_SHARE))
+    return out
+
+
+@dataclass(frozen=True)
+class SimMetrics:
+    """Table II figures of one method over several runs (pooled active frames)."""
+
+    rmse_deg: float
+    mae_deg: float
+    rho: float
+    robot_rmse_deg: float
+    object_vs_robot_rmse_deg: float
+    rotation_deg: float
+    intent_rotation_deg: float
+    net_rotation_deg: float
+    grips: int
+    lost_grips: int
+    contact_pct: float
+    force_n: float
+    slip_mm_per_grip: float
+    idle_turn_deg: float
+    q_error_deg: float
+    closure_mm: float
+    drift_mm: float
+    runs: int
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+def _cat(xs: list[np.ndarray]) -> np.ndarray:
+    return np.concatenate(xs) if xs else np.zeros(0)
+
+
+def _nanmean(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else float("nan")
+
+
+def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
+    """Pool several simulated runs (as from :func:`dextwist.sim.episode.run_sim`).
+
+    ``rmse/mae/rho``: the aligned object angle φ against θ_task over the active frames;
+    ``robot_rmse``: θ_robot against θ_task (the kinematic Table I figure on the same frames);
+    ``object_vs_robot_rmse``: φ against θ_robot (what the physics loses);
+    ``rotation``: Σ over grips of |object turn| (deg, summed over runs; ``intent_rotation`` the same
+    for θ_task); ``net_rotation``: mean |φ(end) − φ(t0)| per run; ``lost_grips``: grips in which fewer
+    than 2 tripod tips touch for most of the grip; ``contact_pct``: active frames with ≥ 2 tips touching;
+    ``force_n``: mean normal force of a touching tip; ``slip_mm_per_grip``: tangential sliding summed over
+    the three tips per grip; ``idle_turn``: mean |object turn| between grips (gate off; fingers dragging
+    the object while they let go or come back); ``q_error``: mean |q_actual − q_target| of the tripod
+    joints while active; ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11).
+    """
+    e_o, e_r, e_or, phis, tasks = [], [], [], [], []
+    rot = irot = 0.0
+    nets, forces, qerr, closure, drift, idle = [], [], [], [], [], []
+    n_grips = lost = 0
+    contact_frames = active_frames = 0
+    slip_total = 0.0
+    for r in results:
+        a = np.asarray(r["active"], bool)
+        phi = aligned_object_angle(r)
+        ok = a & np.isfinite(phi)
+        th, tr = r["theta_task"], r["theta_robot"]
+        e_o.append(phi[ok] - th[ok])
+        e_r.append(tr[ok] - th[ok])
+        e_or.append(phi[ok] - tr[ok])
+        phis.append(phi[ok])
+        tasks.append(th[ok])
+        touching = np.asarray(r["contact_frac"]) >= 0.5
+        contact_frames += int(np.sum(touching[ok].sum(axis=1) >= LOST_MIN_TIPS))
+        active_frames += int(ok.sum())
+        f = np.asarray(r["contact_force"])[ok]
+        forces.append(f[touching[ok]])
+        slip_total += float(np.asarray(r["contact_slip"])[ok].sum())
+        gs = grips(r)
+        n_grips += len(gs)
+        lost += sum(g.lost for g in gs)
+        rot += sum(abs(g.d_object) for g in gs)
+        irot += sum(abs(g.d_task) for g in gs)
+        for g0, g1 in zip(gs[:-1], gs[1:]):
+            idle.append(abs(phi[g1.first - 1] - phi[g0.last]) if g1.first > 0 else 0.0)
+        fin = np.flatnonzero(np.isfinite(phi))
+        if len(fin):
+            nets.append(abs(phi[fin[-1]] - phi[fin[0]]))
+        if "q_actual" in r:
+            tri = _tripod_columns(r)
+            qerr.append(np.abs(np.asarray(r["q_actual"]) - np.asarray(r["q_target"]))[ok][:, tri].reshape(-1))
+        closure.append(np.asarray(r.get("closure_change", np.full(len(a), np.nan)))[ok])
+        drift.append(np.asarray(r.get("centroid_drift", np.full(len(a), np.nan)))[ok])
+    deg = np.degrees
+    eo, er, eor = _cat(e_o), _cat(e_r), _cat(e_or)
+
+    def rms(x: np.ndarray) -> float:
+        return float(deg(np.sqrt(np.mean(x**2)))) if len(x) else float("nan")
+
+    return SimMetrics(
+        rmse_deg=rms(eo),
+        mae_deg=float(deg(np.mean(np.abs(eo)))) if len(eo) else float("nan"),
+        rho=pearson(_cat(phis), _cat(tasks)),
+        robot_rmse_deg=rms(er),
+        object_vs_robot_rmse_deg=rms(eor),
+        rotation_deg=float(deg(rot)),
+        intent_rotation_deg=float(deg(irot)),
+        net_rotation_deg=float(deg(np.mean(nets))) if nets else float("nan"),
+        grips=n_grips,
+        lost_grips=lost,
+        contact_pct=100.0 * contact_frames / active_frames if active_frames else float("nan"),
+        force_n=_nanmean(_cat(forces)),
+        slip_mm_per_grip=1e3 * slip_total / n_grips if n_grips else float("nan"),
+        idle_turn_deg=float(deg(np.mean(idle))) if idle else float("nan"),
+        q_error_deg=float(deg(_nanmean(_cat(qerr)))),
+        closure_mm=_nanmean(_cat(closure)) * 1e3,
+        drift_mm=_nanmean(_cat(drift)) * 1e3,
+        runs=len(results),
+    )
+
+
+_TRIPOD_COLS: dict[str, np.ndarray] = {}
+
+
+def _tripod_columns(r: dict[str, np.ndarray]) -> np.ndarray:
+    """Columns of q of the tripod joints of the result's robot."""
+    robot = str(np.asarray(r["robot"]))
+    if robot not in _TRIPOD_COLS:
+        from dextwist.robot.description import load_description
+
+        desc = load_description(robot)
+        names = [str(x) for x in np.asarray(r["joint_names"])]
+        _TRIPOD_COLS[robot] = np.array([names.index(j) for j in desc.tripod_joints])
+    return _TRIPOD_COLS[robot]
+
+
+def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "") -> str:
+    """Plain-text Table II, one row per method."""
+    cols = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
+            ("kin RMSE°", "robot_rmse_deg", "{:.1f}"), ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
+            ("rot°", "rotation_deg", "{:.0f}"), ("intent°", "intent_rotation_deg", "{:.0f}"),
+            ("grips", "grips", "{:d}"), ("lost", "lost_grips", "{:d}"), ("contact%", "contact_pct", "{:.0f}"),
+            ("force N", "force_n", "{:.1f}"), ("slip mm", "slip_mm_per_grip", "{:.1f}"),
+            ("idle°", "idle_turn_deg", "{:.1f}"), ("q err°", "q_error_deg", "{:.1f}"),
+            ("closure mm", "closure_mm", "{:.1f}"), ("drift mm", "drift_mm", "{:.1f}")]
+    name_w = max([len("method")] + [len(n) for n, _ in rows])
+    head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>9}" for c, _, _ in cols)
+    lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]
+    for name, m in rows:
+        d = m.as_dict()
+        lines.append(f"{name:<{name_w}}  " + "  ".join(f"{fmt.format(d[k]):>9}" for _, k, fmt in cols))
+    return "\n".join(lines)
+
+
+# ---- running methods ------------------------------------------------------------------------------
+_cache: dict[str, Retargeter] = {}
+
+
+def _run(task: tuple[Method, Recording, SimConfig]) -> dict[str, np.ndarray]:
+    from dextwist.sim.episode import run_sim
+
+    method, rec, cfg = task
+    key = repr(method)
+    if key not in _cache:
+        _cache[key] = Retargeter(method.build())
+    return run_sim(_cache[key], rec, cfg, progress=False)
+
+
+def run_sim_methods(methods: Sequence[Method], recordings: Sequence[Recording], config: SimConfig,
+                    workers: int = 1, progress: bool = False) -> dict[str, list[dict[str, np.ndarray]]]:
+    """Simulate every method on every recording (``workers`` > 1: a process pool)."""
+    tasks = [(m, r, config) for m in methods for r in recordings]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(tasks), desc="sim-eval", unit="run", leave=False)
+    outs = []
+    if workers > 1:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            for o in ex.map(_run, tasks):
+                outs.append(o)
+                if bar is not None:
+                    bar.update(1)
+    else:
+        for t in tasks:
+            outs.append(_run(t))
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    res: dict[str, list[dict[str, np.ndarray]]] = {m.label: [] for m in methods}
+    for (m, _, _), o in zip(tasks, outs):
+        res[m.label].append(o)
+    return res

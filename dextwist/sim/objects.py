@@ -1,0 +1,269 @@
+"""Objects the tripod turns — bottle cap, key in a lock, knob — and their placement at the robot tripod.
+
+Each object is a static base (fixed in the world) with one turning link on a revolute joint about the
+object's own z axis. The object frame {Ob}: origin on the turning axis at the middle of the turning part,
+z = the screw axis (the robot tripod's latched a_ref in the world, oriented along the robot's palm normal,
+so the object angle is counter-clockwise positive about a_ref like θ_task and θ_robot), x = the in-plane
+direction from the axis toward the thumb at placement. The object angle (rad) is the joint's position:
+0 at placement, counter-clockwise positive about z.
+
+Joint friction is a velocity motor with zero target velocity whose force limit is the Coulomb friction
+torque (implicit, so it holds a static object exactly), plus a small explicit viscous damping.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+from dextwist.sim.config import ObjectConfig
+from dextwist.sim.scene import SimScene, matrix_to_pose, pose_to_matrix
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an object goes, in the world frame {W} (metres).
+
+    Attributes:
+        T_world_object: (4, 4) pose of {Ob} (module docstring).
+        radius: cap/knob radius, or half the key's thickness (m).
+        height: length along the axis (m).
+        width: the key's width across the axis (m); 0 for round objects.
+        tip_gaps: (3,) surface distance of each tripod tip sphere (thumb, index, middle) from the object
+            at placement (m; negative = the rim reaches into the sphere).
+    """
+
+    T_world_object: np.ndarray
+    radius: float
+    height: float
+    width: float
+    tip_gaps: np.ndarray
+
+    @property
+    def axis(self) -> np.ndarray:
+        return self.T_world_object[:3, 2].copy()
+
+    @property
+    def origin(self) -> np.ndarray:
+        return self.T_world_object[:3, 3].copy()
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def circumcentre(P: np.ndarray) -> np.ndarray:
+    """Centre (3,) of the circle through three points (3, 3)."""
+    a, b, c = P
+    ab, ac = b - a, c - a
+    n = np.cross(ab, ac)
+    nn = n @ n
+    if nn < 1e-16:
+        return P.mean(axis=0)
+    return a + (np.cross(n, ab) * (ac @ ac) + np.cross(ac, n) * (ab @ ab)) / (2.0 * nn)
+
+
+def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray, sphere_centres: np.ndarray,
+                    sphere_radii: np.ndarray) -> Placement:
+    """Placement of an object at a robot tripod (all in {W}).
+
+    Args:
+        cfg: the object's parameters.
+        axis: (3,) screw axis (the latched a_ref in the world), oriented along the palm normal.
+        tip_points: (3, 3) the thumb, index and middle tip frames (their centroid is the tripod centroid).
+        sphere_centres, sphere_radii: (3, 3) and (3,) the tip collision spheres.
+    """
+    a = _unit(np.asarray(axis, dtype=float))
+    S = np.asarray(sphere_centres, dtype=float)
+    rs = np.asarray(sphere_radii, dtype=float)
+    if cfg.centre == "circumcentre":
+        Sp = S - np.outer((S - S.mean(axis=0)) @ a, a)  # sphere centres projected on one plane ⊥ a
+        o = circumcentre(Sp)
+    else:
+        o = np.asarray(tip_points, dtype=float).mean(axis=0)
+    rel = S - o
+    s_ax = rel @ a  # axial coordinates of the sphere centres
+    radial = rel - np.outer(s_ax, a)
+    d = np.linalg.norm(radial, axis=1)
+    # axial extent: the palm-side face is top_margin above the sphere centres (toward −a, the palm)
+    s_top = float(s_ax.mean()) - cfg.top_margin
+    o = o + a * (s_top + 0.5 * cfg.height)
+    x = radial[0] if d[0] > 1e-9 else np.cross(a, [1.0, 0.0, 0.0])
+    x = _unit(x - (x @ a) * a)
+    width = 0.0
+    if cfg.kind == "key":
+        # a plate across the thumb–fingers line: its thin dimension along x (toward the thumb)
+        u = x
+        f = 0.5 * (radial[1] + radial[2])  # fingers' mean, in-plane, relative to o
+        t = radial[0]
+        gap = float((t - f) @ u) - rs[0] - 0.5 * (rs[1] + rs[2])
+        mid = 0.5 * float((t + f) @ u)
+        o = o + u * mid
+        if isinstance(cfg.key_thickness, str):
+            thick = float(np.clip(gap + 2 * cfg.interference, 0.002, 0.03))
+        else:
+            thick = float(cfg.key_thickness)
+        radius = 0.5 * thick
+        width = cfg.key_width
+        tip_gaps = np.array([(t @ u - mid) - radius - rs[0], (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
+                             (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2])])
+    else:
+        if isinstance(cfg.radius, str):
+            lo, hi = cfg.radius_range
+            radius = float(np.clip(np.mean(d - rs) + cfg.interference, lo, hi))
+        else:
+            radius = float(cfg.radius)
+        tip_gaps = d - rs - radius
+    T = np.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, np.cross(a, x), a, o
+    return Placement(T, radius, cfg.height, width, tip_gaps)
+
+
+def _inertia_cylinder(m: float, r: float, h: float) -> tuple[float, float, float]:
+    ixx = m * (3 * r * r + h * h) / 12.0
+    return ixx, ixx, 0.5 * m * r * r
+
+
+def _inertia_box(m: float, sx: float, sy: float, sz: float) -> tuple[float, float, float]:
+    return m * (sy * sy + sz * sz) / 12.0, m * (sx * sx + sz * sz) / 12.0, m * (sx * sx + sy * sy) / 12.0
+
+
+def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
+    """URDF text of the object (static base + turning link about z), in its own frame {Ob}."""
+    if cfg.kind == "key":
+        size = (2 * pl.radius, pl.width, pl.height)
+        geom = f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>'
+        I = _inertia_box(cfg.mass, *size)
+        limit = f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        jtype = "revolute"
+        # the lock: a short cylinder behind the key (visual only)
+        base_vis = (f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
+                    f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
+                    f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>')
+        colour = "0.8 0.7 0.3 1"
+    else:
+        geom = f'<cylinder radius="{pl.radius:.6f}" length="{pl.height:.6f}"/>'
+        I = _inertia_cylinder(cfg.mass, pl.radius, pl.height)
+        limit = '<limit lower="-1e9" upper="1e9" effort="100" velocity="50"/>'
+        jtype = "continuous"
+        # the bottle / panel behind the object (visual only: only the turning part collides)
+        base_vis = (f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.03:.6f}"/><geometry><cylinder '
+                    f'radius="{pl.radius * 1.1:.6f}" length="0.06"/></geometry>'
+                    f'<material name="bottle"><color rgba="0.3 0.5 0.8 0.4"/></material></visual>')
+        colour = "0.9 0.2 0.2 1" if cfg.kind == "cap" else "0.2 0.2 0.2 1"
+    mark = (f'<visual><origin xyz="{0.7 * pl.radius if cfg.kind != "key" else 0:.6f} 0 {-0.5 * pl.height:.6f}"/>'
+            f'<geometry><box size="{max(pl.radius, 0.004):.6f} 0.003 0.001"/></geometry>'
+            f'<material name="mark"><color rgba="1 1 1 1"/></material></visual>')
+    return f"""<?xml version="1.0"?>
+<robot name="{cfg.kind}">
+  <link name="base">
+    <inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>
+    {base_vis}
+  </link>
+  <link name="turning">
+    <inertial><origin xyz="0 0 0"/><mass value="{cfg.mass:.6f}"/>
+      <inertia ixx="{I[0]:.4e}" ixy="0" ixz="0" iyy="{I[1]:.4e}" iyz="0" izz="{I[2]:.4e}"/></inertial>
+    <visual><geometry>{geom}</geometry><material name="c"><color rgba="{colour}"/></material></visual>
+    {mark}
+    <collision><geometry>{geom}</geometry></collision>
+    <contact><lateral_friction value="{cfg.lateral_friction}"/><spinning_friction value="{cfg.spinning_friction}"/>
+      <rolling_friction value="{cfg.rolling_friction}"/></contact>
+  </link>
+  <joint name="turn" type="{jtype}">
+    <parent link="base"/><child link="turning"/><axis xyz="0 0 1"/>
+    {limit}
+    <dynamics damping="{cfg.damping}" friction="0"/>
+  </joint>
+</robot>
+"""
+
+
+class SimObject:
+    """An object in a :class:`SimScene`: static base, one revolute joint (index 0) about z of {Ob}."""
+
+    def __init__(self, scene: SimScene, cfg: ObjectConfig, placement: Placement) -> None:
+        self.scene = scene
+        self.config = cfg
+        self.placement = placement
+        bc = scene.bc
+        text = object_urdf(cfg, placement)
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix=f"dextwist_{cfg.kind}_")
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(text)
+            pos, quat = matrix_to_pose(placement.T_world_object)
+            self.body = bc.loadURDF(path, pos, quat, useFixedBase=True,
+                                    flags=scene.p.URDF_USE_INERTIA_FROM_FILE)
+        finally:
+            os.unlink(path)
+        bc.changeDynamics(self.body, 0, linearDamping=0.0, angularDamping=0.0,
+                          lateralFriction=cfg.lateral_friction, spinningFriction=cfg.spinning_friction,
+                          rollingFriction=cfg.rolling_friction, frictionAnchor=True)
+        bc.setJointMotorControl2(self.body, 0, scene.p.VELOCITY_CONTROL, targetVelocity=0.0,
+                                 force=cfg.friction_torque)
+        scene.objects.append(self)
+
+    @property
+    def kind(self) -> str:
+        return self.config.kind
+
+    @property
+    def axis(self) -> np.ndarray:
+        """Turning axis (3,) in {W}."""
+        return self.placement.axis
+
+    @property
+    def origin(self) -> np.ndarray:
+        """A point (3,) of the turning axis in {W}."""
+        return self.placement.origin
+
+    def angle(self) -> float:
+        """Joint angle (rad): 0 at placement, counter-clockwise positive about :attr:`axis`."""
+        return float(self.scene.bc.getJointState(self.body, 0)[0])
+
+    def velocity(self) -> float:
+        """Joint velocity (rad/s)."""
+        return float(self.scene.bc.getJointState(self.body, 0)[1])
+
+    def T_world_turning(self) -> np.ndarray:
+        """Pose (4, 4) of the turning link (its frame is {Ob} turned by :meth:`angle`)."""
+        st = self.scene.bc.getLinkState(self.body, 0)
+        return pose_to_matrix(st[4], st[5])
+
+    def point_velocity(self, point: np.ndarray) -> np.ndarray:
+        """Velocity (m/s, {W}) of the turning part's material point at world ``point``."""
+        return self.velocity() * np.cross(self.axis, np.asarray(point) - self.origin)
+
+
+def add_object(scene: SimScene, cfg: ObjectConfig, axis: np.ndarray | None = None,
+               origin: np.ndarray | None = None, radius: float | None = None,
+               placement: Placement | None = None) -> SimObject:
+    """Add an object: at an explicit ``placement``; or at the hand's current tripod with the given world
+    ``axis`` (default: the tripod's own normal, oriented along the palm normal); ``origin``/``radius``
+    override the automatic centre and size."""
+    from dextwist.geometry.tripod import TRIPOD_ROLES
+
+    if placement is None:
+        tips = scene.tip_frames_world(TRIPOD_ROLES)
+        C, R = scene.tip_spheres_world(TRIPOD_ROLES)
+        if axis is None:
+            n = np.cross(tips[1] - tips[0], tips[2] - tips[0])
+            pn = scene.T_world_palm()[:3, :3] @ scene.desc.palm_normal
+            axis = n if n @ pn >= 0 else -n
+        if radius is not None:
+            import dataclasses
+
+            cfg = dataclasses.replace(cfg, radius=float(radius))
+        placement = place_at_tripod(cfg, axis, tips, C, R)
+        if origin is not None:
+            T = placement.T_world_object.copy()
+            a = T[:3, 2]
+            o = np.asarray(origin, dtype=float)
+            T[:3, 3] = o + a * ((placement.origin - o) @ a)  # keep the axial position, move the axis
+            r = placement.radius
+            d = np.linalg.norm((C - T[:3, 3]) - np.outer((C - T[:3, 3]) @ a, a), axis=1)
+            placement = Placement(T, r, placement.height, placement.width, d - R - r)
+    return SimObject(scene, cfg, placement)

@@ -1,0 +1,342 @@
+"""A PyBullet scene with one robot hand carried by a fixed constraint, under joint position control.
+
+Frames and units:
+- the world frame {W} of the scene is the robot base frame of the arm command (design §3.10): the hand's
+  mount frame is driven to ``arm_cmd`` (4×4, metres) in {W}; gravity acts along {W}'s −z by default;
+- joint vectors ``q`` (n,) are in radians, in :attr:`RobotHand.joint_names` order (Pinocchio's order,
+  which is *not* PyBullet's joint-index order; the scene maps names);
+- Bullet reports a link's pose at its centre of mass; :meth:`SimScene.T_world_palm` and the base
+  constraint convert through the URDF inertial frames, so every pose this module returns is of a URDF
+  frame.
+
+The base follows its target through a ``JOINT_FIXED`` constraint to the world whose child frame is moved
+every frame (``changeConstraint`` with ``base_max_force``), so the hand is a dynamic body that contacts
+can push against; joints are driven by ``POSITION_CONTROL`` servos limited to ``max_torque``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from dextwist.errors import RobotDescriptionError
+from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.robot.description import RobotDescription, load_description
+from dextwist.robot.model import RobotHand
+from dextwist.sim.config import REAL_MOTOR_TORQUE, SimConfig
+
+
+def pose_to_matrix(pos: Sequence[float], quat: Sequence[float]) -> np.ndarray:
+    """(4, 4) from a position and an (x, y, z, w) quaternion."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(np.asarray(quat, dtype=float)).as_matrix()
+    T[:3, 3] = pos
+    return T
+
+
+def matrix_to_pose(T: np.ndarray) -> tuple[list[float], list[float]]:
+    """Position and (x, y, z, w) quaternion of a (4, 4) pose."""
+    return list(map(float, T[:3, 3])), list(map(float, Rotation.from_matrix(T[:3, :3]).as_quat()))
+
+
+def inv_pose(T: np.ndarray) -> np.ndarray:
+    """Inverse of a rigid (4, 4) pose."""
+    out = np.eye(4)
+    out[:3, :3] = T[:3, :3].T
+    out[:3, 3] = -T[:3, :3].T @ T[:3, 3]
+    return out
+
+
+@dataclass(frozen=True)
+class TipSphere:
+    """The collision sphere at the end of one finger: link index, centre in the link's COM frame (m),
+    radius (m)."""
+
+    link: int
+    local: np.ndarray
+    radius: float
+
+
+def connect(gui: bool = False):
+    """A Bullet client (``p.DIRECT`` headless, or the GUI)."""
+    import pybullet as p
+    from pybullet_utils import bullet_client
+
+    return bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+
+
+class SimScene:
+    """One robot hand in a PyBullet world.
+
+    Args:
+        robot: bundled robot name, role-file path or a loaded :class:`RobotDescription`.
+        config: the simulation parameters.
+    """
+
+    def __init__(self, robot: str | os.PathLike | RobotDescription = "allegro_right",
+                 config: SimConfig | None = None) -> None:
+        import pybullet as p
+
+        self.p = p
+        self.config = cfg = config or SimConfig()
+        desc = robot if isinstance(robot, RobotDescription) else load_description(robot)
+        self.hand = RobotHand(desc)
+        self.desc = desc
+        self.bc = connect(cfg.gui)
+        bc = self.bc
+        bc.setPhysicsEngineParameter(fixedTimeStep=cfg.time_step, numSolverIterations=cfg.solver_iterations,
+                                     numSubSteps=0)
+        bc.setGravity(*cfg.gravity)
+        if cfg.gui:
+            bc.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
+        flags = p.URDF_USE_INERTIA_FROM_FILE
+        if cfg.hand.self_collision:
+            flags |= p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+        self.body = bc.loadURDF(str(desc.urdf), useFixedBase=False, flags=flags)
+        self._index_joints()
+        self._init_frames()
+        self._init_dynamics()
+        self.constraint: int | None = None
+        self.T_base_target = np.eye(4)
+        self.q_target = self.hand.neutral()
+        self.objects: list = []
+        self.sent = 0  # number of joint-target commands sent
+        self.on_send: Callable[[np.ndarray], None] | None = None  # observer of every target sent
+
+    # ---- setup -------------------------------------------------------------------------------
+    def _index_joints(self) -> None:
+        bc, b = self.bc, self.body
+        self.n_pb = bc.getNumJoints(b)
+        name_to_pb: dict[str, int] = {}
+        self.link_name: dict[int, str] = {-1: bc.getBodyInfo(b)[0].decode()}
+        self.parent: dict[int, int] = {}
+        self._effort: dict[str, float] = {}
+        for j in range(self.n_pb):
+            info = bc.getJointInfo(b, j)
+            name_to_pb[info[1].decode()] = j
+            self.link_name[j] = info[12].decode()
+            self.parent[j] = info[16]
+            self._effort[info[1].decode()] = float(info[10])
+        missing = [nm for nm in self.hand.joint_names if nm not in name_to_pb]
+        if missing:
+            raise RobotDescriptionError(f"PyBullet does not see joints {missing} of {self.desc.urdf.name}")
+        self.pb_joints = np.array([name_to_pb[nm] for nm in self.hand.joint_names], dtype=int)
+        self.link_index = {nm: j for j, nm in self.link_name.items()}
+        # links of each finger: every link below one of its joints
+        self.finger_links: dict[str, set[int]] = {}
+        for role, f in self.desc.fingers.items():
+            roots = {name_to_pb[j] for j in f.joints}
+            links = set()
+            for j in range(self.n_pb):
+                k = j
+                while k != -1:
+                    if k in roots:
+                        links.add(j)
+                        break
+                    k = self.parent[k]
+            self.finger_links[role] = links
+        self.link_role: dict[int, str] = {j: r for r, ls in self.finger_links.items() for j in ls}
+
+    def _init_frames(self) -> None:
+        bc, b, hand = self.bc, self.body, self.hand
+        info = bc.getDynamicsInfo(b, -1)
+        self.T_root_com = pose_to_matrix(info[3], info[4])  # base COM frame in the URDF root frame
+        if hand.model.frames[hand.mount_fid].parentJoint != 0:
+            raise RobotDescriptionError(f"mount frame {self.desc.mount_frame!r} must be fixed to the root")
+        T_palm_root = hand.T_palm_to_root  # palm pose in the root frame
+        self.T_root_palm = T_palm_root
+        self.T_root_mount = T_palm_root @ hand.T_frame_to_palm(hand.neutral(), self.desc.mount_frame)
+        # tip frames and tip collision spheres
+        self.tip_link: dict[str, int] = {}
+        self.tip_sphere: dict[str, TipSphere] = {}
+        for role, f in self.desc.fingers.items():
+            if f.tip not in self.link_index:
+                raise RobotDescriptionError(f"tip frame {f.tip!r} is not a link PyBullet sees")
+            self.tip_link[role] = self.link_index[f.tip]
+            self.tip_sphere[role] = self._find_sphere(self.link_index[f.tip])
+
+    def _find_sphere(self, link: int) -> TipSphere:
+        """The sphere collision shape nearest up the chain from ``link`` (the fingertip pad)."""
+        p = self.p
+        k = link
+        while k != -1:
+            for shape in self.bc.getCollisionShapeData(self.body, k):
+                if shape[2] == p.GEOM_SPHERE:
+                    return TipSphere(k, np.asarray(shape[5], dtype=float), float(shape[3][0]))
+            k = self.parent[k]
+        # no sphere: treat the tip frame as a point contact of radius 0
+        return TipSphere(link, np.zeros(3), 0.0)
+
+    def _init_dynamics(self) -> None:
+        bc, b, c = self.bc, self.body, self.config.hand
+        mt = c.max_torque
+        if mt == "auto":
+            mt = REAL_MOTOR_TORQUE.get(self.desc.name, "urdf")
+        if mt == "urdf":
+            self.max_torque = np.array([self._effort[nm] if self._effort[nm] > 0 else 1.0
+                                        for nm in self.hand.joint_names])
+        else:
+            self.max_torque = np.full(self.hand.n, float(mt))
+        for j in range(-1, self.n_pb):
+            bc.changeDynamics(b, j, linearDamping=0.0, angularDamping=0.0)
+        kw = {}
+        if c.contact_stiffness is not None and c.contact_damping is not None:
+            kw = {"contactStiffness": c.contact_stiffness, "contactDamping": c.contact_damping}
+        for role in self.desc.fingers:
+            for j in self.finger_links[role]:
+                bc.changeDynamics(b, j, lateralFriction=c.lateral_friction, spinningFriction=c.spinning_friction,
+                                  rollingFriction=c.rolling_friction, frictionAnchor=True, **kw)
+
+    # ---- state -------------------------------------------------------------------------------
+    def reset(self, q: np.ndarray, T_world_mount: np.ndarray) -> None:
+        """Teleport the hand to configuration q (n,) with its mount frame at ``T_world_mount`` (4, 4)."""
+        bc, b = self.bc, self.body
+        q = self._safe_target(np.asarray(q, dtype=float), self.hand.neutral())
+        T_com = T_world_mount @ inv_pose(self.T_root_mount) @ self.T_root_com
+        pos, quat = matrix_to_pose(T_com)
+        bc.resetBasePositionAndOrientation(b, pos, quat)
+        bc.resetBaseVelocity(b, [0, 0, 0], [0, 0, 0])
+        for k, j in enumerate(self.pb_joints):
+            bc.resetJointState(b, int(j), float(q[k]), 0.0)
+        if self.constraint is None:
+            self.constraint = bc.createConstraint(b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
+                                                  [0, 0, 0, 1], quat)
+        self.T_base_target = np.array(T_world_mount, dtype=float)
+        self.set_base_target(T_world_mount)
+        self.q_target = q
+        self.send_targets(q)
+
+    def set_base_target(self, T_world_mount: np.ndarray) -> None:
+        """Move the constraint's target: the mount frame goes to ``T_world_mount`` (4, 4) in {W}."""
+        T = np.asarray(T_world_mount, dtype=float)
+        if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+            return
+        self.T_base_target = T.copy()
+        pos, quat = matrix_to_pose(T @ inv_pose(self.T_root_mount) @ self.T_root_com)
+        self.bc.changeConstraint(self.constraint, jointChildPivot=pos, jointChildFrameOrientation=quat,
+                                 maxForce=self.config.hand.base_max_force)
+
+    def _safe_target(self, q: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+        """Finite and within limits: non-finite entries take the fallback's value, then clip."""
+        q = np.array(q, dtype=float).reshape(self.hand.n)
+        bad = ~np.isfinite(q)
+        if np.any(bad):
+            q[bad] = fallback[bad]
+        return self.hand.clip(q)
+
+    def send_targets(self, q: np.ndarray) -> None:
+        """Send one joint-position target (n,) to the servos (made finite and clipped first)."""
+        q = self._safe_target(q, self.q_target)
+        assert np.all(np.isfinite(q)) and np.all(q >= self.hand.q_lower) and np.all(q <= self.hand.q_upper)
+        if self.on_send is not None:
+            self.on_send(q)
+        c = self.config.hand
+        n = self.hand.n
+        self.bc.setJointMotorControlArray(self.body, [int(j) for j in self.pb_joints], self.p.POSITION_CONTROL,
+                                          targetPositions=list(map(float, q)), targetVelocities=[0.0] * n,
+                                          forces=list(map(float, self.max_torque)),
+                                          positionGains=[c.position_gain] * n, velocityGains=[c.velocity_gain] * n)
+        self.sent += 1
+
+    def step(self, n: int = 1, q_target: np.ndarray | None = None,
+             on_substep: Callable[[int], None] | None = None) -> None:
+        """Advance ``n`` physics steps toward ``q_target`` (ramped from the previous target if the config
+        says ``interpolate``); ``on_substep(k)`` runs after each step."""
+        q_from = self.q_target
+        q_to = q_from if q_target is None else self._safe_target(q_target, q_from)
+        for k in range(n):
+            if q_target is not None and (k == 0 or self.config.hand.interpolate):
+                s = (k + 1) / n if self.config.hand.interpolate else 1.0
+                self.send_targets(q_from + s * (q_to - q_from))
+            self.bc.stepSimulation()
+            if on_substep is not None:
+                on_substep(k)
+        self.q_target = q_to
+        if self.config.gui and self.config.realtime:
+            import time
+
+            time.sleep(n * self.config.time_step)
+
+    def q_actual(self) -> np.ndarray:
+        """Measured joint positions (n,), rad."""
+        return np.array([s[0] for s in self.bc.getJointStates(self.body, [int(j) for j in self.pb_joints])])
+
+    def qd_actual(self) -> np.ndarray:
+        """Measured joint velocities (n,), rad/s."""
+        return np.array([s[1] for s in self.bc.getJointStates(self.body, [int(j) for j in self.pb_joints])])
+
+    def T_world_root(self) -> np.ndarray:
+        """Actual pose of the URDF root frame in {W}."""
+        pos, quat = self.bc.getBasePositionAndOrientation(self.body)
+        return pose_to_matrix(pos, quat) @ inv_pose(self.T_root_com)
+
+    def T_world_palm(self) -> np.ndarray:
+        """Actual pose of the robot palm frame in {W} (the frame of every palm-frame quantity)."""
+        return self.T_world_root() @ self.T_root_palm
+
+    def T_world_mount(self) -> np.ndarray:
+        """Actual pose of the mount frame in {W} (compare with the arm command)."""
+        return self.T_world_root() @ self.T_root_mount
+
+    def link_com_pose(self, link: int) -> np.ndarray:
+        """(4, 4) pose of a link's centre-of-mass frame in {W}."""
+        if link == -1:
+            pos, quat = self.bc.getBasePositionAndOrientation(self.body)
+        else:
+            st = self.bc.getLinkState(self.body, link)
+            pos, quat = st[0], st[1]
+        return pose_to_matrix(pos, quat)
+
+    def tip_frames_world(self, roles: Sequence[str] = TRIPOD_ROLES) -> np.ndarray:
+        """(k, 3) actual positions of the fingertip frames (the role file's ``tip``) in {W}."""
+        out = []
+        for r in roles:
+            st = self.bc.getLinkState(self.body, self.tip_link[r])
+            out.append(st[4])
+        return np.asarray(out, dtype=float)
+
+    def tip_spheres_world(self, roles: Sequence[str] = TRIPOD_ROLES) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 3) actual centres (m, in {W}) and (k,) radii of the fingertip collision spheres."""
+        C, R = [], []
+        for r in roles:
+            s = self.tip_sphere[r]
+            T = self.link_com_pose(s.link)
+            C.append(T[:3, :3] @ s.local + T[:3, 3])
+            R.append(s.radius)
+        return np.asarray(C), np.asarray(R)
+
+    def link_point_velocity(self, link: int, point: np.ndarray) -> np.ndarray:
+        """Velocity (m/s, {W}) of the material point of ``link`` at world ``point``."""
+        if link == -1:
+            pos, _ = self.bc.getBasePositionAndOrientation(self.body)
+            v, w = self.bc.getBaseVelocity(self.body)
+        else:
+            st = self.bc.getLinkState(self.body, link, computeLinkVelocity=1)
+            pos, v, w = st[0], st[6], st[7]
+        return np.asarray(v) + np.cross(np.asarray(w), np.asarray(point) - np.asarray(pos))
+
+    # ---- teardown ----------------------------------------------------------------------------
+    def close(self) -> None:
+        """Disconnect from Bullet (idempotent)."""
+        if getattr(self, "bc", None) is not None:
+            try:
+                self.bc.disconnect()
+            except Exception:  # already disconnected
+                pass
+            self.bc = None
+
+    def __enter__(self) -> SimScene:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:  # pragma: no cover - best effort
+        try:
+            self.close()
+        except Exception:
+            pass

@@ -1,0 +1,131 @@
+"""Tracking imperfections for synthetic recordings: noise, dropped frames, glitches, confidence.
+
+All draws come from a caller's ``numpy.random.Generator``; every kind of imperfection has its own
+child stream (:func:`noise_rngs`), so the same seed gives the same noise whatever else is switched on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dextwist.errors import InputError
+from dextwist.human.layouts import Layout, get_layout
+
+GLITCH_FINGERS = ("thumb", "index", "middle")
+DROPPED_CONFIDENCE = 0.0
+GLITCH_CONFIDENCE = 0.2
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """What to do to the keypoints.
+
+    Attributes:
+        noise_mm: σ of isotropic Gaussian noise per keypoint and frame (mm).
+        dropout: expected share of frames with missing keypoints (0–1): bursts start at random and
+            last ``burst_mean`` frames on average (geometric lengths); a burst loses every keypoint
+            (NaN rows) or, with probability ``tips_only_share``, the five fingertips only.
+        glitch_rate: probability per frame that one tripod tip (thumb, index or middle) jumps by
+            ``glitch_mm`` (uniform range, random direction) for that single frame.
+    """
+
+    noise_mm: float = 0.0
+    dropout: float = 0.0
+    glitch_rate: float = 0.0
+    burst_mean: float = 2.0
+    tips_only_share: float = 0.5
+    glitch_mm: tuple[float, float] = (30.0, 80.0)
+
+    def __post_init__(self) -> None:
+        if self.noise_mm < 0 or not (0 <= self.dropout < 1) or not (0 <= self.glitch_rate <= 1):
+            raise InputError(f"bad noise model {self}")
+        if self.burst_mean < 1:
+            raise InputError(f"burst_mean must be at least 1 frame, got {self.burst_mean}")
+
+
+@dataclass
+class NoiseEvents:
+    """What was done: dropped (T,) bool frames with missing keypoints, tips_only (T,) bool of those
+    only the tips, glitch (T,) int keypoint index that jumped (−1 none)."""
+
+    dropped: np.ndarray
+    tips_only: np.ndarray
+    glitch: np.ndarray
+    extra: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+def noise_rngs(seed: int) -> dict[str, np.random.Generator]:
+    """Independent generators for the noise, dropout and glitch draws of a seed."""
+    children = np.random.SeedSequence([int(seed), 7919]).spawn(3)
+    names = ("noise", "dropout", "glitch")
+    return {k: np.random.default_rng(c) for k, c in zip(names, children, strict=True)}
+
+
+def dropout_mask(rng: np.random.Generator, T: int, dropout: float, burst_mean: float) -> np.ndarray:
+    """(T,) bool: an alternating renewal process of kept runs and dropped bursts.
+
+    Bursts have geometric lengths of mean ``burst_mean``; kept runs geometric lengths of mean
+    ``burst_mean (1 − dropout) / dropout``, so the long-run dropped share is ``dropout``.
+    """
+    out = np.zeros(T, bool)
+    if dropout <= 0 or T == 0:
+        return out
+    mean_gap = burst_mean * (1.0 - dropout) / dropout
+    p_gap = 1.0 / (1.0 + mean_gap)  # kept runs: geometric − 1 (≥ 0), mean ``mean_gap``
+    t = int(rng.geometric(p_gap)) - 1
+    while t < T:
+        n = int(rng.geometric(1.0 / burst_mean))
+        out[t : t + n] = True
+        t += n + int(rng.geometric(p_gap)) - 1
+    return out
+
+
+def apply_noise(
+    keypoints: np.ndarray, layout: str | Layout, model: NoiseModel, seed: int
+) -> tuple[np.ndarray, np.ndarray, NoiseEvents]:
+    """Noisy keypoints (T, J, 3) m, confidence (T, J) in [0, 1] and the events, for a seed.
+
+    Order: Gaussian noise, then glitches, then dropped keypoints (NaN, confidence 0); a glitched tip
+    gets confidence ``GLITCH_CONFIDENCE``, all else 1. The input is not modified.
+    """
+    lay = get_layout(layout)
+    kp = np.array(keypoints, dtype=float, copy=True)
+    T, J, _ = kp.shape
+    rngs = noise_rngs(seed)
+    conf = np.ones((T, J))
+    if model.noise_mm > 0:
+        kp += rngs["noise"].normal(0.0, model.noise_mm * 1e-3, kp.shape)
+    glitch = np.full(T, -1, int)
+    if model.glitch_rate > 0:
+        r = rngs["glitch"]
+        hit = r.random(T) < model.glitch_rate
+        tips = np.array([lay.tips[f] for f in GLITCH_FINGERS])
+        which = tips[r.integers(0, len(tips), T)]
+        d = r.normal(size=(T, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        mag = r.uniform(*model.glitch_mm, T) * 1e-3
+        idx = np.flatnonzero(hit)
+        kp[idx, which[idx]] += d[idx] * mag[idx, None]
+        conf[idx, which[idx]] = GLITCH_CONFIDENCE
+        glitch[idx] = which[idx]
+    r = rngs["dropout"]
+    dropped = dropout_mask(r, T, model.dropout, model.burst_mean)
+    tips_only = np.zeros(T, bool)
+    if dropped.any():
+        # one kind per burst
+        starts = np.flatnonzero(dropped & ~np.concatenate([[False], dropped[:-1]]))
+        kinds = r.random(len(starts)) < model.tips_only_share
+        burst_id = np.cumsum(dropped & ~np.concatenate([[False], dropped[:-1]])) - 1
+        tips_only = dropped & kinds[np.clip(burst_id, 0, None)]
+        tip_idx = np.array(list(lay.tips.values()))
+        full = dropped & ~tips_only
+        kp[full] = np.nan
+        conf[full] = DROPPED_CONFIDENCE
+        rows = np.flatnonzero(tips_only)
+        kp[np.ix_(rows, tip_idx)] = np.nan
+        conf[np.ix_(rows, tip_idx)] = DROPPED_CONFIDENCE
+        glitch[full] = -1
+        glitch[tips_only & np.isin(glitch, tip_idx)] = -1
+    return kp, conf, NoiseEvents(dropped, tips_only, glitch)

@@ -1,0 +1,468 @@
+"""``casadi``: bounded least squares with exact derivatives from CasADi (design §4).
+
+The backend calls ``problem.symbolic()`` (a :class:`dextwist.objectives.symbolic.SymbolicResidual`:
+casadi Functions (x, p) → r and (x, p) → (r, J), the current parameters p and a structure key) and
+solves minimise ‖r(x)‖² subject to lower ≤ x ≤ upper. Two modes:
+
+- ``mode="gn"`` (default): the Gauss-Newton / Levenberg-Marquardt loop of ``gn_qp`` — step d minimises
+  ½‖J d + r‖² + ½ λ‖d‖² within max(lower − x, −step_max) ≤ d ≤ min(upper − x, step_max), accepted when
+  it lowers ‖r‖², else λ grows and the step is retried — with r and J exact (AD). One trial (J at x,
+  the box QP, r at x + d) is a single CasADi Function call: an MX graph over the residual and Jacobian
+  Functions and a CasADi ``conic`` QP plugin (``qp_solver="daqp"``). With ``qp_interface="qpsolvers"``
+  the QP goes through qpsolvers instead (any solver it knows), as in ``gn_qp``.
+  By default (``codegen="auto"``) the residual and Jacobian are compiled: C code from CasADi's code
+  generator, built with the C compiler (``$CC`` or ``cc``, flags ``cflags``) into a shared library
+  cached on disk under a hash of the code (``cache_dir``, default ``$DEXTWIST_CACHE_DIR/casadi`` or
+  ``~/.cache/dextwist/casadi``), loaded with ``casadi.external``; without a compiler the SX virtual
+  machine is used (``codegen=False`` forces that, ``True`` makes a failed build an error). Every
+  Function is called through ``Function.buffer()`` on preallocated numpy arrays: CasADi's ordinary
+  Python call converts each argument for ~45 µs on the reference machine, more than the whole trial.
+- ``mode="nlpsol"``: the problem handed to ``casadi.nlpsol`` (``nlp_solver="sqpmethod"`` with the QP
+  plugin, or ``"ipopt"``), built once per structure; ``max_iter`` caps the NLP iterations and
+  ``step_max`` becomes a trust box x0 ± max_iter·step_max (the reach of max_iter clipped steps).
+
+Options: mode ("gn"), max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp"), qp_interface
+("conic" or "qpsolvers"; default conic when CasADi has the plugin), codegen ("auto"), cache_dir,
+cflags (("-O1",)), nlp_solver ("sqpmethod"), nlp_options (dict merged into the nlpsol options).
+The first solve of a structure builds the graphs (~0.1 s) and, once per machine, compiles them
+(~1–2 s); later processes load the cached library. Measured per-call times: docs/solvers_casadi.md.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+
+from dextwist.errors import SolverError
+
+from .base import LeastSquaresProblem, Solver, SolveResult, clip_box  # dextwist.solvers.base
+
+try:  # optional dependency (extra "casadi")
+    import casadi as ca
+except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
+    ca = None
+
+MODES = ("gn", "nlpsol")
+_NLP_SOLVERS = ("sqpmethod", "ipopt")
+
+# shared by all instances, keyed by structure key and build options:
+_JAC_CACHE: dict[tuple, tuple[Any, Any, bool]] = {}  # → (residual, Jacobian, compiled)
+_TRIAL_CACHE: dict[tuple, Any] = {}  # → trial Function
+# nlpsol instances: (structure key, solver, options repr) → Function
+_NLP_CACHE: dict[tuple, Any] = {}
+
+
+def default_cache_dir() -> Path:
+    """Where compiled functions are kept: $DEXTWIST_CACHE_DIR, else $XDG_CACHE_HOME or ~/.cache."""
+    env = os.environ.get("DEXTWIST_CACHE_DIR")
+    if env:
+        return Path(env) / "casadi"
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "dextwist" / "casadi"
+
+
+def _dense_function(fun: Any) -> Any:
+    """``fun`` with every output dense (buffers are written nonzero by nonzero)."""
+    if all(fun.sparsity_out(i).is_dense() for i in range(fun.n_out())):
+        return fun
+    ins = [ca.SX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+    outs = [ca.densify(o) for o in fun.call(ins)]
+    return ca.Function(fun.name(), ins, outs, fun.name_in(), fun.name_out())
+
+
+def compile_functions(funs: Sequence[Any], cache_dir: Path, cflags: Sequence[str] = ("-O1",)) -> list[Any]:
+    """``funs`` generated as C into one shared library, cached under a hash of the code; loaded back
+    with ``casadi.external`` (same names, same signatures)."""
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        raise SolverError("no C compiler found (set $CC) for casadi code generation")
+    name = funs[0].name()
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+    for f in funs:
+        cg.add(f)
+    src = cg.dump()
+    digest = hashlib.sha256("\0".join([src, ca.__version__, cc, *cflags]).encode()).hexdigest()[:20]
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    lib = cache_dir / f"{name}_{digest}.so"
+    if not lib.exists():
+        with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
+            c_file = Path(tmp) / f"{name}.c"
+            c_file.write_text(src)
+            out = Path(tmp) / "lib.so"
+            cmd = [cc, *cflags, "-fPIC", "-shared", str(c_file), "-o", str(out), "-lm"]
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise SolverError(f"compiling {name} failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
+            os.replace(out, lib)  # atomic: concurrent processes see a whole library or none
+    return [ca.external(f.name(), str(lib)) for f in funs]
+
+
+class _Buffered:
+    """A casadi Function called through ``Function.buffer()`` on fixed numpy arrays."""
+
+    def __init__(self, fun: Any, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
+        self.fun = fun
+        self._buf, self._trig = fun.buffer()
+        self._keep: list[np.ndarray] = []
+        for i, nm in enumerate(fun.name_in()):
+            if fun.nnz_in(i) == 0:
+                continue
+            arr = inputs.get(nm)
+            if arr is None:
+                arr = np.zeros(fun.nnz_in(i))
+                self._keep.append(arr)
+            self._buf.set_arg(i, memoryview(arr))
+        for i, nm in enumerate(fun.name_out()):
+            arr = outputs.get(nm)
+            if arr is None:
+                arr = np.zeros(fun.nnz_out(i))
+                self._keep.append(arr)
+            self._buf.set_res(i, memoryview(arr))
+        self.inputs, self.outputs = inputs, outputs
+
+    def __call__(self) -> None:
+        self._trig()
+
+
+class _ResidualEvaluator:
+    """(r, J) at x for one structure, the parameters set once per problem."""
+
+    def __init__(self, fun: Any, n: int, m: int, n_p: int) -> None:
+        self.x = np.zeros(n)
+        self.p = np.zeros(n_p)
+        self.r = np.zeros(m)
+        self.Jt = np.zeros((n, m))  # casadi stores J (m, n) by columns: rows of Jt
+        self.compiled = False
+        self._call = _Buffered(fun, {fun.name_in(0): self.x, fun.name_in(1): self.p},
+                               {fun.name_out(0): self.r, fun.name_out(1): self.Jt})
+
+    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        self.x[:] = x
+        self._call()
+        return self.r.copy(), self.Jt.T.copy()
+
+
+class _Trial:
+    """One Gauss-Newton trial as a single buffered call: (x, p, λ, lower, upper, step_max) →
+    (‖r(x)‖², ‖r(x + d)‖², d) with d the box QP step."""
+
+    def __init__(self, fun: Any, n: int, n_p: int) -> None:
+        self.x, self.p, self.lo, self.hi, self.sm = (np.zeros(n), np.zeros(n_p), np.zeros(n), np.zeros(n),
+                                                      np.zeros(n))
+        self.lam, self.cost, self.cost_new, self.d = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(n)
+        self.compiled = False
+        self._call = _Buffered(fun, {"x": self.x, "p": self.p, "lam": self.lam, "lo": self.lo,
+                                     "hi": self.hi, "sm": self.sm},
+                               {"cost": self.cost, "cost_new": self.cost_new, "d": self.d})
+
+    def __call__(self) -> None:
+        self.d[:] = np.nan
+        self._call()
+
+
+def _qp_options(plugin: str) -> dict[str, Any]:
+    opts: dict[str, Any] = {"error_on_fail": False}
+    if plugin == "qrqp":
+        opts.update({"print_iter": False, "print_header": False, "print_info": False})
+    elif plugin == "osqp":
+        opts["osqp"] = {"verbose": False}
+    elif plugin == "qpoases":
+        opts["printLevel"] = "none"
+    return opts
+
+
+def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
+    """The MX graph of one trial over residual ``fr`` (x, p) → r and Jacobian ``fj`` (x, p) → (r, J)."""
+    x, p, lam = ca.MX.sym("x", n), ca.MX.sym("p", n_p), ca.MX.sym("lam")
+    lo, hi, sm = ca.MX.sym("lo", n), ca.MX.sym("hi", n), ca.MX.sym("sm", n)
+    r, J = fj(x, p)
+    H = ca.mtimes(J.T, J) + lam * ca.MX.eye(n)
+    g = ca.mtimes(J.T, r)
+    lbd = ca.fmax(lo - x, -sm)
+    ubd = ca.fmin(hi - x, sm)
+    shapes = {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}
+    qp = ca.conic(f"box_qp_{qp_solver}_{n}", qp_solver, shapes, _qp_options(qp_solver))
+    d = ca.fmin(ca.fmax(qp(h=H, g=g, lbx=lbd, ubx=ubd)["x"], lbd), ubd)
+    r_new = fr(x + d, p)
+    return ca.Function("gn_trial", [x, p, lam, lo, hi, sm], [ca.dot(r, r), ca.dot(r_new, r_new), d],
+                       ["x", "p", "lam", "lo", "hi", "sm"], ["cost", "cost_new", "d"])
+
+
+class CasadiSolver(Solver):
+    """Exact-derivative backend over a problem's symbolic form (options: see the module docstring)."""
+
+    name: ClassVar[str] = "casadi"
+    needs_symbolic: ClassVar[bool] = True
+
+    def __init__(self, mode: str = "gn", max_iter: int = 3, tol: float = 1e-6, damping: float = 1e-6,
+                 qp_solver: str = "daqp", qp_interface: str | None = None, codegen: bool | str = "auto",
+                 cache_dir: str | os.PathLike | None = None, cflags: Sequence[str] = ("-O1",),
+                 nlp_solver: str = "sqpmethod", nlp_options: dict[str, Any] | None = None,
+                 **options: Any) -> None:
+        super().__init__(**options)
+        if ca is None:
+            raise SolverError("the casadi solver needs CasADi: pip install 'dextwist[casadi]' (casadi>=3.6)")
+        if mode not in MODES:
+            raise SolverError(f"casadi solver mode {mode!r} is unknown; modes: {list(MODES)}")
+        if codegen not in (True, False, "auto"):
+            raise SolverError(f"codegen must be True, False or 'auto', not {codegen!r}")
+        if mode == "nlpsol" and nlp_solver not in _NLP_SOLVERS:
+            raise SolverError(f"nlp_solver {nlp_solver!r} is not supported; use one of {list(_NLP_SOLVERS)}")
+        self.mode = mode
+        self.max_iter = int(max_iter)
+        self.tol = float(tol)
+        self.damping = float(damping)
+        self.qp_solver = qp_solver
+        self.codegen = codegen
+        self.cache_dir = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+        self.cflags = tuple(cflags)
+        self.nlp_solver = nlp_solver
+        self.nlp_options = dict(nlp_options or {})
+        if qp_interface is None:
+            qp_interface = "conic" if ca.has_conic(qp_solver) else "qpsolvers"
+        if qp_interface == "conic":
+            if not ca.has_conic(qp_solver):
+                raise SolverError(f"CasADi has no conic (QP) plugin {qp_solver!r}")
+        elif qp_interface == "qpsolvers":
+            import qpsolvers
+
+            if qp_solver not in qpsolvers.available_solvers:
+                raise SolverError(f"QP solver {qp_solver!r} is not installed; available: "
+                                  f"{sorted(qpsolvers.available_solvers)}")
+        else:
+            raise SolverError(f"qp_interface must be 'conic' or 'qpsolvers', not {qp_interface!r}")
+        self.qp_interface = qp_interface
+        self._trials: dict[str, _Trial] = {}
+        self._evals: dict[str, _ResidualEvaluator] = {}
+        self._last_step: dict[str, np.ndarray] = {}
+        self.compiled: bool | None = None  # whether the last structure solved used compiled code
+
+    def reset(self) -> None:
+        self._last_step.clear()
+
+    # ---- building blocks -----------------------------------------------------------------------
+    @staticmethod
+    def _symbolic(problem: LeastSquaresProblem) -> Any:
+        sym = problem.symbolic
+        if sym is None:
+            raise SolverError("the casadi solver needs a problem with a symbolic form (problem.symbolic)")
+        if callable(sym):
+            sym = sym()
+        for attr in ("function", "jacobian", "params", "key"):
+            if not hasattr(sym, attr):
+                raise SolverError(f"problem.symbolic gave {type(sym).__name__}, not a SymbolicResidual")
+        return sym
+
+    def _functions(self, sym: Any) -> tuple[Any, Any, bool]:
+        """Residual and Jacobian Functions (dense outputs) for this structure, compiled if possible."""
+        ck = (sym.key, self.codegen, self.cflags, str(self.cache_dir))
+        hit = _JAC_CACHE.get(ck)
+        if hit is None:
+            fr, fj, compiled = _dense_function(sym.function), _dense_function(sym.jacobian), False
+            if self.codegen:
+                try:
+                    fr, fj = compile_functions([fr, fj], self.cache_dir, self.cflags)
+                    compiled = True
+                except (SolverError, OSError, RuntimeError) as exc:
+                    if self.codegen is True:
+                        raise SolverError(f"casadi code generation failed: {exc}") from exc
+                    warnings.warn(f"casadi code generation unavailable ({exc}); using the SX virtual "
+                                  "machine", RuntimeWarning, stacklevel=4)
+            _JAC_CACHE[ck] = hit = (fr, fj, compiled)
+        return hit
+
+    def _trial(self, sym: Any) -> _Trial:
+        tr = self._trials.get(sym.key)
+        if tr is None:
+            fr, fj, compiled = self._functions(sym)
+            n, n_p = sym.n_x, len(sym.params)
+            tk = (sym.key, self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
+            fun = _TRIAL_CACHE.get(tk)
+            if fun is None:
+                fun = _TRIAL_CACHE[tk] = trial_function(fr, fj, n, n_p, self.qp_solver)
+            tr = _Trial(fun, n, n_p)
+            tr.compiled = compiled
+            self._trials[sym.key] = tr
+        self.compiled = tr.compiled
+        return tr
+
+    def _evaluator(self, sym: Any) -> _ResidualEvaluator:
+        ev = self._evals.get(sym.key)
+        if ev is None:
+            _, fj, compiled = self._functions(sym)
+            ev = _ResidualEvaluator(fj, sym.n_x, sym.n_r, len(sym.params))
+            ev.compiled = compiled
+            self._evals[sym.key] = ev
+        self.compiled = ev.compiled
+        return ev
+
+    # ---- solve ---------------------------------------------------------------------------------
+    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
+        sym = self._symbolic(problem)
+        x0 = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
+        if sym.n_x != len(x0):
+            raise SolverError(f"the symbolic form has {sym.n_x} variables, the problem {len(x0)}")
+        if self.mode == "nlpsol":
+            return self._solve_nlp(problem, sym, x0)
+        if self.qp_interface == "conic":
+            return self._solve_gn_fused(problem, sym, x0)
+        return self._solve_gn_qpsolvers(problem, sym, x0)
+
+    def _nonfinite(self, problem: LeastSquaresProblem, x: np.ndarray) -> SolveResult:
+        return SolveResult(x=x, cost=problem.cost(x), iterations=0, status="nonfinite",
+                           info={"mode": self.mode, "compiled": self.compiled})
+
+    def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
+        tr = self._trial(sym)
+        tr.p[:] = sym.params
+        tr.lo[:] = problem.lower
+        tr.hi[:] = problem.upper
+        tr.sm[:] = problem.step_max
+        tr.x[:] = x
+        lam = self.damping
+        cost = None
+        it = 0
+        status = "max_iter"
+        for it in range(1, self.max_iter + 1):  # noqa: B007 - the count is reported
+            accepted = False
+            c_new = float("nan")
+            for _ in range(4):
+                tr.lam[0] = lam
+                tr()
+                if cost is None:
+                    cost = float(tr.cost[0])
+                    if not np.isfinite(cost):
+                        return self._nonfinite(problem, x)
+                c_new = float(tr.cost_new[0])
+                if c_new <= cost:  # False for NaN (a failed QP or a non-finite residual)
+                    accepted = True
+                    break
+                lam = max(10.0 * lam, 1e-4)
+            if not accepted:
+                status = "stalled"
+                break
+            d = tr.d.copy()
+            x = x + d
+            tr.x[:] = x
+            decrease = cost - c_new
+            cost = c_new
+            lam = max(lam * 0.3, self.damping)
+            if abs(d).max() < self.tol or decrease <= self.tol * max(cost, 1e-12):
+                status = "converged"
+                break
+        x = clip_box(x, problem.lower, problem.upper)
+        return SolveResult(x=x, cost=float(cost), iterations=it, status=status,
+                           info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled})
+
+    def _qp(self, JtJ: np.ndarray, Jtr: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam: float,
+            init: np.ndarray | None) -> np.ndarray | None:
+        import qpsolvers
+
+        P = JtJ + lam * np.eye(len(Jtr))
+        try:  # the box QP's solution is the unconstrained minimiser whenever that is inside the box
+            d = -np.linalg.solve(P, Jtr)
+            if np.all(d >= lb) and np.all(d <= ub):
+                return d
+        except np.linalg.LinAlgError:
+            pass
+        kw: dict[str, Any] = {}
+        if init is not None and self.qp_solver in {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}:
+            kw["initvals"] = init
+        sol = qpsolvers.solve_problem(qpsolvers.Problem(P, Jtr, lb=lb, ub=ub), solver=self.qp_solver, **kw)
+        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
+            return None
+        return clip_box(np.asarray(sol.x), lb, ub)
+
+    def _solve_gn_qpsolvers(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
+        ev = self._evaluator(sym)
+        ev.p[:] = sym.params
+        step_max = np.broadcast_to(np.asarray(problem.step_max, dtype=float), x.shape)
+        r, J = ev(x)
+        cost = float(r @ r)
+        if not np.isfinite(cost):
+            return self._nonfinite(problem, x)
+        lam = self.damping
+        it = 0
+        status = "max_iter"
+        for it in range(1, self.max_iter + 1):  # noqa: B007 - the count is reported
+            lb = np.maximum(problem.lower - x, -step_max)
+            ub = np.minimum(problem.upper - x, step_max)
+            JtJ = J.T @ J
+            Jtr = J.T @ r
+            accepted = False
+            for _ in range(4):
+                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key))
+                if d is None:
+                    lam = max(10.0 * lam, 1e-4)
+                    continue
+                x_new = x + d
+                r_new, J_new = ev(x_new)
+                c_new = float(r_new @ r_new)
+                if np.isfinite(c_new) and c_new <= cost:
+                    accepted = True
+                    break
+                lam = max(10.0 * lam, 1e-4)
+            if not accepted:
+                status = "stalled"
+                break
+            decrease = cost - c_new
+            x, r, J, cost = x_new, r_new, J_new, c_new
+            self._last_step[problem.key] = d
+            lam = max(lam * 0.3, self.damping)
+            if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
+                status = "converged"
+                break
+        x = clip_box(x, problem.lower, problem.upper)
+        return SolveResult(x=x, cost=cost, iterations=it, status=status,
+                           info={"mode": "gn", "qp": f"qpsolvers:{self.qp_solver}",
+                                 "compiled": self.compiled})
+
+    def _nlp(self, sym: Any) -> Any:
+        if self.nlp_solver == "ipopt":
+            opts: dict[str, Any] = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                                    "ipopt.max_iter": self.max_iter, "ipopt.tol": self.tol}
+        else:
+            qpsol = self.qp_solver if ca.has_conic(self.qp_solver) else "qrqp"
+            opts = {"print_time": False, "print_header": False, "print_iteration": False,
+                    "print_status": False, "qpsol": qpsol, "qpsol_options": _qp_options(qpsol),
+                    "max_iter": self.max_iter, "tol_pr": self.tol, "tol_du": self.tol,
+                    "convexify_strategy": "regularize", "error_on_fail": False}
+        opts.update(self.nlp_options)
+        ck = (sym.key, self.nlp_solver, repr(sorted(opts.items())))
+        nlp = _NLP_CACHE.get(ck)
+        if nlp is None:
+            x = ca.SX.sym("x", sym.n_x)
+            p = ca.SX.sym("p", len(sym.params))
+            nlp = ca.nlpsol(f"dextwist_{self.nlp_solver}", self.nlp_solver,
+                            {"x": x, "p": p, "f": ca.sumsqr(sym.function(x, p))}, opts)
+            _NLP_CACHE[ck] = nlp
+        return nlp
+
+    def _solve_nlp(self, problem: LeastSquaresProblem, sym: Any, x0: np.ndarray) -> SolveResult:
+        nlp = self._nlp(sym)
+        reach = self.max_iter * np.broadcast_to(np.asarray(problem.step_max, dtype=float), x0.shape)
+        lbx = np.maximum(problem.lower, x0 - reach)
+        ubx = np.minimum(problem.upper, x0 + reach)
+        sol = nlp(x0=x0, p=sym.params, lbx=lbx, ubx=ubx)
+        st = nlp.stats()
+        x = np.asarray(sol["x"]).ravel()
+        status = "converged" if st.get("success", False) else str(st.get("return_status", "failed"))
+        if not np.all(np.isfinite(x)):
+            x, status = x0, "nonfinite"
+        x = clip_box(x, problem.lower, problem.upper)
+        r = np.asarray(sym.function(x, sym.params)).ravel()
+        cost = float(r @ r)
+        if not np.isfinite(cost):
+            cost = problem.cost(x)
+        return SolveResult(x=x, cost=cost, iterations=int(st.get("iter_count", 0)), status=status,
+                           info={"mode": "nlpsol", "solver": self.nlp_solver,
+                                 "return_status": st.get("return_status")})

@@ -1,0 +1,100 @@
+"""The pipeline, for every registered backend: robust on any input, and it tracks the twist."""
+
+import numpy as np
+import pytest
+from _helpers import REAL_RECORDING, shared_data
+from conftest import SOLVERS
+
+import dextwist
+from dextwist.human import HandFrame
+from dextwist.pipeline.config import SolverConfig
+from dextwist.recording import load_recording
+from dextwist.runner import run_recording
+
+
+def _rt(solver, mode="dextwist", refine="warm", robot="allegro_right"):
+    from dextwist.evaluation import apply_changes
+
+    cfg = apply_changes(dextwist.load_config(robot), {"mode": mode, "solver": SolverConfig(solver),
+                                                      "twist": {"refine": refine}})
+    return dextwist.Retargeter(cfg)
+
+
+def _garbage_frames(rng, n=60):
+    rec = load_recording(shared_data(REAL_RECORDING))
+    frames = []
+    for k in range(n):
+        kp = rec.keypoints[100 + k].copy()
+        kind = k % 6
+        if kind == 1:
+            kp[:] = np.nan
+        elif kind == 2:
+            kp[[4, 8, 12]] = kp[0]  # tips on the wrist: degenerate everything
+        elif kind == 3:
+            kp += rng.normal(scale=0.2, size=kp.shape)  # wild glitch
+        elif kind == 4:
+            kp[:] = 0.0  # all keypoints coincide
+        elif kind == 5:
+            kp *= 1e3  # absurd scale
+        frames.append(HandFrame(kp, "mano21", k / 30.0, hand="right", frame="wrist"))
+    return frames
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("mode", ["vector", "dextwist"])
+def test_any_input_gives_finite_commands_within_limits(solver, mode):
+    rt = _rt(solver, mode)
+    rng = np.random.default_rng(0)
+    for f in _garbage_frames(rng):
+        out = rt.step(f)
+        assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.arm_cmd))
+        assert np.all(out.q >= rt.hand.q_lower) and np.all(out.q <= rt.hand.q_upper)
+        if not np.all(np.isfinite(f.keypoints)):
+            assert out.held
+
+
+def test_missing_frames_hold_the_last_command():
+    rt = _rt("gn_qp")
+    rec = load_recording(shared_data(REAL_RECORDING))
+    out = rt.step(rec[10])
+    kp = rec.keypoints[11].copy()
+    kp[8] = np.nan  # index tip lost
+    held = rt.step(HandFrame(kp, "mano21", rec.timestamps[11], frame="wrist"))
+    assert held.held and np.array_equal(held.q, out.q)
+    conf = np.ones(21)
+    conf[4] = 0.05  # thumb tip below the confidence threshold
+    held2 = rt.step(HandFrame(rec.keypoints[12], "mano21", rec.timestamps[12], frame="wrist",
+                              confidence=conf))
+    assert held2.held
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_real_recording_runs_for_every_backend(solver):
+    rec = load_recording(shared_data(REAL_RECORDING))
+    res = run_recording(_rt(solver), rec)
+    assert np.all(np.isfinite(res["q"]))
+    assert res["q"].shape == (621, 16) and len(res["joint_names"]) == 16
+
+
+def test_restart_and_warm_modes_both_run():
+    rec = load_recording(shared_data(REAL_RECORDING))
+    for refine in ("restart", "warm"):
+        res = run_recording(_rt("gn_qp", refine=refine), rec)
+        assert str(res["refine"]) == refine and np.all(np.isfinite(res["q"]))
+
+
+def test_arm_command_scales_translation_from_the_first_frame():
+    from dextwist.evaluation import apply_changes
+
+    cfg = apply_changes(dextwist.load_config("default"), {"arm": {"translation_scale": 2.0}})
+    rt = dextwist.Retargeter(cfg)
+    rec = load_recording(shared_data(REAL_RECORDING))
+    T = np.eye(4)
+    f0 = HandFrame(rec.keypoints[0], "mano21", 0.0, T_wrist_to_world=T, frame="wrist")
+    T1 = np.eye(4)
+    T1[:3, 3] = [0.1, 0.0, 0.0]
+    f1 = HandFrame(rec.keypoints[0], "mano21", 1 / 30, T_wrist_to_world=T1, frame="wrist")
+    a0 = rt.step(f0).arm_cmd
+    a1 = rt.step(f1).arm_cmd
+    assert np.allclose(a1[:3, 3] - a0[:3, 3], [0.2, 0.0, 0.0])
+    assert np.allclose(a1[:3, :3], a0[:3, :3])
