@@ -4,11 +4,12 @@
                                           [--backends serial,pool,ray] [--profile]
 
 For each backend it times a whole batch (wall clock, from submitting the first task to the last result
-written; the best of ``--repeat`` runs) with 1 worker and with N workers (default: every core), and prints frames/s, frames/s per
-worker, the speedup from 1 to N workers and the scaling efficiency (speedup / N). The pool's time
-includes starting its worker processes (spawn + imports + building the retargeter); Ray is started
-before the clock (its start-up is printed separately), since a cluster is started once for many
-batches. ``--profile`` runs one recording under cProfile in this process and prints the top entries.
+written; the best of ``--repeat`` runs) with 1 worker and with N workers (default: every core), and
+prints frames/s, frames/s per worker, the speedup from 1 to N workers and the scaling efficiency
+(speedup / N). The pool's time includes starting its worker processes (spawn + imports + building the
+retargeter); Ray is started (and its workers warmed) before the clock, since a cluster is started
+once for many batches (its start-up is printed separately). ``--profile`` runs one recording under
+cProfile in this process and prints the top entries.
 """
 
 from __future__ import annotations

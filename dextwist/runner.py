@@ -16,7 +16,8 @@ def run_recording(rt: Retargeter, rec: Recording, *, reset: bool = True,
                   on_frame: Callable[[int, RetargetResult], None] | None = None) -> dict[str, np.ndarray]:
     """Retarget every frame of ``rec``; returns the result arrays (contract of §5 plus diagnostics).
 
-    Extra arrays beyond the contract: ``theta_target``, ``closure_change``, ``centroid_drift`` (m, NaN
+    Extra arrays beyond the contract: ``theta_arm`` (the arm-assisted part of ``theta_robot``),
+    ``theta_target``, ``closure_change``, ``centroid_drift`` (m, NaN
     when inactive), ``at_limit``, ``held``, ``vector_cost``, ``twist_cost``, ``episode``, ``q_vector``,
     ``timestamps`` and the recording's truth arrays.
     """
@@ -31,6 +32,7 @@ def run_recording(rt: Retargeter, rec: Recording, *, reset: bool = True,
         "theta_target": np.empty(T),
         "theta_robot": np.empty(T),
         "theta_episode": np.empty(T),
+        "theta_arm": np.empty(T),
         "axis_dev": np.empty(T),
         "closure_change": np.empty(T),
         "centroid_drift": np.empty(T),
@@ -51,6 +53,7 @@ def run_recording(rt: Retargeter, rec: Recording, *, reset: bool = True,
         out["theta_target"][t] = r.intent.theta_target
         out["theta_robot"][t] = r.theta_robot
         out["theta_episode"][t] = r.theta_episode
+        out["theta_arm"][t] = r.theta_arm
         out["axis_dev"][t] = r.axis_dev
         out["closure_change"][t] = r.closure_change
         out["centroid_drift"][t] = r.centroid_drift

@@ -435,7 +435,7 @@ class CasadiSolver(Solver):
             opts = {"print_time": False, "print_header": False, "print_iteration": False,
                     "print_status": False, "qpsol": qpsol, "qpsol_options": _qp_options(qpsol),
                     "max_iter": self.max_iter, "tol_pr": self.tol, "tol_du": self.tol,
-                    "convexify_strategy": "regularize", "error_on_fail": False}
+                    "convexify_strategy": "regularize", "max_iter_ls": 10, "error_on_fail": False}
         opts.update(self.nlp_options)
         ck = (sym.key, self.nlp_solver, repr(sorted(opts.items())))
         nlp = _NLP_CACHE.get(ck)

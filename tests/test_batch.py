@@ -138,7 +138,8 @@ def test_corrupt_input_is_reported_and_the_batch_goes_on(serial, inputs, tmp_pat
     assert rc == 1
     assert "broken.npz" in text and "garbage.hdf5" in text and "2 ok, 0 skipped, 2 failed" in text
     lines = {ln.split()[0]: ln for ln in text.splitlines() if ln.split()}
-    assert "failed: RecordingError" in lines["broken.npz"] and "broken.npz" in lines["broken.npz"].split("failed")[1]
+    assert "failed: RecordingError" in lines["broken.npz"]
+    assert "broken.npz" in lines["broken.npz"].split("failed")[1]  # the reason names the file
     assert "not a readable HDF5" in lines["garbage.hdf5"]
     assert sorted(p.name for p in out.glob("*.npz")) == ["rec0.npz", "rec1.npz"]
     for name in ("rec0.npz", "rec1.npz"):

@@ -256,7 +256,8 @@ def test_avp_jsonl_left_hand_and_rate(tmp_path, rec):
     got = read_avp_jsonl(path, hand="left")
     np.testing.assert_allclose(got.keypoints, rec.keypoints, atol=1e-12)
     np.testing.assert_allclose(got.timestamps, np.arange(len(rec)) / 90.0)
-    np.testing.assert_allclose(read_avp_jsonl(path, hand="left", rate=30).timestamps, np.arange(len(rec)) / 30)
+    got30 = read_avp_jsonl(path, hand="left", rate=30)
+    np.testing.assert_allclose(got30.timestamps, np.arange(len(rec)) / 30)
     with pytest.raises(RecordingError, match="line 1: no right_wrist"):
         read_avp_jsonl(path, hand="right")
 
@@ -288,7 +289,8 @@ def test_avp_jsonl_truncated(tmp_path, rec):
 
 def test_avp_jsonl_wrong_shape_and_nan_only(tmp_path, rec):
     path = tmp_path / "shape.jsonl"
-    write_avp_jsonl(path, rec, edit=lambda t, o: {**o, "right_fingers": o["right_fingers"][:24]} if t == 3 else o)
+    write_avp_jsonl(path, rec,
+                    edit=lambda t, o: {**o, "right_fingers": o["right_fingers"][:24]} if t == 3 else o)
     with pytest.raises(RecordingError, match=r"line 4: right_fingers must have shape \(25, 4, 4\)"):
         read_avp_jsonl(path)
     nan = tmp_path / "nan.jsonl"
@@ -300,7 +302,7 @@ def test_avp_jsonl_wrong_shape_and_nan_only(tmp_path, rec):
 def test_avp_jsonl_bad_timestamps(tmp_path, rec):
     path = tmp_path / "ts.jsonl"
     write_avp_jsonl(path, rec, edit=lambda t, o: {**o, "timestamp": 1.0} if t in (4, 5) else o)
-    with pytest.raises(RecordingError, match="line 6: timestamp .* does not increase"):
+    with pytest.raises(RecordingError, match=r"line 6: timestamp .* does not increase"):
         read_avp_jsonl(path)
     path2 = tmp_path / "some_ts.jsonl"
     write_avp_jsonl(path2, rec, edit=lambda t, o: {k: v for k, v in o.items() if k != "timestamp" or t})
@@ -317,7 +319,8 @@ def test_npz_and_content_sniffing(tmp_path, rec):
     with pytest.raises(RecordingError, match="right hand, but the left hand was asked"):
         open_recording(npz, hand="left")
     # no extension: told by the first bytes
-    for name, writer in (("egodex", lambda p: write_egodex(p, rec)), ("avp_jsonl", lambda p: write_avp_jsonl(p, rec))):
+    writers = (("egodex", lambda p: write_egodex(p, rec)), ("avp_jsonl", lambda p: write_avp_jsonl(p, rec)))
+    for name, writer in writers:
         p = tmp_path / f"noext_{name}"
         writer(p)
         assert detect_format(p) == name

@@ -44,6 +44,16 @@ def _pair_distances(tips: np.ndarray) -> np.ndarray:
     return np.stack([np.linalg.norm(tips[:, i] - tips[:, j], axis=1) for i, j in ((0, 1), (0, 2), (1, 2))], 1)
 
 
+def _tool_frame(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tool frame R_T (3, 3) and normal a (3,) of tips (3, 3) in the palm frame, a · z_P ≥ 0 (§3.3)."""
+    c = p.mean(0)
+    a = np.cross(p[1] - p[0], p[2] - p[0])
+    a = a / np.linalg.norm(a) * np.sign(a[2])
+    x = p[0] - c - a * ((p[0] - c) @ a)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(a, x), a]), a
+
+
 def _episodes(active: np.ndarray) -> list[np.ndarray]:
     edges = np.diff(np.concatenate([[0], active.astype(int), [0]]))
     return [
@@ -205,6 +215,14 @@ def test_rigid_rotation_between_grip_frames_equals_truth(twists, hand: str) -> N
         a = a / np.linalg.norm(a) * np.sign(a[2])
         assert np.arccos(min(1.0, a @ axis[i])) < 0.5 * DEG
         assert axis[i, 2] > np.cos(21 * DEG)
+    # design §3.5 done independently: tool-frame increments about the tripod normal, summed over the
+    # grips, give the truth (sign convention included, for both hands)
+    est = 0.0
+    for ep in episodes:
+        for t0, t1 in itertools.pairwise(ep):
+            (R0, _), (R1, a1) = _tool_frame(tips[t0]), _tool_frame(tips[t1])
+            est += a1 @ Rotation.from_matrix(R1 @ R0.T).as_rotvec()
+    assert abs(est - theta[-1]) < 1e-6
 
 
 def test_truth_ratchets_and_follows_direction() -> None:

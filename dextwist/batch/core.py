@@ -65,7 +65,8 @@ class BatchSummary:
                 status = "skipped (done)"
             num = o.status != "failed"
             rows.append((o.name, str(o.frames) if num else "-", str(o.activations) if num else "-",
-                         f"{o.theta_task_deg:.1f}" if num else "-", f"{o.theta_robot_deg:.1f}" if num else "-",
+                         f"{o.theta_task_deg:.1f}" if num else "-",
+                         f"{o.theta_robot_deg:.1f}" if num else "-",
                          status))
         done = [o for o in self.outcomes if o.status != "failed"]
         rows.append((f"total ({len(self.outcomes)} recordings)", str(sum(o.frames for o in done)),
@@ -76,7 +77,8 @@ class BatchSummary:
         widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
         lines = []
         for k, r in enumerate(rows):
-            cells = [r[0].ljust(widths[0])] + [c.rjust(w) for c, w in zip(r[1:-1], widths[1:-1])] + [r[-1]]
+            mid = [c.rjust(w) for c, w in zip(r[1:-1], widths[1:-1], strict=True)]
+            cells = [r[0].ljust(widths[0]), *mid, r[-1]]
             lines.append("  ".join(cells).rstrip())
             if k == 0 or k == len(rows) - 2:
                 lines.append("  ".join("-" * w for w in widths))
@@ -92,7 +94,8 @@ class BatchSummary:
 
 
 # ---- planning --------------------------------------------------------------------------------------
-def expand_inputs(patterns: Iterable[str | os.PathLike], exclude: str | os.PathLike | None = None) -> list[Path]:
+def expand_inputs(patterns: Iterable[str | os.PathLike],
+                  exclude: str | os.PathLike | None = None) -> list[Path]:
     """Files named by paths, folders (every recording file inside, recursively) or glob patterns.
 
     Files found by a folder or a pattern inside ``exclude`` (the output folder: earlier results and
@@ -148,7 +151,7 @@ def plan_tasks(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, *
     for n in names:
         counts[n] = counts.get(n, 0) + 1
     tasks = []
-    for i, (p, r, rel, n) in enumerate(zip(paths, resolved, rels, names)):
+    for i, (p, r, rel, n) in enumerate(zip(paths, resolved, rels, names, strict=True)):
         if counts[n] > 1:
             n = rel.with_name(rel.name + ".npz")
         dest = out / n

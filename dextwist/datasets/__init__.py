@@ -75,7 +75,8 @@ def open_recording(path: str | os.PathLike, *, hand: str | None = None, rate: fl
     """
     p = Path(path)
     if not p.is_file():
-        raise RecordingError(f"recording {p} does not exist" if not p.exists() else f"recording {p} is not a file")
+        raise RecordingError(f"recording {p} does not exist" if not p.exists()
+                             else f"recording {p} is not a file")
     fmt = fmt or detect_format(p)
     if fmt == "npz":
         return read_npz(p, hand)

@@ -86,7 +86,8 @@ def read_egodex(path: str | os.PathLike, hand: str = "right", *, layout: str = "
     try:
         f = h5py.File(p, "r")
     except OSError as e:
-        raise RecordingError(f"{where} is not a readable HDF5 file (truncated or another format?): {e}") from None
+        raise RecordingError(f"{where} is not a readable HDF5 file (truncated or another format?): "
+                             f"{e}") from None
     try:
         with f:
             return _read(f, p, where, hand, layout, rate)

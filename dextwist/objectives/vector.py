@@ -5,6 +5,12 @@ averaged over the K vectors exactly as dex-retargeting does (n²/(2δ) below δ,
 origin frame to fingertip k in the robot palm frame and v̂_k the human wrist→tip vector, rotated into
 the robot palm frame. The loss is written as a residual vector ρ_k = g(‖u‖) u / √K (u = v − s v̂),
 g(n) = sqrt(L_δ(n))/n, so ‖ρ_k‖² = L_δ(‖u‖)/K exactly and Gauss-Newton sees a smooth residual.
+
+Pinch terms (DexPilot's idea, design §3.11 lever 1): when the operator pinches, the tip-to-tip
+vectors of the tripod (thumb→index, thumb→middle, index→middle) are matched too, at the human's own
+size (the object is the same object), weighted by ``pinch_weight`` (0 when not pinching):
+√w_p (p_j(q) − p_i(q) − û_ij) for each pair. The rows are always present (weight 0 when off), so the
+residual's shape does not change.
 """
 
 from __future__ import annotations
@@ -31,12 +37,21 @@ class VectorObjective(Objective):
         roles: fingers whose vectors are matched (the role file's ``vector.fingers``).
         huber_delta: δ of the smooth-L1 loss (m).
         beta: weight of the smoothing term β‖q − q_prev‖² (per rad²).
+        pinch_pairs: pairs of roles whose tip-to-tip vectors the pinch terms match (empty: none).
     """
 
     def __init__(self, hand: RobotHand, roles: Sequence[str], huber_delta: float = 0.02,
-                 beta: float = 4e-3) -> None:
+                 beta: float = 4e-3, pinch_pairs: Sequence[tuple[str, str]] = ()) -> None:
         self.hand = hand
         self.roles = tuple(roles)
+        for a, b in pinch_pairs:
+            if a not in self.roles or b not in self.roles:
+                raise ValueError(f"pinch pair ({a}, {b}) needs both fingers among the vector fingers")
+        self.pinch_pairs = tuple(pinch_pairs)
+        self._pi = np.array([self.roles.index(a) for a, _ in self.pinch_pairs], dtype=int)
+        self._pj = np.array([self.roles.index(b) for _, b in self.pinch_pairs], dtype=int)
+        self.pinch_target = np.zeros((len(self.pinch_pairs), 3))
+        self.pinch_weight = 0.0
         self.delta = float(huber_delta)
         self.beta = float(beta)
         self.n_var = hand.n
@@ -47,14 +62,20 @@ class VectorObjective(Objective):
         self._w = 1.0 / math.sqrt(len(self.roles))  # mean over the vectors
         self._sb = math.sqrt(self.beta)
         self._k3 = 3 * len(self.roles)
-        self._m = self._k3 + self.n_var
+        self._p3 = self._k3 + 3 * len(self.pinch_pairs)  # end of the pinch rows
+        self._m = self._p3 + self.n_var
         self._J = np.zeros((self._m, self.n_var))
-        self._J[self._k3 :] = self._smooth_jac
+        self._J[self._p3 :] = self._smooth_jac
 
-    def set_target(self, v_target_in_palm: np.ndarray, q_prev: np.ndarray) -> None:
-        """Scaled human vectors (k, 3) in the robot palm frame, and the previous command (n,)."""
+    def set_target(self, v_target_in_palm: np.ndarray, q_prev: np.ndarray,
+                   pinch_target: np.ndarray | None = None, pinch_weight: float = 0.0) -> None:
+        """Scaled human vectors (k, 3) in the robot palm frame, the previous command (n,), and the
+        pinch targets (len(pinch_pairs), 3) with their weight (per m²)."""
         self.target = np.asarray(v_target_in_palm, dtype=float)
         self.q_prev = np.asarray(q_prev, dtype=float)
+        if pinch_target is not None:
+            self.pinch_target = np.asarray(pinch_target, dtype=float)
+        self.pinch_weight = float(pinch_weight)
 
     def vectors(self, q: np.ndarray) -> np.ndarray:
         """Robot origin→tip vectors (k, 3) in the palm frame."""
@@ -86,7 +107,10 @@ class VectorObjective(Objective):
         g, _ = self._scale(np.sqrt((U * U).sum(axis=1)))
         r = np.empty(self._m)
         r[: self._k3] = (U * g[:, None]).ravel()
-        r[self._k3 :] = self._sb * (q - self.q_prev)
+        if self.pinch_pairs:
+            sp = math.sqrt(self.pinch_weight)
+            r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
+        r[self._p3 :] = self._sb * (q - self.q_prev)
         return r
 
     def residual_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -100,9 +124,13 @@ class VectorObjective(Objective):
         JR = g[:, None, None] * JU + (gp[:, None] * U)[:, :, None] * uJ[:, None, :]
         r = np.empty(self._m)
         r[: self._k3] = (U * g[:, None]).ravel()
-        r[self._k3 :] = self._sb * (q - self.q_prev)
         J = self._J
         J[: self._k3] = JR.reshape(self._k3, self.n_var)
+        if self.pinch_pairs:
+            sp = math.sqrt(self.pinch_weight)
+            r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
+            J[self._k3 : self._p3] = (sp * (JP[self._pj] - JP[self._pi])).reshape(-1, self.n_var)
+        r[self._p3 :] = self._sb * (q - self.q_prev)
         return r, J.copy()
 
     def vector_loss(self, q: np.ndarray) -> float:

@@ -19,6 +19,8 @@ from dextwist.errors import ConfigError
 from dextwist.intent.estimator import IntentConfig
 from dextwist.intent.gate import GateConfig
 from dextwist.objectives.twist import TwistWeights
+from dextwist.pipeline.grip import GripConfig
+from dextwist.pipeline.pinch import PinchConfig
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 MODES = ("vector", "dextwist")
@@ -41,7 +43,8 @@ class VectorConfig:
     beta: float = 4e-3
     low_pass_alpha: float = 1.0
     step_max: float = 0.6
-    solver: SolverConfig = field(default_factory=lambda: SolverConfig("gn_qp", {"max_iter": 3}))
+    solver: SolverConfig = field(default_factory=lambda: SolverConfig("gn_qp", {"max_iter": 2}))
+    pinch: PinchConfig = field(default_factory=PinchConfig)
 
 
 @dataclass(frozen=True)
@@ -52,6 +55,7 @@ class TwistConfig:
     delta_max: float = 0.6
     step_max: float = 0.25
     refine: str = "warm"
+    grip: GripConfig = field(default_factory=GripConfig)
 
 
 @dataclass(frozen=True)
@@ -103,7 +107,8 @@ def _build(cls: type, data: dict[str, Any], where: str) -> Any:
         raise ConfigError(f"unknown key(s) {sorted(unknown)} in [{where}]; known keys: {sorted(fields)}")
     kw: dict[str, Any] = {}
     nested = {"solver": SolverConfig, "vector": VectorConfig, "twist": TwistConfig, "intent": IntentConfig,
-              "arm": ArmConfig, "weights": TwistWeights, "gate": GateConfig}
+              "arm": ArmConfig, "weights": TwistWeights, "gate": GateConfig, "pinch": PinchConfig,
+              "grip": GripConfig}
     for k, v in data.items():
         if k in nested and dataclasses.is_dataclass(nested[k]) and k != "options":
             kw[k] = _build(nested[k], v, f"{where}.{k}" if where else k)

@@ -17,6 +17,8 @@ from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, load_config
+from dextwist.pipeline.grip import T_rotation_about_line, arm_share, rotate_pair_vectors
+from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
 
@@ -36,8 +38,11 @@ class RetargetResult:
         held: the input was unusable; the last command is held.
         solve_time: wall time of this step (s).
         vector_cost, twist_cost: final objective values (twist_cost NaN when not refined).
-        closure_change: largest |e − e_ref| of the robot tripod (m), NaN when inactive.
-        centroid_drift: ‖c − c_ref‖ of the robot tripod (m), NaN when inactive.
+        theta_arm: the part of theta_robot turned by the arm (rad), accumulated like it.
+        closure_change: largest change of a pairwise robot tip distance since activation (m), NaN
+            when inactive.
+        centroid_drift: distance of the robot tripod's centroid from where it was at activation (m),
+            NaN when inactive.
         at_limit: a tripod joint is within 1e-3 rad of a limit.
     """
 
@@ -53,6 +58,7 @@ class RetargetResult:
     solve_time: float
     vector_cost: float
     twist_cost: float
+    theta_arm: float = 0.0
     closure_change: float = float("nan")
     centroid_drift: float = float("nan")
     at_limit: bool = False
@@ -71,13 +77,19 @@ class Retargeter:
             raise ConfigError("the config names no robot (set `robot = ...`)")
         self.hand = RobotHand.load(cfg.robot)
         self.desc = self.hand.desc
+        pairs = TRIPOD_PAIRS if cfg.vector.pinch.enabled else ()
+        pairs = tuple(p for p in pairs if p[0] in self.desc.vector_fingers and p[1] in self.desc.vector_fingers)
         self.vector_objective = VectorObjective(self.hand, self.desc.vector_fingers, cfg.vector.huber_delta,
-                                                cfg.vector.beta)
+                                                cfg.vector.beta, pinch_pairs=pairs)
+        self.pinch = PinchSwitch(cfg.vector.pinch)
         self.tripod_idx = self.hand.finger_joints(TRIPOD_ROLES)
         self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
         self.vector_solver = make_solver(cfg.vector.solver.name, **cfg.vector.solver.options)
         self.twist_solver = make_solver(cfg.solver.name, **cfg.solver.options)
         self.arm = ArmCommander(cfg.arm)
+        # the mount frame is fixed to the palm: its pose there, and the inverse (for the arm twist)
+        self._T_palm_mount = self.hand.T_frame_to_palm(self.hand.neutral(), self.desc.mount_frame)
+        self._T_mount_palm = np.linalg.inv(self._T_palm_mount)
         self.intent = IntentEstimator(cfg.intent)
         self._key = f"{self.desc.name}:"
         self.reset()
@@ -98,6 +110,8 @@ class Retargeter:
     def reset(self) -> None:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         self.intent.reset()
+        self.pinch.reset()
+        self._t_prev: float | None = None
         self.arm.reset()
         self.vector_solver.reset()
         self.twist_solver.reset()
@@ -106,7 +120,14 @@ class Retargeter:
         self._q_cmd = self.hand.neutral()
         self._delta = np.zeros(len(self.tripod_idx))
         self._theta_carried = 0.0
-        self._theta_episode = 0.0
+        self._theta_episode = 0.0  # fingers' turning in this episode (θ_r)
+        self._theta_arm_ep = 0.0  # arm's turning in this episode
+        self._theta_arm_carried = 0.0
+        self._arm_offset: tuple[np.ndarray, np.ndarray, float] | None = None  # axis, point, angle
+        self._direction = 0.0  # expected turning direction for the next grip (+1, −1, 0)
+        self._prerotation = 0.0
+        self._e_act = np.zeros(3)
+        self._c_act = np.zeros(3)
         self._latched = False
         self._started = False
 
@@ -127,20 +148,29 @@ class Retargeter:
             return None
         tips = np.array([kp[L.tips[r]] for r in TRIPOD_ROLES])
         tips_in_palm = (tips - T_P[:3, 3]) @ T_P[:3, :3]
-        vt = np.array([kp[L.tips[r]] for r in self.desc.vector_fingers]) - kp[L.wrist]
-        v_in_operator = vt @ T_O[:3, :3]
-        v_target = self.desc.vector_scaling * v_in_operator @ self.desc.R_operator_to_palm.T
+        P_vec = np.array([kp[L.tips[r]] for r in self.desc.vector_fingers])
+        R_o2p = T_O[:3, :3] @ self.desc.R_operator_to_palm.T  # input frame → robot palm
+        v_target = self.desc.vector_scaling * (P_vec - kp[L.wrist]) @ R_o2p
+        obj = self.vector_objective
+        pinch_target = self.config.vector.pinch.scaling * (P_vec[obj._pj] - P_vec[obj._pi]) @ R_o2p
+        if self._prerotation != 0.0:
+            t_rob = tips @ R_o2p
+            n = np.cross(t_rob[1] - t_rob[0], t_rob[2] - t_rob[0])
+            nn = float(np.linalg.norm(n))
+            if nn > 1e-9:
+                n = n / nn if n @ self.desc.palm_normal >= 0 else -n / nn
+                pinch_target = rotate_pair_vectors(pinch_target, n, self._prerotation)
         T_palm_world = None
         if frame.frame == "world":
             T_palm_world = T_P
         elif frame.T_wrist_to_world is not None:
             T_palm_world = frame.T_wrist_to_world @ T_P
-        return tips_in_palm, v_target, T_palm_world, palm_length(kp, L)
+        return tips_in_palm, v_target, pinch_target, T_palm_world, palm_length(kp, L)
 
-    def _vector_stage(self, v_target: np.ndarray) -> float:
+    def _vector_stage(self, v_target: np.ndarray, pinch_target: np.ndarray, pinch_weight: float) -> float:
         cfg = self.config.vector
         obj = self.vector_objective
-        obj.set_target(v_target, self._q_vec_raw)
+        obj.set_target(v_target, self._q_vec_raw, pinch_target, pinch_weight)
         prob = LeastSquaresProblem(
             residual=obj.residual,
             residual_jacobian=obj.residual_jacobian,
@@ -189,31 +219,80 @@ class Retargeter:
         if human is None:
             intent = self.intent.update(None, frame.timestamp)
             return self._result(intent, held=True, t0=t0, vector_cost=float("nan"), twist_cost=float("nan"),
-                                arm_cmd=self.arm.command(None))
-        tips_in_palm, v_target, T_palm_world, scale = human
-        vector_cost = self._vector_stage(v_target)
+                                arm_cmd=self._arm_command(None))
+        tips_in_palm, v_target, pinch_target, T_palm_world, scale = human
+        dt = frame.timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
+        self._t_prev = frame.timestamp
+        d_max = float(np.max(np.linalg.norm(tips_in_palm[[0, 0, 1]] - tips_in_palm[[1, 2, 2]], axis=1)))
+        w_pinch = self.pinch.update(d_max, max(dt, 1e-4))
+        vector_cost = self._vector_stage(v_target, pinch_target, w_pinch)
         intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
         q = self._q_vec.copy()
         twist_cost = float("nan")
         if intent.deactivated or (not intent.active and self._latched):
-            self._theta_carried += self._theta_episode
-            self._theta_episode = 0.0
-            self._latched = False
+            self._end_episode(dt)
         if intent.activated:
-            try:
-                self.twist_objective.latch(self._q_vec)
-                self._latched = True
-                self._delta = np.zeros(len(self.tripod_idx))
-            except DegenerateTripodError:
-                self._latched = False
+            self._begin_episode(intent)
         if intent.active and self._latched:
             if self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
             self._theta_episode = self.twist_objective.theta(q)
+            if self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
+                g = self.config.twist.grip
+                self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
+                ref = self.twist_objective.ref
+                self._arm_offset = (ref.a_ref, ref.c_ref, self._theta_arm_ep)
+        elif self._arm_offset is not None:
+            self._return_arm(dt)
         q = self._safe(q)
         self._q_cmd = q
         return self._result(intent, held=False, t0=t0, vector_cost=vector_cost, twist_cost=twist_cost,
-                            arm_cmd=self.arm.command(T_palm_world))
+                            arm_cmd=self._arm_command(T_palm_world))
+
+    # ---- episodes ----------------------------------------------------------------------------
+    def _begin_episode(self, intent: IntentState) -> None:
+        try:
+            ref = self.twist_objective.latch(self._q_vec)
+        except DegenerateTripodError:
+            self._latched = False
+            return
+        self._latched = True
+        self._delta = np.zeros(len(self.tripod_idx))
+        self._e_act, self._c_act = ref.e_ref.copy(), ref.c_ref.copy()
+        g = self.config.twist.grip
+        if g.closure_ref == "human" and intent.tips_in_palm is not None:
+            P = intent.tips_in_palm
+            e_h = np.linalg.norm(P[[0, 0, 1]] - P[[1, 2, 2]], axis=1)
+            ref.e_ref = self.config.vector.pinch.scaling * e_h
+
+    def _end_episode(self, dt: float) -> None:
+        theta_ep = self._theta_episode + self._theta_arm_ep
+        self._theta_carried += theta_ep
+        self._theta_arm_carried += self._theta_arm_ep
+        g = self.config.twist.grip
+        if g.direction == "previous" and abs(theta_ep) > np.radians(5.0):
+            self._direction = float(np.sign(theta_ep))
+        self._prerotation = -self._direction * g.prerotate
+        self._theta_episode = 0.0
+        self._theta_arm_ep = 0.0
+        self._latched = False
+
+    def _return_arm(self, dt: float) -> None:
+        """After a grip, the arm's extra rotation returns to zero at a constant rate."""
+        axis, point, angle = self._arm_offset
+        T = self.config.twist.grip.arm_return_time
+        step = abs(angle) * dt / T if T > 0 else abs(angle)
+        angle = angle - np.sign(angle) * min(step, abs(angle))
+        self._arm_offset = None if angle == 0.0 else (axis, point, angle)
+
+    def _arm_command(self, T_palm_world: np.ndarray | None) -> np.ndarray:
+        """The arm command with the arm-assisted twist (a rotation about the screw axis)."""
+        T = self.arm.command(T_palm_world)
+        if self._arm_offset is None or self._arm_offset[2] == 0.0:
+            return T
+        axis, point, angle = self._arm_offset
+        T_rot = T_rotation_about_line(axis, point, angle)
+        return T @ self._T_mount_palm @ T_rot @ self._T_palm_mount
 
     def _safe(self, q: np.ndarray) -> np.ndarray:
         """Never a NaN, never outside the limits: fall back to the last command."""
@@ -231,8 +310,8 @@ class Retargeter:
             ref = self.twist_objective.ref
             if not tri.degenerate:
                 axis_dev = float(np.arccos(np.clip(abs(tri.normal @ ref.a_ref), 0.0, 1.0)))
-                closure = float(np.max(np.abs(tri.closure - ref.e_ref)))
-                drift = float(np.linalg.norm(tri.centroid - ref.c_ref))
+                closure = float(np.max(np.abs(tri.closure - self._e_act)))
+                drift = float(np.linalg.norm(tri.centroid - self._c_act))
         qt = self._q_cmd[self.tripod_idx]
         at_limit = bool(np.any(qt <= self.hand.q_lower[self.tripod_idx] + 1e-3)
                         or np.any(qt >= self.hand.q_upper[self.tripod_idx] - 1e-3))
@@ -241,7 +320,8 @@ class Retargeter:
             q_vector=self._q_vec.copy(),
             joint_names=self.hand.joint_names,
             intent=intent,
-            theta_robot=self._theta_carried + (self._theta_episode if active else 0.0),
+            theta_robot=self._theta_carried + ((self._theta_episode + self._theta_arm_ep) if active else 0.0),
+            theta_arm=self._theta_arm_carried + (self._theta_arm_ep if active else 0.0),
             theta_episode=self._theta_episode if active else 0.0,
             axis_dev=axis_dev,
             arm_cmd=arm_cmd,

@@ -20,7 +20,7 @@ ROLES = ("thumb", "index", "middle", "ring", "little")
 TRIPOD = ("thumb", "index", "middle")
 
 _TOP_KEYS = {"name", "urdf", "hand", "palm_frame", "palm_normal", "R_operator_to_palm", "mount_frame",
-             "vector", "fingers", "pinch", "grip", "description"}
+             "vector", "fingers", "description"}
 _VECTOR_KEYS = {"origin_frame", "fingers", "scaling"}
 _FINGER_KEYS = {"tip", "joints"}
 
@@ -139,7 +139,7 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         vector_fingers=vfingers,
         vector_scaling=scaling,
         fingers=fingers,
-        extra={k: raw[k] for k in ("pinch", "grip") if k in raw},
+        extra={k: raw[k] for k in ("description",) if k in raw},
         source=src,
     )
     if check:

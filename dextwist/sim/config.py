@@ -33,8 +33,9 @@ class HandSimConfig:
             ``effort``) or ``"auto"`` (:data:`REAL_MOTOR_TORQUE` if the robot is listed, else the URDF).
         position_gain, velocity_gain: Bullet's POSITION_CONTROL gains (dimensionless: the fraction of the
             position error the servo tries to remove per time step, and the weight of the velocity error).
-            With 240 Hz steps, 0.05/1.0 gives a joint time constant of about 50–80 ms unloaded, like a
-            stiff PD servo; the servo is saturated by ``max_torque``.
+            With 240 Hz steps, 0.1/1.0 gives an unloaded joint a time constant of about 40 ms (0.05: 80 ms,
+            0.3: 12 ms). Bullet's servo is a velocity-level constraint: it is rigid until ``max_torque``
+            saturates it, so a target inside an object presses with the saturated torque.
         interpolate: ramp the joint targets linearly from the previous frame's command to this frame's
             over the physics steps of one frame (what a hand controller at a higher rate does), instead of
             jumping.
@@ -50,7 +51,7 @@ class HandSimConfig:
     """
 
     max_torque: float | str = "auto"
-    position_gain: float = 0.05
+    position_gain: float = 0.1
     velocity_gain: float = 1.0
     interpolate: bool = True
     base_max_force: float = 500.0
@@ -94,9 +95,12 @@ class ObjectConfig:
         radius_range: (min, max) radius (m) of the automatic sizing.
         interference: how far (m) the rim reaches into the tip spheres at placement, so that the position
             servos press the object (a human presses the cap; the vector stage does not know it is there).
-        centre: ``"centroid"`` (the axis through the tripod's centroid, as the kinematic objective turns
-            about it) or ``"circumcentre"`` (through the centre of the circle through the three tip
-            spheres, so all three touch a round rim).
+        centre: ``"circumcentre"`` (default: the axis through the centre of the circle through the
+            three tip-sphere centres, projected on the plane ⊥ a_ref, so that all three touch a round rim)
+            or ``"centroid"`` (through the tip frames' centroid, about which the kinematic objective turns
+            the tripod; with the vector stage's wide-open robot triangle at activation — thumb 80–100 mm
+            from index and middle — no round rim centred there touches all three tips: measured, the
+            thumb stays 20–30 mm off while index and middle are pushed 15–18 mm into the rim).
         height: object length along the axis (m); ``top_margin``: how far (m) its palm-side face is above
             the tip-sphere centres (toward the palm); negative: below them, so the rim meets the lower
             half of the tip spheres and the distal links' boxes (wider than the spheres on the Allegro
@@ -115,7 +119,7 @@ class ObjectConfig:
     radius: float | str = "auto"
     radius_range: tuple[float, float] = (0.010, 0.060)
     interference: float = 0.0015
-    centre: str = "centroid"
+    centre: str = "circumcentre"
     height: float = 0.025
     top_margin: float = -0.003
     mass: float = 0.05

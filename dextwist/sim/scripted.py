@@ -136,7 +136,7 @@ class ScriptedTwist:
 
 
 def scripted_tripod_twist(scene: SimScene, angle: float, obj_cfg: ObjectConfig | None = None, *,
-                          side: float = 0.045, squeeze: float = 0.002, open_by: float = 0.02,
+                          side: float = 0.045, squeeze: float = 0.0005, open_by: float = 0.02,
                           twist_time: float = 1.5, rate: float = 60.0) -> ScriptedTwist:
     """Grip an object with a scripted pinch, turn the tips by ``angle`` (rad, counter-clockwise about the
     object's axis, which is the tripod normal oriented along the palm normal), then open the fingers.

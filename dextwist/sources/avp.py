@@ -140,6 +140,8 @@ class AVPSource:
         self._stream_start = -float("inf")
         self._last_ts = -float("inf")
         self.state = "idle"
+        self._silenced = False
+        self.on_frame = None  # optional callable(frame), called in the receiving thread for every frame
 
     @property
     def target(self) -> str:
@@ -269,10 +271,12 @@ class AVPSource:
             except grpc.RpcError as e:
                 if not self._stop.is_set():
                     self.stats.failures += 1
-                    code = e.code() if hasattr(e, "code") else None
-                    self.stats.last_error = f"stream broken: {code.name if code else e}"
+                    if not self._silenced:  # (the watchdog has already said why it cancelled)
+                        code = e.code() if hasattr(e, "code") else None
+                        self.stats.last_error = f"stream broken: {code.name if code else e}"
             finally:
                 self._call = None
+                self._silenced = False
                 channel.close()
             if self._streaming:
                 self.stats.lost_events += 1
@@ -292,8 +296,10 @@ class AVPSource:
         self._last_ts = ts
         frame = update_to_frame(msg, hand=self.hand, timestamp=ts, layout=self.layout)
         self.stats.received += 1
-        if not frame.world_available:
+        if frame.T_wrist_to_world is None:
             self.stats.untracked += 1
+        if self.on_frame is not None:
+            self.on_frame(frame)
         with self._cv:
             if len(self._queue) >= self._queue_size:
                 self._queue.popleft()
@@ -312,6 +318,7 @@ class AVPSource:
             if self._streaming and now - self._last_msg > self.lost_after:
                 self._set_state("lost")
             if since > self.reconnect_after:
-                self.stats.last_error = f"no message for {since:.1f} s"
+                self.stats.last_error = f"no message for {since:.1f} s: reconnecting"
+                self._silenced = True
                 call.cancel()
                 self._call = None

@@ -12,9 +12,16 @@ and truth arrays in ``Recording.truth``:
 - ``truth_phase`` (T,) int8 (twist; codes ``PHASE_*`` of :mod:`dextwist.synth.scripts`) or
   ``truth_gesture`` (T,) int8 (gestures; codes of :data:`dextwist.synth.gestures.GESTURE_CODE`).
 
-The cap is fixed relative to the palm (a virtual cap); the wrist drifts in the world by a few mm and
-degrees. Motion and noise come from independent streams of the seed: the same seed with and without
-noise gives the same underlying motion.
+Conventions. Wrist frame {W} (:mod:`dextwist.synth.skeleton`): origin at the wrist keypoint, +x along
+the middle metacarpal (the middle knuckle is on +x), +z out of the palm (the side the fingers curl
+toward), +y = z × x (toward the little finger on a right hand; a left hand is the mirror image y → −y,
+so its +y points toward the thumb; both frames right-handed). The palm frame {P} of
+:func:`dextwist.human.palm.palm_frame` then has x toward the index knuckle (15° from +x_W), z 6° from
++z_W (the palm's arch), y toward the little finger (right) or the thumb (left: x and z mirror, y = z × x).
+The cap is fixed relative to the palm (a virtual cap; :mod:`dextwist.synth.scripts`): centre
+(125, −12, 55) mm × hand scale in {W} of a right hand, 3 cm beyond the knuckles and 5.5 cm out of the
+palm. The wrist drifts in the world by a few mm and degrees. Motion and noise come from independent
+streams of the seed: the same seed with and without noise gives the same underlying motion.
 """
 
 from __future__ import annotations

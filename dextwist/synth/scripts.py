@@ -229,7 +229,6 @@ def twist_session(
     ang = phi_t[cart, None] + alpha_t[cart]  # (Tc, 3)
     targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets[None]
     on_rim = cart & (b_t == 0.0)
-    targets[on_rim] = cap.rim(phi_t[on_rim, None] + alpha_t[on_rim])
 
     q = np.zeros((T, 20))
     err = np.zeros((T, 3))

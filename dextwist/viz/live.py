@@ -163,7 +163,11 @@ def play_realtime(viewer: LiveViewer, frames: Iterable[VizFrame], *, speed: floa
 
 
 class BackgroundViewer:
-    """Draws the newest submitted state from a thread, at most ``rate`` times a second."""
+    """Draws the newest submitted state from a thread, at most ``rate`` times a second.
+
+    :meth:`submit` takes a :class:`VizFrame` or a callable returning one (built in the viewer's thread,
+    so the caller pays nothing for it); states submitted faster than they are drawn are skipped.
+    """
 
     def __init__(self, viewer: LiveViewer, rate: float = 30.0) -> None:
         self.viewer = viewer
@@ -176,7 +180,7 @@ class BackgroundViewer:
         self._thread = threading.Thread(target=self._run, name="dextwist-viewer", daemon=True)
         self._thread.start()
 
-    def submit(self, f: VizFrame) -> None:
+    def submit(self, f: VizFrame | Callable[[], VizFrame]) -> None:
         with self._cv:
             self._state = f
             self._cv.notify()
@@ -191,7 +195,7 @@ class BackgroundViewer:
                 f, self._state = self._state, None
             t0 = time.perf_counter()
             try:
-                self.viewer.show(f)
+                self.viewer.show(f() if callable(f) else f)
                 self.drawn += 1
             except Exception:  # a closed browser or server must not stop the control loop
                 self.errors += 1

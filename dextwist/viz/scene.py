@@ -207,7 +207,7 @@ class HandScene:
 
     def camera_position(self) -> np.ndarray:
         """Camera position in the scene frame: in front of the palm, a little above and to the side."""
-        span = 0.32 + (0.85 * np.linalg.norm(self.human_offset) if self.layout is not None else 0.0)
+        span = 0.26 + (0.6 * np.linalg.norm(self.human_offset) if self.layout is not None else 0.0)
         d = 0.85 * self.palm_normal + 0.35 * self.finger_dir - 0.25 * self.side
         return self.view_center() + span * d / np.linalg.norm(d)
 

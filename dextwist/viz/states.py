@@ -81,12 +81,14 @@ class FrameBuilder:
             f.object_angle = float(theta_episode)
 
     # ---- live pipeline -----------------------------------------------------------------------
-    def from_step(self, frame: HandFrame, result, rt=None, status: str = "") -> VizFrame:
-        """The state after ``Retargeter.step(frame)`` returned ``result`` (``rt`` gives the latched
-        reference for the robot axis and the virtual object)."""
+    def from_step(self, frame: HandFrame, result, rt=None, status: str = "", *,
+                  ref: TwistReference | None = None) -> VizFrame:
+        """The state after ``Retargeter.step(frame)`` returned ``result``. The latched reference (robot
+        axis, virtual object) is ``ref``, or read from ``rt.twist_objective.ref``."""
         H, targets, R_P = self.human(frame)
         it = result.intent
-        ref = rt.twist_objective.ref if rt is not None else None
+        if ref is None and rt is not None:
+            ref = rt.twist_objective.ref
         latched = bool(it.active and ref is not None and np.isfinite(result.axis_dev))
         f = VizFrame(
             t=frame.timestamp, q=np.asarray(result.q, float), human=H, targets=targets,

@@ -1,0 +1,61 @@
+"""Pinch-aware nominal stage (design §3.11 lever 1): when the operator pinches, the vector stage also
+matches the tripod's tip-to-tip vectors at the human's size, so the robot forms a closed tripod before
+the twist gate opens.
+
+The pinch weight switches with hysteresis on the human tripod's largest tip distance (on below
+``d_engage``, off above ``d_release``) and ramps over ``t_ramp`` seconds, so the nominal pose never
+jumps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from dextwist.errors import ConfigError
+
+TRIPOD_PAIRS: tuple[tuple[str, str], ...] = (("thumb", "index"), ("thumb", "middle"), ("index", "middle"))
+
+
+@dataclass(frozen=True)
+class PinchConfig:
+    """Pinch terms: weight (per m²), hysteresis distances (m), ramp time (s), size scaling."""
+
+    enabled: bool = True
+    weight: float = 30.0
+    d_engage: float = 0.065
+    d_release: float = 0.095
+    t_ramp: float = 0.15
+    scaling: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not 0 < self.d_engage < self.d_release:
+            raise ConfigError("pinch needs 0 < d_engage < d_release")
+        if self.weight < 0 or self.t_ramp < 0 or self.scaling <= 0:
+            raise ConfigError("pinch weight and t_ramp must be ≥ 0 and scaling > 0")
+
+
+class PinchSwitch:
+    """Hysteresis plus a rate-limited ramp of the pinch weight."""
+
+    def __init__(self, config: PinchConfig) -> None:
+        self.config = config
+        self.reset()
+
+    def reset(self) -> None:
+        self.engaged = False
+        self.weight = 0.0
+
+    def update(self, d_max: float | None, dt: float) -> float:
+        """Weight for this frame from the human tripod's largest tip distance (None: missing)."""
+        c = self.config
+        if not c.enabled:
+            return 0.0
+        if d_max is not None:
+            if not self.engaged and d_max < c.d_engage:
+                self.engaged = True
+            elif self.engaged and d_max > c.d_release:
+                self.engaged = False
+        goal = c.weight if self.engaged else 0.0
+        step = c.weight * dt / c.t_ramp if c.t_ramp > 0 else abs(goal - self.weight)
+        self.weight += max(-step, min(step, goal - self.weight))
+        return self.weight

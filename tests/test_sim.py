@@ -1,0 +1,202 @@
+"""PyBullet validation (dextwist.sim): the simulated cap, scripted tripod twists, the episode runner,
+Table II metrics and the ``sim`` command line."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+
+from dextwist.errors import ConfigError  # noqa: E402
+from dextwist.geometry.tripod import TRIPOD_ROLES  # noqa: E402
+from dextwist.objectives.twist import TwistObjective  # noqa: E402
+from dextwist.sim.config import ObjectConfig, SimConfig, sim_config  # noqa: E402
+from dextwist.sim.objects import Placement, SimObject, add_object  # noqa: E402
+from dextwist.sim.scene import SimScene  # noqa: E402
+from dextwist.sim.scripted import pinch_pose, scripted_tripod_twist  # noqa: E402
+
+DEG = np.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def twists():
+    """Scripted +30° and −30° tripod twists of a cap (one scene each)."""
+    out = {}
+    for sign in (+1, -1):
+        scene = SimScene("allegro_right", SimConfig())
+        out[sign] = (scripted_tripod_twist(scene, sign * 30 * DEG), scene)  # the scene stays open
+    yield out
+    for run, scene in out.values():
+        scene.close()
+
+
+def _short_recording(seed: int = 3, n_grips: int = 1):
+    synth = pytest.importorskip("dextwist.synth")
+    return synth.make_twist_recording(seed, n_grips=n_grips, direction="positive")
+
+
+def test_cap_stays_still_without_contact():
+    with SimScene("allegro_right", SimConfig()) as scene:
+        scene.reset(scene.hand.neutral(), np.eye(4))
+        # a cap 0.3 m from the hand, its axis tilted 40° from the vertical (gravity must not turn it)
+        c, s = np.cos(40 * DEG), np.sin(40 * DEG)
+        T = np.eye(4)
+        T[:3, :3] = np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        T[:3, 3] = [0.3, 0.0, 0.0]
+        obj = SimObject(scene, ObjectConfig(), Placement(T, 0.02, 0.025, 0.0, np.zeros(3)))
+        a0 = obj.angle()
+        scene.step(240, scene.hand.neutral())  # 1 s at 240 Hz
+        assert not scene.bc.getContactPoints(bodyA=scene.body, bodyB=obj.body)
+        assert abs(obj.angle() - a0) < 0.1 * DEG
+
+
+@pytest.mark.parametrize("sign", [+1, -1])
+def test_scripted_tripod_twist_turns_the_cap(twists, sign):
+    run, scene = twists[sign]
+    turned = run.at("twist")[-1] - run.at("twist")[0]
+    # at least half the commanded 30°, in the commanded direction
+    assert sign * turned > 15 * DEG, np.degrees(turned)
+    # the three tip spheres were on the rim while it turned
+    twist = run.phase == "twist"
+    assert np.mean(run.force[twist] > 0, axis=0).min() > 0.5
+    # sign convention: the object angle is counter-clockwise about a_ref, like θ_robot (and θ_task):
+    # the kinematic θ_r of the commanded tripod turns the same way as the object
+    hand = scene.hand
+    obj = TwistObjective(hand, hand.finger_joints(TRIPOD_ROLES))
+    q0 = pinch_pose(hand)
+    obj.latch(q0)
+    a_world = scene.T_world_palm()[:3, :3] @ obj.ref.a_ref
+    assert a_world @ run.obj.axis > 0.99  # the object's axis is the tripod's a_ref (palm normal side)
+
+
+def test_scripted_twist_theta_r_sign():
+    """θ_r of tips turned counter-clockwise about a_ref is positive (the object's convention)."""
+    from dextwist.pipeline.arm import rotation_about
+    from dextwist.robot.model import RobotHand
+    from dextwist.sim.scripted import ik_tips
+
+    hand = RobotHand.load("allegro_right")
+    obj = TwistObjective(hand, hand.finger_joints(TRIPOD_ROLES))
+    q0 = pinch_pose(hand)
+    ref = obj.latch(q0)
+    P0 = hand.tips_in_palm(q0, TRIPOD_ROLES)
+    for ang in (+10 * DEG, -10 * DEG):
+        R = rotation_about(ref.a_ref, ang)
+        q = ik_tips(hand, q0, (P0 - ref.c_ref) @ R.T + ref.c_ref, iters=40)
+        assert obj.theta(q) == pytest.approx(ang, abs=1.5 * DEG)
+
+
+def test_release_leaves_the_cap_where_it_is(twists):
+    run, scene = twists[+1]
+    held = run.at("hold")[-1]
+    assert abs(run.at("rest")[-1] - held) < 1.0 * DEG
+    # and the fingers are really off it at the end
+    assert not scene.bc.getContactPoints(bodyA=scene.body, bodyB=run.obj.body)
+
+
+@pytest.mark.parametrize("kind", ["key", "knob"])
+def test_key_and_knob_are_placed_at_the_tripod(kind):
+    cfg = sim_config(kind)
+    with SimScene("allegro_right", cfg) as scene:
+        q = pinch_pose(scene.hand)
+        scene.reset(q, np.eye(4))
+        scene.step(24, q)
+        obj = add_object(scene, cfg.object)
+        assert obj.kind == kind
+        scene.step(48, q)
+        assert np.isfinite(obj.angle()) and abs(obj.angle()) < 10 * DEG
+        if kind == "key":
+            info = scene.bc.getJointInfo(obj.body, 0)
+            assert info[8] == pytest.approx(-cfg.object.key_limit) and info[9] == pytest.approx(cfg.object.key_limit)
+        # the tips are at the object's surface, give or take the interference
+        assert np.all(np.abs(obj.placement.tip_gaps) < 0.01)
+
+
+def test_runner_never_sends_nan_or_out_of_limit_targets():
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.recording import Recording
+    from dextwist.sim.episode import run_sim
+
+    rec = _short_recording()
+    kp = rec.keypoints.copy()
+    T = len(kp)
+    active = np.flatnonzero(rec.truth["truth_active"])
+    kp[active[5]: active[5] + 6] = np.nan  # a gap inside the grip
+    kp[10:12, 4] = np.nan  # a missing thumb tip
+    kp[20] = np.inf
+    rec = Recording(kp, rec.layout, rec.timestamps, hand=rec.hand, wrist=rec.wrist, frame=rec.frame,
+                    truth=rec.truth)
+    rt = Retargeter.from_config("allegro_right")
+    sent = []
+    with SimScene(rt.desc, SimConfig()) as scene:
+        scene.on_send = lambda q: sent.append(q.copy())
+        res = run_sim(rt, rec, SimConfig(), scene=scene, progress=False)
+        lo, hi = scene.hand.q_lower, scene.hand.q_upper
+    S = np.array(sent)
+    assert len(S) >= T
+    assert np.all(np.isfinite(S)) and np.all(S >= lo) and np.all(S <= hi)
+    assert np.all(np.isfinite(res["q_target"])) and np.all(np.isfinite(res["q_actual"]))
+    # the result contract of the runner, plus the simulation's arrays
+    for k in ("q", "joint_names", "active", "theta_task", "theta_robot", "axis_dev", "solve_time", "arm_cmd",
+              "robot", "solver", "mode"):
+        assert k in res
+    assert res["object_angle"].shape == (T,) and res["contact_force"].shape == (T, 3)
+    assert res["contact_slip"].shape == (T, 3) and res["q_actual"].shape == (T, rt.hand.n)
+    t0 = int(res["object_frame"])
+    assert t0 >= 0 and np.all(np.isfinite(res["object_angle"][t0:]))
+    assert np.all(np.isnan(res["object_angle"][:t0]))
+
+
+def test_sim_metrics_on_a_made_up_result():
+    from dextwist.sim.evaluation import grips, sim_metrics
+
+    T = 60
+    th = np.concatenate([np.zeros(10), np.linspace(0, 0.5, 20), np.full(10, 0.5), np.linspace(0.5, 1.0, 20)])
+    active = np.zeros(T, bool)
+    active[10:30] = active[40:60] = True
+    episode = np.zeros(T, int)
+    episode[10:40], episode[40:] = 1, 2
+    frac = np.zeros((T, 3))
+    frac[10:30] = 1.0  # grip 1 held by all three tips
+    frac[40:60, 0] = 1.0  # grip 2: only the thumb touches → lost
+    obj = np.full(T, np.nan)
+    obj[10:] = th[10:]
+    r = {"active": active, "episode": episode, "theta_task": th, "theta_robot": th, "object_angle": obj,
+         "object_frame": np.array(10), "contact_frac": frac, "contact_force": frac * 5.0,
+         "contact_slip": np.zeros((T, 3))}
+    m = sim_metrics([r])
+    assert m.rmse_deg == pytest.approx(0.0, abs=1e-9) and m.rho == pytest.approx(1.0)
+    assert m.grips == 2 and m.lost_grips == 1
+    assert m.rotation_deg == pytest.approx(np.degrees(1.0), abs=1e-6)
+    gs = grips(r)
+    assert [g.lost for g in gs] == [False, True]
+
+
+def test_config_validation():
+    with pytest.raises(ConfigError):
+        ObjectConfig(kind="bottle")
+    with pytest.raises(ConfigError):
+        SimConfig().replace(hand={"hold_base": "sometimes"})
+    assert sim_config("knob").object.kind == "knob"
+    from dextwist.sim.scene import SimScene as S
+
+    with S("allegro_right", SimConfig()) as scene:
+        assert np.allclose(scene.max_torque, 0.7)  # "auto": the Allegro's real motors, not the URDF's 15
+    with S("allegro_right", SimConfig().replace(hand={"max_torque": "urdf"})) as scene:
+        assert np.allclose(scene.max_torque, 15.0)
+
+
+def test_cli_sim_writes_result_and_plot(tmp_path):
+    from dextwist.cli.main import main
+    from dextwist.recording import load_result, save_recording
+
+    rec = _short_recording(seed=5)
+    src = save_recording(tmp_path / "rec.npz", rec)
+    out, png = tmp_path / "res.npz", tmp_path / "res.png"
+    assert main(["sim", str(src), "--object", "cap", "--mode", "vector", "-o", str(out), "--plot", str(png),
+                 "--no-progress"]) == 0
+    res = load_result(out)
+    assert str(res["mode"]) == "vector" and str(res["object_kind"]) == "cap"
+    assert res["object_angle"].shape == (len(rec),) and res["q_actual"].shape == res["q"].shape
+    assert png.stat().st_size > 10_000

@@ -1,0 +1,262 @@
+"""The Meshcat viewer: robot geometry, the drawn state, standalone HTML, and real browser screenshots."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed")
+
+from dextwist.pipeline.retargeter import Retargeter  # noqa: E402
+from dextwist.recording import Recording, save_recording  # noqa: E402
+from dextwist.robot.model import RobotHand  # noqa: E402
+from dextwist.runner import run_recording, save_result  # noqa: E402
+from dextwist.viz import (  # noqa: E402
+    BACKGROUND,
+    COLORS,
+    FrameBuilder,
+    HandScene,
+    LiveViewer,
+    VizFrame,
+    animation_html,
+    export_html,
+    offline_visualizer,
+    play_realtime,
+)
+from dextwist.viz.geometry import robot_visuals  # noqa: E402
+
+ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+
+
+def _recording(rate: float = 30.0) -> Recording:
+    try:
+        from dextwist.synth import make_twist_recording
+    except ImportError:
+        make_twist_recording = None
+    if make_twist_recording is not None:
+        return make_twist_recording(1, n_grips=1, rate=rate)
+    from dextwist.synth.skeleton import HandSkeleton, default_pose
+
+    T = 60
+    q = np.repeat(default_pose().reshape(1, 20), T, axis=0)
+    q[:, 1::4] += np.linspace(0, 0.6, T)[:, None]
+    kp = HandSkeleton().keypoints(q)
+    return Recording(keypoints=kp, layout="avp25", timestamps=np.arange(T) / rate, hand="right")
+
+
+@pytest.fixture(scope="module")
+def rec() -> Recording:
+    return _recording()
+
+
+@pytest.fixture(scope="module")
+def run(rec):
+    """Scene, states and results of one retargeted recording (the states made while retargeting)."""
+    rt = Retargeter.from_config("allegro_right")
+    scene = HandScene(RobotHand.load("allegro_right"), rec.layout)
+    fb = FrameBuilder(scene, "virtual")
+    frames = []
+    res = run_recording(rt, rec, on_frame=lambda t, r: frames.append(fb.from_step(rec[t], r, rt)))
+    return scene, frames, res, rt
+
+
+# ---- geometry and state --------------------------------------------------------------------------
+
+
+def test_robot_visuals_come_from_the_urdf_and_ride_on_fk():
+    hand = RobotHand.load("allegro_right")
+    root = ET.parse(hand.desc.urdf).getroot()
+    kinds = [g.tag for v in root.iter("visual") for g in v.find("geometry")]
+    vis = robot_visuals(hand.model, hand.desc.urdf)
+    assert len(vis) == len(kinds) > 10
+    assert sorted(type(v.obj.geometry).__name__ for v in vis) == sorted(
+        {"box": "Box", "sphere": "Sphere", "cylinder": "Cylinder"}[k] for k in kinds)
+    scene = HandScene(hand, None)
+    q = hand.neutral() + 0.3 * (hand.q_upper - hand.q_lower) * 0.5
+    q = hand.clip(q)
+    poses = scene.visual_poses(q)
+    # the index fingertip sphere is centred on the frame link_3.0_tip (design §7: 0.0267 past link 3)
+    sphere = [v for v in vis if type(v.obj.geometry).__name__ == "Sphere"]
+    centres = np.array([poses[v.name][:3, 3] for v in sphere])
+    tip = hand.T_frame_to_palm(q, "link_3.0_tip")[:3, 3]
+    assert np.min(np.linalg.norm(centres - tip, axis=1)) < 1e-9
+
+
+def test_leap_geometry_loads():
+    hand = RobotHand.load("leap_right")
+    scene = HandScene(hand, "avp25")
+    assert len(scene.visuals) > 10
+    vis = offline_visualizer()
+    scene.setup(vis)
+
+
+def test_human_is_drawn_as_the_vector_stage_sees_it(rec, run):
+    scene, frames, res, rt = run
+    desc = rt.desc
+    f = rec[len(rec) // 2]
+    fb = FrameBuilder(scene)
+    H, targets, R_P = fb.human(f)
+    from dextwist.human.palm import operator_frame, palm_frame
+
+    L = f.layout
+    T_O = operator_frame(f.keypoints, L, f.hand)
+    for k, r in enumerate(desc.vector_fingers):
+        v = f.keypoints[L.tips[r]] - f.keypoints[L.wrist]
+        expect = scene.vector_origin + desc.vector_scaling * desc.R_operator_to_palm @ T_O[:3, :3].T @ v
+        np.testing.assert_allclose(targets[k], expect, atol=1e-12)
+        np.testing.assert_allclose(H[L.tips[r]], expect + scene.human_offset, atol=1e-12)
+    # the palm-frame axis maps with the same rotation: z of {P} goes to the drawn palm normal
+    T_P = palm_frame(f.keypoints, L, f.hand)
+    np.testing.assert_allclose(R_P @ [0, 0, 1.0], desc.R_operator_to_palm @ T_O[:3, :3].T @ T_P[:3, 2], atol=1e-12)
+    # the default offset is sideways, away from the robot thumb, 0.30 m
+    assert abs(np.linalg.norm(scene.human_offset) - 0.30) < 1e-12
+    assert scene.human_offset @ rt.hand.tips_in_palm(rt.hand.neutral(), ["thumb"])[0] < 0
+
+
+def test_states_follow_the_pipeline(run):
+    scene, frames, res, rt = run
+    assert len(frames) == len(res["q"])
+    np.testing.assert_array_equal(np.array([f.q for f in frames]), res["q"])
+    active = np.array([f.active for f in frames])
+    np.testing.assert_array_equal(active, res["active"])
+    assert active.any(), "the test recording should contain a grip"
+    on = [f for f in frames if f.active]
+    assert all(f.robot_axis is not None and f.human_axis is not None and f.object_pose is not None for f in on)
+    assert all(f.robot_axis is None and f.object_pose is None for f in frames if not f.active)
+    np.testing.assert_allclose([f.theta_robot for f in frames], res["theta_robot"])
+    # from the stored result, the same axes are re-latched from q_vector
+    fb = FrameBuilder(scene, "virtual")
+    stored = list(fb.from_result(res))
+    for a, b in zip(frames, stored):
+        assert (a.robot_axis is None) == (b.robot_axis is None)
+        if a.robot_axis is not None:
+            np.testing.assert_allclose(a.robot_axis, b.robot_axis, atol=1e-9)
+            np.testing.assert_allclose(a.object_angle, b.object_angle, atol=1e-9)
+
+
+def test_text_lines():
+    f = VizFrame(t=0.0, q=np.zeros(16), theta_task=np.radians(12.34), theta_robot=np.radians(-3.0), active=True,
+                 episode=2, status="stream lost")
+    assert f.text_lines() == ["θ_task   +12.3°", "θ_robot   -3.0°", "grip 2 ON", "stream lost"]
+
+
+# ---- standalone HTML -----------------------------------------------------------------------------
+
+
+def test_html_is_standalone_and_animated(run, tmp_path):
+    scene, frames, res, rt = run
+    html = animation_html(scene, frames, fps=15, title="unit")
+    assert "MeshCat.Viewer" in html and "set_animation" not in html[:1000]
+    # no network resource: no external script, stylesheet, image or fetch
+    assert not re.search(r"""<(script|link|img|iframe)[^>]+(src|href)\s*=\s*["']?(https?:)?//""", html, re.I)
+    assert not re.search(r"""(src|href)\s*=\s*["'](https?:)?//""", html, re.I)
+    assert "viewer.connect" not in html.split("</script>")[-2]  # the page does not try to reach a server
+    m = re.search(r"var D = (\{.*?\});\n", html)
+    assert m, "the overlay's data is embedded"
+    import json
+
+    D = json.loads(m.group(1))
+    assert len(D["t"]) == len(D["theta_task"]) and 0 < len(D["t"]) <= len(frames)
+    assert D["t"][-1] == pytest.approx(frames[-1].t - frames[0].t, abs=1e-3)
+    assert np.all(np.diff(D["t"])[:-1] >= 1 / 15 - 1e-3)  # subsampled (the last frame is always kept)
+    out = export_html(tmp_path / "a" / "x.html", scene, frames, fps=15)
+    assert out.is_file() and out.stat().st_size < 20e6
+
+
+def test_view_cli_writes_html_for_recordings_and_results(rec, run, tmp_path):
+    from dextwist.cli.main import main
+
+    scene, frames, res, rt = run
+    r = save_recording(tmp_path / "rec.npz", rec)
+    assert main(["view", str(r), "--html", str(tmp_path / "rec.html"), "--object", "virtual"]) == 0
+    p = save_result(tmp_path / "res.npz", res)
+    assert main(["view", str(p), "--html", str(tmp_path / "res.html"), "--recording", str(r),
+                 "--start", "1.0", "--end", "3.0"]) == 0
+    assert main(["view", str(p), "--html", str(tmp_path / "robot_only.html")]) == 0
+    for name in ("rec.html", "res.html", "robot_only.html"):
+        assert "MeshCat.Viewer" in (tmp_path / name).read_text()
+    assert main(["view", str(tmp_path / "nothing.npz"), "--html", str(tmp_path / "n.html")]) == 2
+
+
+# ---- live viewer ---------------------------------------------------------------------------------
+
+
+def test_live_viewer_plays_in_real_time(run):
+    scene, frames, res, rt = run
+    live_scene = HandScene(RobotHand.load("allegro_right"), "avp25")
+    with LiveViewer(live_scene, quiet=True) as v:
+        assert v.url.startswith("http://127.0.0.1:")
+        seq = frames[:12]
+        t0 = time.perf_counter()
+        n = play_realtime(v, seq)
+        dt = time.perf_counter() - t0
+        assert n >= 1
+        assert dt >= 0.9 * (seq[-1].t - seq[0].t)
+        proc = v.window.server_proc
+    assert proc.poll() is not None  # the server is stopped on close
+
+
+# ---- real browser ---------------------------------------------------------------------------------
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
+                                    "(apt-get install -y chromium) — browser screenshots skipped")
+
+
+def screenshot(url: str, out: Path, tmp: Path, budget_ms: int = 5000) -> np.ndarray:
+    """Load ``url`` in headless chromium (software WebGL), save a PNG at ``out``, return RGB pixels."""
+    from PIL import Image
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.exists():
+        out.unlink()
+    profile = tmp / f"chromium-profile-{out.stem}"
+    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+           f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
+           "--window-size=800,600", url]
+    subprocess.run(cmd, capture_output=True, timeout=90, env={**os.environ, "HOME": str(tmp)})
+    assert out.is_file(), "chromium wrote no screenshot"
+    return np.asarray(Image.open(out).convert("RGB")).astype(int)
+
+
+def check_hand_visible(px: np.ndarray, min_robot: int = 1500, min_human: int = 200) -> dict:
+    """The canvas is not blank and shows the robot (blue) and the human (orange)."""
+    bg = np.array(BACKGROUND) * 255
+    differs = np.abs(px - bg).max(axis=2) > 12
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    blue = (b > r + 40) & (b > g + 15)  # the robot's links (0x3B6BB5 under Phong shading)
+    orange = (r > 150) & (r > g + 40) & (g > b + 20)  # the human skeleton (0xFF7F0E / 0xD35400)
+    stats = {"differs": int(differs.sum()), "blue": int(blue.sum()), "orange": int(orange.sum())}
+    assert stats["differs"] > 0.01 * differs.size, f"the canvas looks blank: {stats}"
+    assert stats["blue"] > min_robot, f"no robot hand in the picture: {stats}"
+    assert stats["orange"] > min_human, f"no human hand in the picture: {stats}"
+    return stats
+
+
+@needs_chromium
+def test_browser_shows_the_exported_html(run, tmp_path):
+    scene, frames, res, rt = run
+    path = export_html(tmp_path / "replay.html", scene, frames, fps=30, title="browser test")
+    px = screenshot(path.resolve().as_uri(), ARTIFACTS / "viewer_html.png", tmp_path)
+    check_hand_visible(px)
+
+
+@needs_chromium
+def test_browser_shows_the_live_viewer_page(run, tmp_path):
+    scene, frames, res, rt = run
+    live_scene = HandScene(RobotHand.load("allegro_right"), "avp25")
+    k = next((i for i, f in enumerate(frames) if f.active), len(frames) // 2)
+    with LiveViewer(live_scene, quiet=True) as v:
+        v.show(frames[k])
+        px = screenshot(v.url, ARTIFACTS / "viewer_live.png", tmp_path, budget_ms=4000)
+    check_hand_visible(px)
+    assert COLORS["link"] == 0x3B6BB5  # the colour check above assumes it
