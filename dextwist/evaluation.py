@@ -51,6 +51,40 @@ def standard_methods(config: str = "default", solvers: Sequence[str] = ("fd",),
     return out
 
 
+_NO_LEVERS = {"vector": {"pinch": {"enabled": False}},
+              "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}}}
+
+
+def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Method]:
+    """Table I rows for each lever of design §3.11 on and off (issue: turn far more without sliding).
+
+    Rows: the vector baseline; the paper's DexTwist (fd, restart, no levers); DexTwist with no
+    lever (the chosen solver, warm start); each lever alone; levers 1+4 and all four.
+    """
+    sol = SolverConfig(solver)
+
+    def levers(pinch=False, closure=False, pre=0.0, arm=False) -> dict[str, Any]:
+        return {"solver": sol, "vector": {"pinch": {"enabled": pinch}},
+                "twist": {"refine": "warm", "grip": {"arm_assist": arm, "prerotate": pre,
+                                                     "closure_ref": "human" if closure else "robot"}}}
+
+    pre = float(np.radians(20.0))
+    return [
+        Method("Vector retargeting", config, {"mode": "vector", **_NO_LEVERS}),
+        Method("Paper (fd, restart, no lever)", config,
+               {"solver": SolverConfig("fd"), "twist": {"refine": "restart", **_NO_LEVERS["twist"]},
+                "vector": _NO_LEVERS["vector"]}),
+        Method(f"No lever [{solver}]", config, levers()),
+        Method("1 pinch-aware nominal", config, levers(pinch=True)),
+        Method("2 closed-pinch latch", config, levers(closure=True)),
+        Method("3 range-centred grip", config, levers(pre=pre)),
+        Method("4 arm-assisted twist", config, levers(arm=True)),
+        Method("1+3", config, levers(pinch=True, pre=pre)),
+        Method("1+4", config, levers(pinch=True, arm=True)),
+        Method("1+2+3+4", config, levers(pinch=True, closure=True, pre=pre, arm=True)),
+    ]
+
+
 _cache: dict[str, Retargeter] = {}
 
 

@@ -26,6 +26,7 @@ class TrackingMetrics:
     rho: float
     axis_dev_deg: float
     grip_rmse_deg: float
+    arm_share_pct: float
     closure_mm: float
     drift_mm: float
     at_limit_pct: float
@@ -47,12 +48,15 @@ def _nanmean(x: np.ndarray) -> float:
 def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
     """Pool the active frames of several result dicts (as from :func:`dextwist.runner.run_recording`).
 
-    ``rmse/mae/rho``: θ_robot against θ_task (carried across re-grasps); ``grip_rmse``: θ_r of each
-    episode against that episode's θ_target; ``closure_mm``: mean over active frames of the largest
+    ``rmse/mae/rho``: θ_robot against θ_task (carried across re-grasps); ``grip_rmse``: the robot's
+    turning in each episode (fingers and arm) against that episode's θ_target; ``arm_share_pct``:
+    the arm's part of the robot's turning (100·Σ|θ_arm| / Σ|θ_robot| at the end of each episode);
+    ``closure_mm``: mean over active frames of the largest
     change of a pairwise tip distance; ``drift_mm``: mean centroid drift; ``intent_rmse``: θ_task
     against the recording's true object angle (``truth_theta``), offset-free at each activation.
     """
-    e, m, g, ax, cl, dr, lim, it, tm = [], [], [], [], [], [], [], [], []
+    e, g, ax, cl, dr, lim, it, tm = [], [], [], [], [], [], [], []
+    arm_abs, rob_abs = 0.0, 0.0
     th_r, th_t = [], []
     episodes = 0
     for r in results:
@@ -61,7 +65,11 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         th_t.append(r["theta_task"][a])
         e.append(r["theta_robot"][a] - r["theta_task"][a])
         if "theta_episode" in r:
-            g.append(r["theta_episode"][a] - r["theta_target"][a])
+            arm_ep = _episode_part(r.get("theta_arm", np.zeros(len(a))), a, r["episode"])
+            g.append(r["theta_episode"][a] + arm_ep[a] - r["theta_target"][a])
+            ends = a & ~np.append(a[1:], False)
+            arm_abs += float(np.abs(arm_ep[ends]).sum())
+            rob_abs += float(np.abs(r["theta_episode"][ends] + arm_ep[ends]).sum())
         ax.append(r["axis_dev"][a])
         cl.append(r.get("closure_change", np.full(len(a), np.nan))[a])
         dr.append(r.get("centroid_drift", np.full(len(a), np.nan))[a])
@@ -81,6 +89,7 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         rho=pearson(cat(th_r), cat(th_t)),
         axis_dev_deg=float(deg(_nanmean(cat(ax)))),
         grip_rmse_deg=float(deg(np.sqrt(np.mean(g_all**2)))) if len(g_all) else float("nan"),
+        arm_share_pct=100.0 * arm_abs / rob_abs if rob_abs > 0 else 0.0,
         closure_mm=_nanmean(cat(cl)) * 1e3,
         drift_mm=_nanmean(cat(dr)) * 1e3,
         at_limit_pct=float(100.0 * np.mean(cat(lim))) if len(cat(lim)) else float("nan"),
@@ -90,6 +99,20 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         solve_ms_median=float(np.median(t_all)) if len(t_all) else float("nan"),
         solve_ms_p95=float(np.percentile(t_all, 95)) if len(t_all) else float("nan"),
     )
+
+
+def _episode_part(x: np.ndarray, active: np.ndarray, episode: np.ndarray) -> np.ndarray:
+    """x minus its value just before each episode began (the part accumulated in the episode)."""
+    out = np.zeros(len(x))
+    base = 0.0
+    prev = False
+    for t in range(len(x)):
+        if active[t] and not prev:
+            base = x[t - 1] if t > 0 else 0.0
+        if active[t]:
+            out[t] = x[t] - base
+        prev = bool(active[t])
+    return out
 
 
 def _intent_error(r: dict[str, np.ndarray]) -> np.ndarray:
@@ -118,7 +141,7 @@ def false_activations(results: list[dict[str, np.ndarray]]) -> int:
 def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "") -> str:
     """A plain-text table of Table I figures, one row per method."""
     cols = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
-            ("AxisDev°", "axis_dev_deg", "{:.2f}"), ("grip RMSE°", "grip_rmse_deg", "{:.1f}"),
+            ("AxisDev°", "axis_dev_deg", "{:.2f}"), ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("arm %", "arm_share_pct", "{:.0f}"),
             ("closure mm", "closure_mm", "{:.2f}"), ("drift mm", "drift_mm", "{:.2f}"),
             ("at limit %", "at_limit_pct", "{:.1f}"), ("ms med", "solve_ms_median", "{:.3f}"),
             ("ms p95", "solve_ms_p95", "{:.3f}")]

@@ -174,13 +174,18 @@ def _central(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
 
 
 @pytest.mark.parametrize("name", ["allegro_right", "leap_right"])
-def test_vector_residual_and_jacobian(hands, name):
+@pytest.mark.parametrize("pinch", [False, True])
+def test_vector_residual_and_jacobian(hands, name, pinch):
     hand = hands[name]
-    obj = VectorObjective(hand, hand.desc.vector_fingers)
+    pairs = (("thumb", "index"), ("thumb", "middle"), ("index", "middle")) if pinch else ()
+    obj = VectorObjective(hand, hand.desc.vector_fingers, pinch_pairs=pairs)
     rng = np.random.default_rng(10)
     for trial in range(8):
         # small noise: errors below δ (quadratic branch); large: above (linear branch)
         _vector_state(hand, obj, rng, noise=0.004 if trial % 2 else 0.04)
+        if pinch:
+            obj.pinch_target = rng.normal(0, 0.03, (3, 3))
+            obj.pinch_weight = float(rng.uniform(0, 50))
         sym = obj.symbolic()
         assert isinstance(sym, SymbolicResidual)
         for _ in range(3):

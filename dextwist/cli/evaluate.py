@@ -6,7 +6,7 @@ import argparse
 import time
 
 from dextwist.cli.common import method_config_name
-from dextwist.evaluation import default_workers, evaluate, standard_methods
+from dextwist.evaluation import ablation_methods, default_workers, evaluate, standard_methods
 from dextwist.metrics import format_table
 
 
@@ -19,6 +19,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=default_workers())
+    p.add_argument("--ablation", action="store_true", help="one row per lever of the grip (design §3.11)"
+                   " on and off, with the first solver of --solvers (default gn_qp for the ablation)")
 
 
 def suites(n: int, seed: int, hand: str, noise_mm: float | None):
@@ -34,7 +36,11 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.robot.description import load_description
 
     cfg_name = method_config_name(args)
-    methods = standard_methods(cfg_name, args.solvers.split(","), args.refine.split(","))
+    if args.ablation:
+        solver = args.solvers.split(",")[0] if args.solvers != "fd" else "gn_qp"
+        methods = ablation_methods(cfg_name, solver)
+    else:
+        methods = standard_methods(cfg_name, args.solvers.split(","), args.refine.split(","))
     if args.robot:
         for m in methods:
             m.changes["robot"] = args.robot

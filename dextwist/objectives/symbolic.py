@@ -167,12 +167,13 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
     ca = require_casadi()
     hand = obj.hand
     fids = tuple(int(f) for f in obj._fids)
-    skey = ("vector", _robot_key(hand), fids)
+    pairs = tuple(zip(obj._pi.tolist(), obj._pj.tolist()))
+    skey = ("vector", _robot_key(hand), fids, pairs)
     if skey in _CACHE:
         return _CACHE[skey]
-    n, k = hand.n, len(fids) - 1
+    n, k, m = hand.n, len(fids) - 1, len(pairs)
     q = ca.SX.sym("q", n)
-    p = ca.SX.sym("p", 3 * k + n + 3)
+    p = ca.SX.sym("p", 3 * k + n + 3 + 3 * m + 1)
     target = p[: 3 * k]
     q_prev = p[3 * k : 3 * k + n]
     delta = p[3 * k + n]
@@ -187,6 +188,11 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
         # above δ: g = sqrt(n − δ/2)/n; the fmax keeps the masked branch finite (and is exact above δ)
         g_lin = ca.sqrt(ca.fmax(nrm - 0.5 * delta, 0.5 * delta)) / nrm
         blocks.append((w_vec * ca.if_else(nrm <= delta, g_quad, g_lin)) * u)
+    # pinch rows: √w_p (p_j − p_i − û_ij)
+    base = 3 * k + n + 3
+    sqrt_wp = p[base + 3 * m]
+    for t, (i, j) in enumerate(pairs):
+        blocks.append(sqrt_wp * (P[j] - P[i] - p[base + 3 * t : base + 3 * t + 3]))
     r = ca.vertcat(*blocks, sqrt_beta * (q - q_prev))
     _CACHE[skey] = out = _finish("vector", q, p, r, skey)
     return out
@@ -194,7 +200,8 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
 
 def _vector_params(obj: Any) -> np.ndarray:
     return np.concatenate((np.ravel(obj.target), obj.q_prev,
-                           (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0)))))
+                           (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))),
+                           np.ravel(obj.pinch_target), (math.sqrt(obj.pinch_weight),)))
 
 
 def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:

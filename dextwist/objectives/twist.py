@@ -123,7 +123,7 @@ class TwistObjective(Objective):
         ref = self.ref
         if tri.degenerate:
             # far from any sensible grip; a large constant residual pushes the solver back
-            r = np.full(11 + self.n_var, 1.0)
+            r = np.full(10 + self.n_var, 1.0)
             return r, (np.zeros((len(r), self.n_var)) if jacobian else None)
         a, R_T = oriented(tri, ref.sign)
         R = R_T @ ref.R_ref.T

@@ -92,6 +92,12 @@ class ObjectConfig:
         radius: ``"auto"`` sizes the object so that the tip spheres touch its rim (from the tripod's actual
             tip-sphere centres at placement: mean distance from the axis minus the sphere radius, clipped
             to ``radius_range``); a number (m) fixes it.
+        radius_rule: automatic size from the ``"mean"`` distance of the three tip spheres from the axis
+            (each tip reaches the rim by the interference on average) or the ``"min"`` (only the nearest
+            reaches it by the interference, the others are further out).
+        place_from: size and centre the object from the ``"commanded"`` grip at the activation frame
+            (the retargeter's q through the kinematic model, with the palm at its actual pose: where the
+            fingers are going) or the ``"measured"`` tips (where the lagging servos are).
         radius_range: (min, max) radius (m) of the automatic sizing.
         interference: how far (m) the rim reaches into the tip spheres at placement, so that the position
             servos press the object (a human presses the cap; the vector stage does not know it is there).
@@ -117,6 +123,8 @@ class ObjectConfig:
 
     kind: str = "cap"
     radius: float | str = "auto"
+    radius_rule: str = "mean"
+    place_from: str = "commanded"
     radius_range: tuple[float, float] = (0.010, 0.060)
     interference: float = 0.0015
     centre: str = "circumcentre"
@@ -137,6 +145,10 @@ class ObjectConfig:
             raise ConfigError(f"object.kind must be one of {OBJECT_KINDS}, got {self.kind!r}")
         if self.centre not in ("centroid", "circumcentre"):
             raise ConfigError(f"object.centre must be 'centroid' or 'circumcentre', got {self.centre!r}")
+        if self.radius_rule not in ("mean", "min"):
+            raise ConfigError(f"object.radius_rule must be 'mean' or 'min', got {self.radius_rule!r}")
+        if self.place_from not in ("commanded", "measured"):
+            raise ConfigError(f"object.place_from must be 'commanded' or 'measured', got {self.place_from!r}")
         if isinstance(self.radius, str):
             if self.radius != "auto":
                 raise ConfigError(f"object.radius must be a number or 'auto', got {self.radius!r}")

@@ -103,8 +103,13 @@ def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
             scene.set_base_target(r.arm_cmd)
         ref = rt.twist_objective.ref
         if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
-            a_world = scene.T_world_palm()[:3, :3] @ ref.a_ref
-            obj = state["obj"] = add_object(scene, cfg.object, axis=a_world)
+            T_wp = scene.T_world_palm()
+            a_world = T_wp[:3, :3] @ ref.a_ref
+            # centroid: the latched c_ref, the point the refinement (and the arm's assisting rotation)
+            # turns the tripod about; circumcentre: computed from the actual tip spheres
+            origin = T_wp[:3, :3] @ ref.c_ref + T_wp[:3, 3] if cfg.object.centre == "centroid" else None
+            q_place = q_cmd if cfg.object.place_from == "commanded" else None
+            obj = state["obj"] = add_object(scene, cfg.object, axis=a_world, origin=origin, q=q_place)
             state["frame"] = t
         dt = ts[t] - ts[t - 1] if t > 0 else dt0
         n_sub = max(1, int(round(dt / cfg.time_step)))

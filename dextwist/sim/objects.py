@@ -113,7 +113,8 @@ def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray,
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
-            radius = float(np.clip(np.mean(d - rs) + cfg.interference, lo, hi))
+            gap = np.min(d - rs) if cfg.radius_rule == "min" else np.mean(d - rs)
+            radius = float(np.clip(gap + cfg.interference, lo, hi))
         else:
             radius = float(cfg.radius)
         tip_gaps = d - rs - radius
@@ -240,30 +241,33 @@ class SimObject:
 
 def add_object(scene: SimScene, cfg: ObjectConfig, axis: np.ndarray | None = None,
                origin: np.ndarray | None = None, radius: float | None = None,
-               placement: Placement | None = None) -> SimObject:
+               placement: Placement | None = None, q: np.ndarray | None = None) -> SimObject:
     """Add an object: at an explicit ``placement``; or at the hand's current tripod with the given world
-    ``axis`` (default: the tripod's own normal, oriented along the palm normal); ``origin``/``radius``
-    override the automatic centre and size."""
+    ``axis`` (default: the tripod's own normal, oriented along the palm normal); ``origin`` (a point of
+    the axis, {W}) replaces the automatic centre, ``radius`` (m) the automatic size; with ``q`` (n,) the
+    tripod is that configuration's (kinematic model, palm at its actual pose) instead of the measured one
+    — the commanded grip, where the fingers are going, while the servos may still lag behind."""
+    import dataclasses
+
     from dextwist.geometry.tripod import TRIPOD_ROLES
 
     if placement is None:
-        tips = scene.tip_frames_world(TRIPOD_ROLES)
-        C, R = scene.tip_spheres_world(TRIPOD_ROLES)
+        if q is None:
+            tips = scene.tip_frames_world(TRIPOD_ROLES)
+            C, R = scene.tip_spheres_world(TRIPOD_ROLES)
+        else:
+            tips, C, R = scene.commanded_tips_world(q, TRIPOD_ROLES)
         if axis is None:
             n = np.cross(tips[1] - tips[0], tips[2] - tips[0])
             pn = scene.T_world_palm()[:3, :3] @ scene.desc.palm_normal
             axis = n if n @ pn >= 0 else -n
         if radius is not None:
-            import dataclasses
-
             cfg = dataclasses.replace(cfg, radius=float(radius))
-        placement = place_at_tripod(cfg, axis, tips, C, R)
         if origin is not None:
-            T = placement.T_world_object.copy()
-            a = T[:3, 2]
+            # the axis through the given point: use it as the tripod centroid
+            cfg_c = dataclasses.replace(cfg, centre="centroid")
             o = np.asarray(origin, dtype=float)
-            T[:3, 3] = o + a * ((placement.origin - o) @ a)  # keep the axial position, move the axis
-            r = placement.radius
-            d = np.linalg.norm((C - T[:3, 3]) - np.outer((C - T[:3, 3]) @ a, a), axis=1)
-            placement = Placement(T, r, placement.height, placement.width, d - R - r)
+            placement = place_at_tripod(cfg_c, axis, tips - tips.mean(axis=0) + o, C, R)
+        else:
+            placement = place_at_tripod(cfg, axis, tips, C, R)
     return SimObject(scene, cfg, placement)

@@ -158,6 +158,15 @@ class SimScene:
                 raise RobotDescriptionError(f"tip frame {f.tip!r} is not a link PyBullet sees")
             self.tip_link[role] = self.link_index[f.tip]
             self.tip_sphere[role] = self._find_sphere(self.link_index[f.tip])
+        # each tip sphere's centre in its tip frame's coordinates (both are fixed to the distal link)
+        self.sphere_offsets: dict[str, np.ndarray] = {}
+        for role in self.desc.fingers:
+            st = bc.getLinkState(b, self.tip_link[role])
+            T_tip = pose_to_matrix(st[4], st[5])
+            s = self.tip_sphere[role]
+            T_com = self.link_com_pose(s.link)
+            c = T_com[:3, :3] @ s.local + T_com[:3, 3]
+            self.sphere_offsets[role] = T_tip[:3, :3].T @ (c - T_tip[:3, 3])
 
     def _find_sphere(self, link: int) -> TipSphere:
         """The sphere collision shape nearest up the chain from ``link`` (the fingertip pad)."""
@@ -308,6 +317,18 @@ class SimScene:
             C.append(T[:3, :3] @ s.local + T[:3, 3])
             R.append(s.radius)
         return np.asarray(C), np.asarray(R)
+
+    def commanded_tips_world(self, q: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the fingertips of configuration q (n,) are, by the kinematic model, with the palm at its
+        actual pose: tip frames (k, 3), tip-sphere centres (k, 3) in {W} (m) and sphere radii (k,)."""
+        T_wp = self.T_world_palm()
+        P, C = [], []
+        for r in roles:
+            T = T_wp @ self.hand.T_frame_to_palm(q, self.desc.fingers[r].tip)
+            P.append(T[:3, 3])
+            C.append(T[:3, :3] @ self.sphere_offsets[r] + T[:3, 3])
+        return np.asarray(P), np.asarray(C), np.array([self.tip_sphere[r].radius for r in roles])
 
     def link_point_velocity(self, link: int, point: np.ndarray) -> np.ndarray:
         """Velocity (m/s, {W}) of the material point of ``link`` at world ``point``."""

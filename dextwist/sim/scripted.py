@@ -104,17 +104,8 @@ def ik_tips(hand: RobotHand, q: np.ndarray, targets: np.ndarray, roles: Sequence
 
 
 def sphere_offsets(scene: SimScene, roles: Sequence[str] = TRIPOD_ROLES) -> np.ndarray:
-    """(k, 3) centre of each tip collision sphere in its tip frame's coordinates (m), read from Bullet."""
-    C, _ = scene.tip_spheres_world(roles)
-    out = []
-    for i, r in enumerate(roles):
-        st = scene.bc.getLinkState(scene.body, scene.tip_link[r])
-        T = np.eye(4)
-        from dextwist.sim.scene import pose_to_matrix
-
-        T = pose_to_matrix(st[4], st[5])
-        out.append(T[:3, :3].T @ (C[i] - T[:3, 3]))
-    return np.asarray(out)
+    """(k, 3) centre of each tip collision sphere in its tip frame's coordinates (m)."""
+    return np.array([scene.sphere_offsets[r] for r in roles])
 
 
 @dataclass

@@ -256,6 +256,7 @@ def animation_html(scene: HandScene, frames: Sequence[VizFrame], *, fps: float =
     data = {
         "title": title or "DexTwist",
         "t": [round(f.t - t0, 4) for f in kept],
+        "t_show": [round(f.t, 3) for f in kept],
         "theta_task": [_num(f.theta_task) for f in kept],
         "theta_robot": [_num(f.theta_robot) for f in kept],
         "active": [bool(f.active) for f in kept],

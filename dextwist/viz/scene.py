@@ -207,8 +207,8 @@ class HandScene:
 
     def camera_position(self) -> np.ndarray:
         """Camera position in the scene frame: in front of the palm, a little above and to the side."""
-        span = 0.26 + (0.6 * np.linalg.norm(self.human_offset) if self.layout is not None else 0.0)
-        d = 0.85 * self.palm_normal + 0.35 * self.finger_dir - 0.25 * self.side
+        span = 0.24 + (0.75 * np.linalg.norm(self.human_offset) if self.layout is not None else 0.0)
+        d = 0.8 * self.palm_normal + 0.6 * self.finger_dir
         return self.view_center() + span * d / np.linalg.norm(d)
 
     # ---- static scene ------------------------------------------------------------------------
@@ -227,7 +227,10 @@ class HandScene:
         vis["/Axes"].set_property("visible", False)
         center = self.view_center()
         cam = self.camera_position() - center
-        vis["/Cameras/default"].set_transform(vg.translation(center))
+        # meshcat's orbit controls look at the world origin: move the scene so that its view centre is
+        # there (the scene's own coordinates, the robot palm frame, stay those of the ROOT node)
+        vis[ROOT].set_transform(vg.translation(-center))
+        vis["/Cameras/default"].set_transform(np.eye(4))
         # meshcat's camera lives in a y-up frame rotated +90° about x: world (x, y, z) = rotated (x, z, −y)
         vis["/Cameras/default/rotated/<object>"].set_property("position", [float(cam[0]), float(cam[2]),
                                                                             float(-cam[1])])
