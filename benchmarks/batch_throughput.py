@@ -39,13 +39,14 @@ def make_inputs(folder: Path, n: int, grips: int) -> tuple[list[Path], int]:
     return paths, frames
 
 
-def time_batch(paths, out: Path, cfg, backend: str, workers: int) -> tuple[float, int, int]:
+def time_batch(paths, out: Path, cfg, backend: str, workers: int) -> tuple[float, int, float]:
+    """(wall seconds, frames, worker CPU seconds) of one batch."""
     t0 = time.perf_counter()
     s = run_batch(paths, out, cfg, backend=backend, workers=workers, progress=False, write_summary=False)
     dt = time.perf_counter() - t0
     if s.failed:
         raise SystemExit(f"{backend} x{workers}: failures:\n{s.table()}")
-    return dt, s.frames_run, len(s.ok)
+    return dt, s.frames_run, s.cpu_seconds
 
 
 def profile_one(path: Path, cfg, top: int) -> str:
@@ -92,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
         tmp = Path(tmp)
         paths, frames = make_inputs(tmp / "in", args.recordings, args.grips)
         print(f"{len(paths)} generated recordings, {frames} frames; solver {args.solver}; "
-              f"{os.cpu_count()} CPUs visible, {default_workers()} usable; python {sys.version.split()[0]}")
+              f"{os.cpu_count()} CPUs visible, {default_workers()} usable; python {sys.version.split()[0]}; "
+              f"load average {os.getloadavg()[0]:.2f} at the start")
         ray_init = []
         for backend in backends:
             counts = [1] if backend == "serial" else sorted({1, args.workers})
@@ -111,20 +113,21 @@ def main(argv: list[str] | None = None) -> int:
                     ray_init.append(time.perf_counter() - t0)
                     time_batch(paths[:n], tmp / f"warm-{n}", cfg, backend, n)
                 try:
-                    dt, fr = min(time_batch(paths, tmp / f"out-{backend}-{n}-{r}", cfg, backend, n)[:2]
-                                 for r in range(args.repeat))
+                    dt, fr, cpu = min(time_batch(paths, tmp / f"out-{backend}-{n}-{r}", cfg, backend, n)
+                                      for r in range(args.repeat))
                 finally:
                     if backend == "ray":
                         ray.shutdown()
                 fps = fr / dt
                 base = base or fps
-                rows.append((backend, n, fr, dt, fps, fps / n, fps / base, fps / base / n))
-                print(f"  {backend:6s} x{n}: {fr} frames in {dt:.2f} s = {fps:.0f} frames/s", flush=True)
+                rows.append((backend, n, fr, dt, fps, fps / n, fr / cpu, fps / base, fps / base / n))
+                print(f"  {backend:6s} x{n}: {fr} frames in {dt:.2f} s = {fps:.0f} frames/s "
+                      f"({fr / cpu:.0f} frames per worker CPU-second)", flush=True)
         print()
-        head = ("backend", "workers", "frames", "wall (s)", "frames/s", "frames/s/worker", "speedup",
-                "efficiency")
-        table = [head] + [(b, str(n), str(fr), f"{dt:.2f}", f"{fps:.0f}", f"{pw:.0f}", f"{sp:.2f}x",
-                           f"{eff:.0%}") for b, n, fr, dt, fps, pw, sp, eff in rows]
+        head = ("backend", "workers", "frames", "wall (s)", "frames/s", "frames/s/worker", "frames/CPU-s",
+                "speedup", "efficiency")
+        table = [head] + [(b, str(n), str(fr), f"{dt:.2f}", f"{fps:.0f}", f"{pw:.0f}", f"{pc:.0f}",
+                           f"{sp:.2f}x", f"{eff:.0%}") for b, n, fr, dt, fps, pw, pc, sp, eff in rows]
         w = [max(len(r[i]) for r in table) for i in range(len(head))]
         for k, r in enumerate(table):
             print("  ".join(c.ljust(w[0]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)))
@@ -133,6 +136,8 @@ def main(argv: list[str] | None = None) -> int:
         if ray_init:
             print(f"(Ray start-up, not in the table: {max(ray_init):.1f} s at most; the pool's times include "
                   "spawning its workers)")
+        print(f"frames/CPU-s: frames per CPU-second spent in the workers' tasks (reading + retargeting), "
+              f"unaffected by other load; load average {os.getloadavg()[0]:.2f} at the end")
         if args.profile:
             print()
             print(profile_one(paths[0], cfg, args.top))

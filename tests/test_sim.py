@@ -8,13 +8,13 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from dextwist.errors import ConfigError  # noqa: E402
-from dextwist.geometry.tripod import TRIPOD_ROLES  # noqa: E402
-from dextwist.objectives.twist import TwistObjective  # noqa: E402
-from dextwist.sim.config import ObjectConfig, SimConfig, sim_config  # noqa: E402
-from dextwist.sim.objects import Placement, SimObject, add_object  # noqa: E402
-from dextwist.sim.scene import SimScene  # noqa: E402
-from dextwist.sim.scripted import pinch_pose, scripted_tripod_twist  # noqa: E402
+from dextwist.errors import ConfigError
+from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.objectives.twist import TwistObjective
+from dextwist.sim.config import ObjectConfig, SimConfig, sim_config
+from dextwist.sim.objects import Placement, SimObject, add_object
+from dextwist.sim.scene import SimScene
+from dextwist.sim.scripted import pinch_pose, scripted_tripod_twist
 
 DEG = np.pi / 180.0
 
@@ -27,7 +27,7 @@ def twists():
         scene = SimScene("allegro_right", SimConfig())
         out[sign] = (scripted_tripod_twist(scene, sign * 30 * DEG), scene)  # the scene stays open
     yield out
-    for run, scene in out.values():
+    for _run, scene in out.values():
         scene.close()
 
 
@@ -108,7 +108,8 @@ def test_key_and_knob_are_placed_at_the_tripod(kind):
         assert np.isfinite(obj.angle()) and abs(obj.angle()) < 10 * DEG
         if kind == "key":
             info = scene.bc.getJointInfo(obj.body, 0)
-            assert info[8] == pytest.approx(-cfg.object.key_limit) and info[9] == pytest.approx(cfg.object.key_limit)
+            lim = cfg.object.key_limit
+            assert info[8] == pytest.approx(-lim) and info[9] == pytest.approx(lim)
         # the tips are at the object's surface, give or take the interference
         assert np.all(np.abs(obj.placement.tip_gaps) < 0.01)
 
@@ -135,7 +136,7 @@ def test_runner_never_sends_nan_or_out_of_limit_targets():
         lo, hi = scene.hand.q_lower, scene.hand.q_upper
     S = np.array(sent)
     assert len(S) >= T
-    assert np.all(np.isfinite(S)) and np.all(S >= lo) and np.all(S <= hi)
+    assert np.all(np.isfinite(S)) and np.all(lo <= S) and np.all(hi >= S)
     assert np.all(np.isfinite(res["q_target"])) and np.all(np.isfinite(res["q_actual"]))
     # the result contract of the runner, plus the simulation's arrays
     for k in ("q", "joint_names", "active", "theta_task", "theta_robot", "axis_dev", "solve_time", "arm_cmd",

@@ -11,14 +11,14 @@ import pytest
 pytest.importorskip("grpc", reason="the avp extra (grpcio) is not installed")
 pytest.importorskip("google.protobuf", reason="the avp extra (protobuf) is not installed")
 
-from dextwist.human.layouts import get_layout  # noqa: E402
-from dextwist.pipeline.retargeter import Retargeter  # noqa: E402
-from dextwist.recording import Recording, load_recording  # noqa: E402
-from dextwist.sources._proto import handtracking_pb2 as pb  # noqa: E402
-from dextwist.sources.avp import AVPSource, discovery_request  # noqa: E402
-from dextwist.sources.convert import YUP2ZUP, fill_hand, fill_matrix, hand_to_frame, update_to_frame  # noqa: E402
-from dextwist.sources.loopback import LoopbackServer, mano21_to_avp25, recording_to_messages  # noqa: E402
-from dextwist.sources.teleop import FrameRecorder, run_teleop  # noqa: E402
+from dextwist.human.layouts import get_layout
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.recording import Recording, load_recording
+from dextwist.sources._proto import handtracking_pb2 as pb
+from dextwist.sources.avp import AVPSource, discovery_request
+from dextwist.sources.convert import YUP2ZUP, fill_hand, fill_matrix, hand_to_frame, update_to_frame
+from dextwist.sources.loopback import LoopbackServer, mano21_to_avp25, recording_to_messages
+from dextwist.sources.teleop import FrameRecorder, run_teleop
 
 # sha256 of the serialized FileDescriptorProto of avp-stream 2.51's avp_stream/grpc_msg/handtracking_pb2.py
 AVP_STREAM_DESCRIPTOR_SHA256 = "a490527663adc798ae23a7b2b9eb59ead9ec0bf4af372123b4658bfc37924b29"
@@ -64,7 +64,8 @@ def test_descriptor_is_avp_streams_byte_for_byte():
     hu = pb.HandUpdate.DESCRIPTOR.fields_by_name
     assert [(hu[n].number, hu[n].message_type.name) for n in ("left_hand", "right_hand", "Head")] == [
         (1, "Hand"), (2, "Hand"), (3, "Matrix4x4")]
-    assert [f.name for f in pb.Matrix4x4.DESCRIPTOR.fields] == [f"m{r}{c}" for r in range(4) for c in range(4)]
+    names = [f.name for f in pb.Matrix4x4.DESCRIPTOR.fields]
+    assert names == [f"m{r}{c}" for r in range(4) for c in range(4)]
     sk = pb.Skeleton()
     sk.jointMatrices.add()
     sk.jointMatrices.add()
@@ -241,7 +242,8 @@ def test_no_server_times_out_with_backoff():
 def test_silent_stream_is_lost_then_reopened(rec):
     # a server that sends one frame per stream and then stays silent (a half-open connection)
     server = LoopbackServer(rec, rate=0.1).start()
-    src = AVPSource("127.0.0.1", server.port, lost_after=0.1, reconnect_after=0.3, backoff_initial=0.05).start()
+    src = AVPSource("127.0.0.1", server.port, lost_after=0.1, reconnect_after=0.3,
+                    backoff_initial=0.05).start()
     try:
         assert src.get(timeout=3.0) is not None
         time.sleep(0.2)

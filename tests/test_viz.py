@@ -15,11 +15,11 @@ import pytest
 
 pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed")
 
-from dextwist.pipeline.retargeter import Retargeter  # noqa: E402
-from dextwist.recording import Recording, save_recording  # noqa: E402
-from dextwist.robot.model import RobotHand  # noqa: E402
-from dextwist.runner import run_recording, save_result  # noqa: E402
-from dextwist.viz import (  # noqa: E402
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.recording import Recording, save_recording
+from dextwist.robot.model import RobotHand
+from dextwist.runner import run_recording, save_result
+from dextwist.viz import (
     BACKGROUND,
     COLORS,
     FrameBuilder,
@@ -31,7 +31,7 @@ from dextwist.viz import (  # noqa: E402
     offline_visualizer,
     play_realtime,
 )
-from dextwist.viz.geometry import robot_visuals  # noqa: E402
+from dextwist.viz.geometry import robot_visuals
 
 ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
 
@@ -99,7 +99,7 @@ def test_leap_geometry_loads():
 
 
 def test_human_is_drawn_as_the_vector_stage_sees_it(rec, run):
-    scene, frames, res, rt = run
+    scene, _frames, _res, rt = run
     desc = rt.desc
     f = rec[len(rec) // 2]
     fb = FrameBuilder(scene)
@@ -115,27 +115,29 @@ def test_human_is_drawn_as_the_vector_stage_sees_it(rec, run):
         np.testing.assert_allclose(H[L.tips[r]], expect + scene.human_offset, atol=1e-12)
     # the palm-frame axis maps with the same rotation: z of {P} goes to the drawn palm normal
     T_P = palm_frame(f.keypoints, L, f.hand)
-    np.testing.assert_allclose(R_P @ [0, 0, 1.0], desc.R_operator_to_palm @ T_O[:3, :3].T @ T_P[:3, 2], atol=1e-12)
+    expect = desc.R_operator_to_palm @ T_O[:3, :3].T @ T_P[:3, 2]
+    np.testing.assert_allclose(R_P @ [0, 0, 1.0], expect, atol=1e-12)
     # the default offset is sideways, away from the robot thumb, 0.30 m
     assert abs(np.linalg.norm(scene.human_offset) - 0.30) < 1e-12
     assert scene.human_offset @ rt.hand.tips_in_palm(rt.hand.neutral(), ["thumb"])[0] < 0
 
 
 def test_states_follow_the_pipeline(run):
-    scene, frames, res, rt = run
+    scene, frames, res, _rt = run
     assert len(frames) == len(res["q"])
     np.testing.assert_array_equal(np.array([f.q for f in frames]), res["q"])
     active = np.array([f.active for f in frames])
     np.testing.assert_array_equal(active, res["active"])
     assert active.any(), "the test recording should contain a grip"
     on = [f for f in frames if f.active]
-    assert all(f.robot_axis is not None and f.human_axis is not None and f.object_pose is not None for f in on)
+    assert all(f.robot_axis is not None and f.human_axis is not None for f in on)
+    assert all(f.object_pose is not None for f in on)
     assert all(f.robot_axis is None and f.object_pose is None for f in frames if not f.active)
     np.testing.assert_allclose([f.theta_robot for f in frames], res["theta_robot"])
     # from the stored result, the same axes are re-latched from q_vector
     fb = FrameBuilder(scene, "virtual")
     stored = list(fb.from_result(res))
-    for a, b in zip(frames, stored):
+    for a, b in zip(frames, stored, strict=True):
         assert (a.robot_axis is None) == (b.robot_axis is None)
         if a.robot_axis is not None:
             np.testing.assert_allclose(a.robot_axis, b.robot_axis, atol=1e-9)
@@ -143,8 +145,8 @@ def test_states_follow_the_pipeline(run):
 
 
 def test_text_lines():
-    f = VizFrame(t=0.0, q=np.zeros(16), theta_task=np.radians(12.34), theta_robot=np.radians(-3.0), active=True,
-                 episode=2, status="stream lost")
+    f = VizFrame(t=0.0, q=np.zeros(16), theta_task=np.radians(12.34), theta_robot=np.radians(-3.0),
+                 active=True, episode=2, status="stream lost")
     assert f.text_lines() == ["θ_task   +12.3°", "θ_robot   -3.0°", "grip 2 ON", "stream lost"]
 
 
@@ -152,7 +154,7 @@ def test_text_lines():
 
 
 def test_html_is_standalone_and_animated(run, tmp_path):
-    scene, frames, res, rt = run
+    scene, frames, _res, _rt = run
     html = animation_html(scene, frames, fps=15, title="unit")
     assert "MeshCat.Viewer" in html and "set_animation" not in html[:1000]
     # no network resource: no external script, stylesheet, image or fetch
@@ -174,7 +176,7 @@ def test_html_is_standalone_and_animated(run, tmp_path):
 def test_view_cli_writes_html_for_recordings_and_results(rec, run, tmp_path):
     from dextwist.cli.main import main
 
-    scene, frames, res, rt = run
+    _scene, _frames, res, _rt = run
     r = save_recording(tmp_path / "rec.npz", rec)
     assert main(["view", str(r), "--html", str(tmp_path / "rec.html"), "--object", "virtual"]) == 0
     p = save_result(tmp_path / "res.npz", res)
@@ -190,7 +192,7 @@ def test_view_cli_writes_html_for_recordings_and_results(rec, run, tmp_path):
 
 
 def test_live_viewer_plays_in_real_time(run):
-    scene, frames, res, rt = run
+    _scene, frames, _res, _rt = run
     live_scene = HandScene(RobotHand.load("allegro_right"), "avp25")
     with LiveViewer(live_scene, quiet=True) as v:
         assert v.url.startswith("http://127.0.0.1:")
@@ -220,7 +222,8 @@ def screenshot(url: str, out: Path, tmp: Path, budget_ms: int = 5000) -> np.ndar
         out.unlink()
     profile = tmp / f"chromium-profile-{out.stem}"
     cmd = [CHROMIUM, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+           "--disable-background-networking", "--disable-component-update", "--disable-sync",
+           "--no-first-run",
            f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
            "--window-size=800,600", url]
     subprocess.run(cmd, capture_output=True, timeout=90, env={**os.environ, "HOME": str(tmp)})
@@ -244,7 +247,7 @@ def check_hand_visible(px: np.ndarray, min_robot: int = 1500, min_human: int = 2
 
 @needs_chromium
 def test_browser_shows_the_exported_html(run, tmp_path):
-    scene, frames, res, rt = run
+    scene, frames, _res, _rt = run
     path = export_html(tmp_path / "replay.html", scene, frames, fps=30, title="browser test")
     px = screenshot(path.resolve().as_uri(), ARTIFACTS / "viewer_html.png", tmp_path)
     check_hand_visible(px)
@@ -252,7 +255,7 @@ def test_browser_shows_the_exported_html(run, tmp_path):
 
 @needs_chromium
 def test_browser_shows_the_live_viewer_page(run, tmp_path):
-    scene, frames, res, rt = run
+    _scene, frames, _res, _rt = run
     live_scene = HandScene(RobotHand.load("allegro_right"), "avp25")
     k = next((i for i, f in enumerate(frames) if f.active), len(frames) // 2)
     with LiveViewer(live_scene, quiet=True) as v:

@@ -51,6 +51,11 @@ class BatchSummary:
         return [o for o in self.outcomes if o.status == "skipped"]
 
     @property
+    def cpu_seconds(self) -> float:
+        """CPU time the workers spent on the recordings retargeted by this run (reading included)."""
+        return sum(o.cpu_seconds for o in self.outcomes if o.status == "ok")
+
+    @property
     def frames_per_second(self) -> float:
         return self.frames_run / self.wall_time if self.wall_time > 0 else float("nan")
 

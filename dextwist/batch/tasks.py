@@ -70,6 +70,7 @@ class TaskOutcome:
     theta_task_deg: float = float("nan")
     theta_robot_deg: float = float("nan")
     seconds: float = 0.0
+    cpu_seconds: float = 0.0
     error: str = ""
     attempts: int = 1
     result: dict[str, np.ndarray] | None = field(default=None, repr=False)
@@ -157,7 +158,7 @@ def run_task(task: BatchTask, config: RetargeterConfig, *, progress: ProgressFn 
     from dextwist.runner import run_recording
 
     _maybe_crash(task)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         digest = config_digest(config)
         rec = _open(task)
@@ -175,4 +176,4 @@ def run_task(task: BatchTask, config: RetargeterConfig, *, progress: ProgressFn 
         return TaskOutcome(task.index, task.name, task.output, "failed", seconds=time.perf_counter() - t0,
                            error=f"{type(e).__name__}: {msg}", attempts=attempts)
     return TaskOutcome(task.index, task.name, task.output, "ok", seconds=time.perf_counter() - t0,
-                       attempts=attempts, result=res, **stats_of(res))
+                       cpu_seconds=time.process_time() - c0, attempts=attempts, result=res, **stats_of(res))

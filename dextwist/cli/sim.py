@@ -46,7 +46,8 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         obj["friction_torque"] = args.friction_torque
     hand: dict = {}
     if args.max_torque is not None:
-        hand["max_torque"] = args.max_torque if args.max_torque in ("auto", "urdf") else float(args.max_torque)
+        mt = args.max_torque
+        hand["max_torque"] = mt if mt in ("auto", "urdf") else float(mt)
     if args.tip_friction is not None:
         hand["lateral_friction"] = args.tip_friction
     if args.hold_base:

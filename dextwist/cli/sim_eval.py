@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
         for m in methods:
             for i, r in enumerate(res[m.label]):
                 slug = m.label.lower().replace(" ", "_").replace("[", "").replace("]", "").replace(",", "")
-                plot_sim(r, out / f"{slug}_{i:02d}.png", title=f"{m.label} · recording {i} · {recs[i].source}")
+                plot_sim(r, out / f"{slug}_{i:02d}.png",
+                         title=f"{m.label} · recording {i} · {recs[i].source}")
         print(f"figures -> {out}/")
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0

@@ -28,7 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sim", action="store_true", help="drive the PyBullet simulation (dextwist.sim)")
     p.add_argument("--view", action="store_true", help="show the Meshcat viewer (its URL is printed)")
     p.add_argument("--view-rate", type=float, default=20.0, help="viewer updates per second (default 20)")
-    p.add_argument("--record", metavar="OUT.npz", default=None, help="write the received frames as a recording")
+    p.add_argument("--record", metavar="OUT.npz", default=None,
+                   help="write the received frames as a recording")
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
     p.add_argument("--loopback", metavar="REC.npz", default=None,
                    help="serve this recording over the protocol locally and teleoperate from it")

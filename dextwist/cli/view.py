@@ -77,8 +77,8 @@ def _sliced(rec, sl: slice):
 
     if sl == slice(0, len(rec)):
         return rec
-    return Recording(keypoints=rec.keypoints[sl], layout=rec.layout, timestamps=rec.timestamps[sl], hand=rec.hand,
-                     wrist=None if rec.wrist is None else rec.wrist[sl], frame=rec.frame,
+    return Recording(keypoints=rec.keypoints[sl], layout=rec.layout, timestamps=rec.timestamps[sl],
+                     hand=rec.hand, wrist=None if rec.wrist is None else rec.wrist[sl], frame=rec.frame,
                      confidence=None if rec.confidence is None else rec.confidence[sl],
                      truth={k: np.asarray(v)[sl] for k, v in rec.truth.items()}, source=rec.source)
 
@@ -106,12 +106,17 @@ def run(args: argparse.Namespace) -> int:
             if k in data:
                 label += f", {np.asarray(data[k]).reshape(-1)[0]}"
     hand = RobotHand.load(robot)  # the scene's own model (the retargeter keeps its own)
-    offset = np.zeros(3) if args.overlay else (None if args.human_offset is None else np.array(args.human_offset))
+    offset = None if args.human_offset is None else np.array(args.human_offset)
+    if args.overlay:
+        offset = np.zeros(3)
     scene = HandScene(hand, rec.layout if rec is not None else None, human_offset=offset,
                       show_targets=not args.no_targets, show_object=args.object != "none")
     builder = FrameBuilder(scene, args.object)
 
-    ts = rec.timestamps if rec is not None else np.asarray(data.get("timestamps", np.arange(len(data["q"])) / 30.0))
+    if rec is not None:
+        ts = rec.timestamps
+    else:
+        ts = np.asarray(data.get("timestamps", np.arange(len(data["q"])) / 30.0))
     sl = _window(np.asarray(ts, float), args.start, args.end)
 
     def frames():

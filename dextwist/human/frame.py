@@ -85,9 +85,9 @@ class HandFrame:
 
     def valid_mask(self, min_confidence: float = 0.0) -> np.ndarray:
         """(J,) bool: keypoints that are finite and, if confidence is given, at least ``min_confidence``."""
-        ok = np.all(np.isfinite(self.keypoints), axis=1)
+        ok = np.isfinite(self.keypoints.sum(axis=1))
         if self.confidence is not None:
-            ok &= np.nan_to_num(self.confidence, nan=0.0) >= min_confidence
+            ok &= self.confidence >= min_confidence  # NaN confidence compares False
         return ok
 
     @property

@@ -6,6 +6,7 @@ are missing) and the timestamp. All rotations are in palm coordinates; the palm 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,10 +118,11 @@ class IntentEstimator:
     def _accept(self, P: np.ndarray | None, dt_valid: float) -> np.ndarray | None:
         """Reject missing/glitched tips; return the filtered tips or None."""
         c = self.config
-        if P is None or not np.all(np.isfinite(P)):
+        if P is None or not math.isfinite(P.sum()):
             return None
         if self._P_last_raw is not None:
-            jump = np.linalg.norm(P - self._P_last_raw, axis=1).max()
+            D = P - self._P_last_raw
+            jump = math.sqrt(float((D * D).sum(axis=1).max()))
             if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
                 self._glitches += 1
                 return None

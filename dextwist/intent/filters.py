@@ -7,11 +7,6 @@ import math
 import numpy as np
 
 
-def _alpha(cutoff_hz: np.ndarray | float, dt: float) -> np.ndarray | float:
-    tau = 1.0 / (2.0 * math.pi * np.asarray(cutoff_hz))
-    return 1.0 / (1.0 + tau / dt)
-
-
 class OneEuroFilter:
     """Filters an array signal (any shape) sample by sample.
 
@@ -35,14 +30,14 @@ class OneEuroFilter:
 
     def __call__(self, x: np.ndarray, dt: float) -> np.ndarray:
         """Filtered value of ``x`` after a step of ``dt`` seconds."""
-        x = np.asarray(x, dtype=float)
         if self.x is None or dt <= 0:
             self.reset(x)
             return self.x.copy()
         dx = (x - self.x) / dt
-        a_d = _alpha(self.d_cutoff, dt)
+        a_d = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * self.d_cutoff * dt))
         self.dx = a_d * dx + (1.0 - a_d) * self.dx
-        speed = np.linalg.norm(self.dx, axis=-1, keepdims=True) if self.dx.ndim else abs(self.dx)
-        a = _alpha(self.min_cutoff + self.beta * speed, dt)
+        speed = np.sqrt((self.dx * self.dx).sum(axis=-1, keepdims=True)) if self.dx.ndim else abs(self.dx)
+        # α = 1 / (1 + τ/dt), τ = 1 / (2π f_c): per row, from its own speed
+        a = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * (self.min_cutoff + self.beta * speed) * dt))
         self.x = a * x + (1.0 - a) * self.x
         return self.x.copy()

@@ -100,11 +100,15 @@ class TwistObjective(Objective):
 
     def theta(self, q: np.ndarray) -> float:
         """θ_r(q) (rad): turning of the robot tripod since the reference, about a_ref."""
+        return self.measure(q)[0]
+
+    def measure(self, q: np.ndarray) -> tuple[float, Tripod]:
+        """θ_r(q) (rad, 0 when degenerate) and the robot tripod at q."""
         tri, _ = self.tripod(q)
         if tri.degenerate or self.ref is None:
-            return 0.0
+            return 0.0, tri
         _, R = oriented(tri, self.ref.sign)
-        return float(self.ref.a_ref @ log3(R @ self.ref.R_ref.T))
+        return float(self.ref.a_ref @ log3(R @ self.ref.R_ref.T)), tri
 
     def axis_deviation(self, q: np.ndarray) -> float:
         """arccos|a(q)ᵀ a_ref| (rad)."""

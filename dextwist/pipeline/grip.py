@@ -39,7 +39,7 @@ class GripConfig:
     """
 
     closure_ref: str = "robot"
-    prerotate: float = 0.0
+    prerotate: float = 0.35
     direction: str = "previous"
     arm_assist: bool = True
     arm_deadband: float = 0.02

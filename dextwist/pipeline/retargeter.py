@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dextwist.errors import ConfigError, DegenerateTripodError, InputError
-from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.geometry.tripod import TRIPOD_ROLES, cross
 from dextwist.human.frame import HandFrame
 from dextwist.human.palm import operator_frame, palm_frame, palm_length
 from dextwist.intent.estimator import IntentEstimator, IntentState
@@ -84,6 +85,8 @@ class Retargeter:
         self.pinch = PinchSwitch(cfg.vector.pinch)
         self.tripod_idx = self.hand.finger_joints(TRIPOD_ROLES)
         self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
+        self._tripod_lo = self.hand.q_lower[self.tripod_idx] + 1e-3  # "at a joint limit" margins
+        self._tripod_hi = self.hand.q_upper[self.tripod_idx] - 1e-3
         self.vector_solver = make_solver(cfg.vector.solver.name, **cfg.vector.solver.options)
         self.twist_solver = make_solver(cfg.solver.name, **cfg.solver.options)
         self.arm = ArmCommander(cfg.arm)
@@ -129,7 +132,7 @@ class Retargeter:
         self._e_act = np.zeros(3)
         self._c_act = np.zeros(3)
         self._latched = False
-        self._started = False
+        self._tri = None  # the robot tripod of this frame's command, when active
 
     # ---- stages ------------------------------------------------------------------------------
     def _human(self, frame: HandFrame):
@@ -155,8 +158,8 @@ class Retargeter:
         pinch_target = self.config.vector.pinch.scaling * (P_vec[obj._pj] - P_vec[obj._pi]) @ R_o2p
         if self._prerotation != 0.0:
             t_rob = tips @ R_o2p
-            n = np.cross(t_rob[1] - t_rob[0], t_rob[2] - t_rob[0])
-            nn = float(np.linalg.norm(n))
+            n = cross(t_rob[1] - t_rob[0], t_rob[2] - t_rob[0])
+            nn = math.sqrt(n @ n)
             if nn > 1e-9:
                 n = n / nn if n @ self.desc.palm_normal >= 0 else -n / nn
                 pinch_target = rotate_pair_vectors(pinch_target, n, self._prerotation)
@@ -228,6 +231,7 @@ class Retargeter:
         vector_cost = self._vector_stage(v_target, pinch_target, w_pinch)
         intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
         q = self._q_vec.copy()
+        self._tri = None
         twist_cost = float("nan")
         if intent.deactivated or (not intent.active and self._latched):
             self._end_episode(dt)
@@ -236,7 +240,8 @@ class Retargeter:
         if intent.active and self._latched:
             if self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
-            self._theta_episode = self.twist_objective.theta(q)
+            q = self._safe(q)
+            self._theta_episode, self._tri = self.twist_objective.measure(q)
             if self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
                 g = self.config.twist.grip
                 self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
@@ -305,16 +310,15 @@ class Retargeter:
         active = intent.active and self._latched
         nan = float("nan")
         axis_dev, closure, drift = nan, nan, nan
-        if active:
-            tri, _ = self.twist_objective.tripod(self._q_cmd)
+        if active and self._tri is not None:
+            tri = self._tri
             ref = self.twist_objective.ref
             if not tri.degenerate:
                 axis_dev = float(np.arccos(np.clip(abs(tri.normal @ ref.a_ref), 0.0, 1.0)))
                 closure = float(np.max(np.abs(tri.closure - self._e_act)))
                 drift = float(np.linalg.norm(tri.centroid - self._c_act))
         qt = self._q_cmd[self.tripod_idx]
-        at_limit = bool(np.any(qt <= self.hand.q_lower[self.tripod_idx] + 1e-3)
-                        or np.any(qt >= self.hand.q_upper[self.tripod_idx] - 1e-3))
+        at_limit = bool((qt <= self._tripod_lo).any() or (qt >= self._tripod_hi).any())
         return RetargetResult(
             q=self._q_cmd.copy(),
             q_vector=self._q_vec.copy(),

@@ -41,8 +41,8 @@ class HandSimConfig:
             jumping.
         base_max_force: the largest force (N) the fixed constraint that carries the hand may apply.
         hold_base: ``"never"`` the hand's base follows the arm command every frame; ``"grip"`` it is held
-            still while the tripod gate is on; ``"object"`` it is held still from the frame the object is placed
-            (the first grip) onward.
+            still while the tripod gate is on; ``"object"`` it is held still from the frame the object is
+            placed (the first grip) onward.
         lateral_friction, spinning_friction, rolling_friction: friction of the fingertip links (the
             tripod's distal links).
         contact_stiffness, contact_damping: soft-contact parameters of the fingertips (N/m, N·s/m); None
@@ -68,7 +68,8 @@ class HandSimConfig:
             raise ConfigError(f"hand.hold_base must be one of {HOLD_BASE}, got {self.hold_base!r}")
         if isinstance(self.max_torque, str):
             if self.max_torque not in ("auto", "urdf"):
-                raise ConfigError(f"hand.max_torque must be a number, 'auto' or 'urdf', got {self.max_torque!r}")
+                raise ConfigError(f"hand.max_torque must be a number, 'auto' or 'urdf', "
+                                  f"got {self.max_torque!r}")
         elif not self.max_torque > 0:
             raise ConfigError(f"hand.max_torque must be positive, got {self.max_torque}")
         if not (0 < self.position_gain <= 1 and self.velocity_gain >= 0):
@@ -200,7 +201,8 @@ class SimConfig:
         kw: dict[str, Any] = {}
         for k, v in changes.items():
             cur = getattr(self, k)
-            kw[k] = dataclasses.replace(cur, **v) if isinstance(v, dict) and dataclasses.is_dataclass(cur) else v
+            nested = isinstance(v, dict) and dataclasses.is_dataclass(cur)
+            kw[k] = dataclasses.replace(cur, **v) if nested else v
         return dataclasses.replace(self, **kw)
 
 

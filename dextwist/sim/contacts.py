@@ -86,7 +86,8 @@ class ContactAccumulator:
     def reset(self) -> None:
         k = self.k
         self.n = 0
-        self.force, self.tangential, self.slip, self.count = np.zeros(k), np.zeros(k), np.zeros(k), np.zeros(k)
+        self.force, self.tangential = np.zeros(k), np.zeros(k)
+        self.slip, self.count = np.zeros(k), np.zeros(k)
         self.other = 0.0
 
     def add(self, s: ContactSample) -> None:

@@ -21,6 +21,11 @@ The result holds every array of :func:`dextwist.runner.run_recording` (the §5 r
 - ``q_actual`` (T, n) rad: measured joints; ``q_target`` (T, n): the joint target sent at the frame's
   last physics step (finite and within the limits, always); ``mount_actual`` (T, 4, 4): the mount
   frame's actual pose in the world;
+- ``cmd_gap`` (T, 3) m: surface gap between each commanded tip sphere (the retargeter's q through the
+  kinematic model, palm at its actual pose) and the object — negative: the command presses into it;
+  ``cmd_orbit`` (T, 3) rad: the commanded sphere centre's angle about the object's axis (in the object's
+  placement frame, unwrapped; a rigid turn of the tripod about the object's axis moves all three alike);
+  ``tip_gap``, ``tip_orbit``: the same for the measured spheres (NaN before placement);
 - ``object_kind``, ``object_frame`` (frame index of the placement, −1 if no grip ever activated),
   ``object_radius`` (m), ``object_height`` (m), ``object_pose`` (4, 4), ``object_tip_gaps`` (3,) m
   (surface gap of each tip sphere at placement, negative = pressed in), ``sim_config`` (JSON),
@@ -36,7 +41,7 @@ import sys
 import numpy as np
 
 from dextwist.geometry.tripod import TRIPOD_ROLES
-from dextwist.pipeline.retargeter import RetargetResult, Retargeter
+from dextwist.pipeline.retargeter import Retargeter, RetargetResult
 from dextwist.recording import Recording
 from dextwist.runner import run_recording
 from dextwist.sim.config import SimConfig
@@ -45,12 +50,17 @@ from dextwist.sim.objects import SimObject, add_object
 from dextwist.sim.scene import SimScene
 
 
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
 def _config_json(cfg: SimConfig) -> str:
     return json.dumps(dataclasses.asdict(cfg), default=str)
 
 
 def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
-            scene: SimScene | None = None, progress: bool | None = None, reset: bool = True) -> dict[str, np.ndarray]:
+            scene: SimScene | None = None, progress: bool | None = None,
+            reset: bool = True) -> dict[str, np.ndarray]:
     """Retarget ``rec`` with ``rt`` and simulate it; returns the result arrays (module docstring).
 
     Args:
@@ -82,6 +92,10 @@ def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
         "q_target": np.empty((T, n)),
         "mount_actual": np.empty((T, 4, 4)),
         "n_substeps": np.zeros(T, int),
+        "cmd_gap": np.full((T, k), nan),
+        "cmd_orbit": np.full((T, k), nan),
+        "tip_gap": np.full((T, k), nan),
+        "tip_orbit": np.full((T, k), nan),
     }
     state: dict = {"obj": None, "frame": -1}
     acc = ContactAccumulator(k=k, dt=cfg.time_step)
@@ -112,7 +126,7 @@ def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
             obj = state["obj"] = add_object(scene, cfg.object, axis=a_world, origin=origin, q=q_place)
             state["frame"] = t
         dt = ts[t] - ts[t - 1] if t > 0 else dt0
-        n_sub = max(1, int(round(dt / cfg.time_step)))
+        n_sub = max(1, round(dt / cfg.time_step))
         acc.reset()
         cb = None if obj is None else (lambda _k: acc.add(sample_contacts(scene, obj, TRIPOD_ROLES)))
         scene.step(n_sub, q_cmd, on_substep=cb)
@@ -129,6 +143,13 @@ def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]
             out["contact_other"][t] = c["other"]
+            _, C_cmd, radii = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
+            C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
+            for key, C in (("cmd", C_cmd), ("tip", C_act)):
+                gap, orbit = obj.surface_coordinates(C, radii)
+                prev = out[f"{key}_orbit"][t - 1] if t > 0 else np.full(k, nan)
+                out[f"{key}_gap"][t] = gap
+                out[f"{key}_orbit"][t] = np.where(np.isfinite(prev), prev + _wrap(orbit - prev), orbit)
         if bar is not None:
             bar.update(1)
 

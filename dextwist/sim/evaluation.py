@@ -9,6 +9,7 @@ there with angle 0, while θ_task may already be a little off zero): φ(t) = obj
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
@@ -148,7 +149,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         lost += sum(g.lost for g in gs)
         rot += sum(abs(g.d_object) for g in gs)
         irot += sum(abs(g.d_task) for g in gs)
-        for g0, g1 in zip(gs[:-1], gs[1:]):
+        for g0, g1 in itertools.pairwise(gs):
             idle.append(abs(phi[g1.first - 1] - phi[g0.last]) if g1.first > 0 else 0.0)
         fin = np.flatnonzero(np.isfinite(phi))
         if len(fin):
@@ -257,6 +258,6 @@ def run_sim_methods(methods: Sequence[Method], recordings: Sequence[Recording], 
     if bar is not None:
         bar.close()
     res: dict[str, list[dict[str, np.ndarray]]] = {m.label: [] for m in methods}
-    for (m, _, _), o in zip(tasks, outs):
+    for (m, _, _), o in zip(tasks, outs, strict=True):
         res[m.label].append(o)
     return res

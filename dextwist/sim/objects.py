@@ -138,7 +138,8 @@ def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
         size = (2 * pl.radius, pl.width, pl.height)
         geom = f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>'
         I = _inertia_box(cfg.mass, *size)
-        limit = f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        limit = (f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" '
+                 'velocity="20"/>')
         jtype = "revolute"
         # the lock: a short cylinder behind the key (visual only)
         base_vis = (f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
@@ -155,7 +156,8 @@ def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
                     f'radius="{pl.radius * 1.1:.6f}" length="0.06"/></geometry>'
                     f'<material name="bottle"><color rgba="0.3 0.5 0.8 0.4"/></material></visual>')
         colour = "0.9 0.2 0.2 1" if cfg.kind == "cap" else "0.2 0.2 0.2 1"
-    mark = (f'<visual><origin xyz="{0.7 * pl.radius if cfg.kind != "key" else 0:.6f} 0 {-0.5 * pl.height:.6f}"/>'
+    mx = 0.7 * pl.radius if cfg.kind != "key" else 0.0  # a white mark on the face, to see it turn
+    mark = (f'<visual><origin xyz="{mx:.6f} 0 {-0.5 * pl.height:.6f}"/>'
             f'<geometry><box size="{max(pl.radius, 0.004):.6f} 0.003 0.001"/></geometry>'
             f'<material name="mark"><color rgba="1 1 1 1"/></material></visual>')
     return f"""<?xml version="1.0"?>
@@ -170,7 +172,8 @@ def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
     <visual><geometry>{geom}</geometry><material name="c"><color rgba="{colour}"/></material></visual>
     {mark}
     <collision><geometry>{geom}</geometry></collision>
-    <contact><lateral_friction value="{cfg.lateral_friction}"/><spinning_friction value="{cfg.spinning_friction}"/>
+    <contact><lateral_friction value="{cfg.lateral_friction}"/>
+      <spinning_friction value="{cfg.spinning_friction}"/>
       <rolling_friction value="{cfg.rolling_friction}"/></contact>
   </link>
   <joint name="turn" type="{jtype}">
@@ -233,6 +236,22 @@ class SimObject:
         """Pose (4, 4) of the turning link (its frame is {Ob} turned by :meth:`angle`)."""
         st = self.scene.bc.getLinkState(self.body, 0)
         return pose_to_matrix(st[4], st[5])
+
+    def surface_coordinates(self, centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Gap (k,) m between spheres (centres (k, 3) in {W}, radii (k,)) and the turning part's round
+        surface (negative: overlap; for the key, its faces), and their angle (k,) rad about the axis in
+        the placement frame {Ob} (counter-clockwise about z from x)."""
+        T = self.placement.T_world_object
+        rel = (np.asarray(centres) - T[:3, 3]) @ T[:3, :3]  # in {Ob}
+        d = np.hypot(rel[:, 0], rel[:, 1])
+        ang = np.arctan2(rel[:, 1], rel[:, 0])
+        if self.kind == "key":
+            a = self.angle()
+            u = rel[:, 0] * np.cos(a) + rel[:, 1] * np.sin(a)  # across the plate's thickness
+            gap = np.abs(u) - self.placement.radius - np.asarray(radii)
+        else:
+            gap = d - self.placement.radius - np.asarray(radii)
+        return gap, ang
 
     def point_velocity(self, point: np.ndarray) -> np.ndarray:
         """Velocity (m/s, {W}) of the turning part's material point at world ``point``."""

@@ -16,7 +16,7 @@ from dextwist.sim.evaluation import aligned_object_angle
 def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     m = np.concatenate([[False], np.asarray(mask, bool), [False]])
     d = np.diff(m.astype(int))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
 def plot_sim(result: dict[str, np.ndarray], path: str | os.PathLike, title: str | None = None,
@@ -54,7 +54,7 @@ def plot_sim(result: dict[str, np.ndarray], path: str | os.PathLike, title: str 
         axf = axes[1, 0]
         f = np.asarray(result["contact_force"])
         roles = [str(x) for x in np.asarray(result.get("tripod_roles", ["thumb", "index", "middle"]))]
-        for j, (role, c) in enumerate(zip(roles, ["tab:green", "tab:orange", "tab:purple"])):
+        for j, (role, c) in enumerate(zip(roles, ["tab:green", "tab:orange", "tab:purple"], strict=False)):
             axf.plot(t, f[:, j], color=c, lw=1.0, label=role)
         axf.set_ylabel("normal force (N)")
         axf.legend(loc="upper left", fontsize=8, frameon=False, ncol=3)

@@ -16,6 +16,7 @@ can push against; joints are driven by ``POSITION_CONTROL`` servos limited to ``
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -197,8 +198,9 @@ class SimScene:
             kw = {"contactStiffness": c.contact_stiffness, "contactDamping": c.contact_damping}
         for role in self.desc.fingers:
             for j in self.finger_links[role]:
-                bc.changeDynamics(b, j, lateralFriction=c.lateral_friction, spinningFriction=c.spinning_friction,
-                                  rollingFriction=c.rolling_friction, frictionAnchor=True, **kw)
+                bc.changeDynamics(b, j, lateralFriction=c.lateral_friction,
+                                  spinningFriction=c.spinning_friction, rollingFriction=c.rolling_friction,
+                                  frictionAnchor=True, **kw)
 
     # ---- state -------------------------------------------------------------------------------
     def reset(self, q: np.ndarray, T_world_mount: np.ndarray) -> None:
@@ -212,8 +214,8 @@ class SimScene:
         for k, j in enumerate(self.pb_joints):
             bc.resetJointState(b, int(j), float(q[k]), 0.0)
         if self.constraint is None:
-            self.constraint = bc.createConstraint(b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos,
-                                                  [0, 0, 0, 1], quat)
+            self.constraint = bc.createConstraint(b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                                                  pos, [0, 0, 0, 1], quat)
         self.T_base_target = np.array(T_world_mount, dtype=float)
         self.set_base_target(T_world_mount)
         self.q_target = q
@@ -245,10 +247,12 @@ class SimScene:
             self.on_send(q)
         c = self.config.hand
         n = self.hand.n
-        self.bc.setJointMotorControlArray(self.body, [int(j) for j in self.pb_joints], self.p.POSITION_CONTROL,
-                                          targetPositions=list(map(float, q)), targetVelocities=[0.0] * n,
+        self.bc.setJointMotorControlArray(self.body, [int(j) for j in self.pb_joints],
+                                          self.p.POSITION_CONTROL, targetPositions=list(map(float, q)),
+                                          targetVelocities=[0.0] * n,
                                           forces=list(map(float, self.max_torque)),
-                                          positionGains=[c.position_gain] * n, velocityGains=[c.velocity_gain] * n)
+                                          positionGains=[c.position_gain] * n,
+                                          velocityGains=[c.velocity_gain] * n)
         self.sent += 1
 
     def step(self, n: int = 1, q_target: np.ndarray | None = None,
@@ -344,10 +348,8 @@ class SimScene:
     def close(self) -> None:
         """Disconnect from Bullet (idempotent)."""
         if getattr(self, "bc", None) is not None:
-            try:
+            with contextlib.suppress(Exception):  # already disconnected
                 self.bc.disconnect()
-            except Exception:  # already disconnected
-                pass
             self.bc = None
 
     def __enter__(self) -> SimScene:
@@ -357,7 +359,5 @@ class SimScene:
         self.close()
 
     def __del__(self) -> None:  # pragma: no cover - best effort
-        try:
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:
-            pass

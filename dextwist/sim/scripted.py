@@ -201,5 +201,5 @@ def scripted_tripod_twist(scene: SimScene, angle: float, obj_cfg: ObjectConfig |
     ramp(q, q_touch, int(0.3 * rate), "release", angle)
     ramp(q_touch, q_rel, int(0.4 * rate), "release", angle)
     ramp(q_rel, q_rel, int(0.5 * rate), "rest", angle)
-    t, c, ang, f, s, ph = zip(*rows)
+    t, c, ang, f, s, ph = zip(*rows, strict=True)
     return ScriptedTwist(np.array(t), np.array(c), np.array(ang), np.array(f), np.array(s), np.array(ph), obj)

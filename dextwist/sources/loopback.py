@@ -97,7 +97,7 @@ class _Servicer(pb_grpc.HandTrackingServiceServicer):
     def __init__(self, server: LoopbackServer) -> None:
         self.s = server
 
-    def StreamHandUpdates(self, request, context):  # noqa: N802 (the protocol's name)
+    def StreamHandUpdates(self, request, context):
         s = self.s
         s.requests.append(request)
         s.streams += 1

@@ -71,8 +71,8 @@ class FrameRecorder:
         t0 = fs[0].timestamp
         wrist = None
         if any(f.T_wrist_to_world is not None for f in fs):
-            wrist = np.array([f.T_wrist_to_world if f.T_wrist_to_world is not None else np.full((4, 4), np.nan)
-                              for f in fs])
+            nan = np.full((4, 4), np.nan)
+            wrist = np.array([nan if f.T_wrist_to_world is None else f.T_wrist_to_world for f in fs])
         return Recording(keypoints=np.array([f.keypoints for f in fs]), layout=L,
                          timestamps=np.array([f.timestamp - t0 for f in fs]), hand=fs[0].hand, wrist=wrist,
                          frame="world")
@@ -102,13 +102,15 @@ class LiveSim:
         if self._t is None:
             self.scene.reset(r.q, r.arm_cmd)
         hold = self.config.hand.hold_base
-        if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and self.obj is None):
+        if (hold == "never" or (hold == "grip" and not r.intent.active)
+                or (hold == "object" and self.obj is None)):
             self.scene.set_base_target(r.arm_cmd)
         ref = self.rt.twist_objective.ref
         if self.obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
             from dextwist.sim.objects import add_object
 
-            self.obj = add_object(self.scene, self.config.object, axis=self.scene.T_world_palm()[:3, :3] @ ref.a_ref)
+            axis = self.scene.T_world_palm()[:3, :3] @ ref.a_ref
+            self.obj = add_object(self.scene, self.config.object, axis=axis)
         self.scene.send_targets(r.q)
         self.frames += 1
 
@@ -224,10 +226,12 @@ def run_teleop(source, rt, *, duration: float | None = None, sim: LiveSim | None
                 last_status = t_cmd
                 recent = np.asarray(lat[-240:]) * 1e3
                 k = min(len(t_cmds), 240)
-                rate = (k - 1) / (t_cmds[-1] - t_cmds[-k]) if k > 1 and t_cmds[-1] > t_cmds[-k] else float("nan")
+                span = t_cmds[-1] - t_cmds[-k]
+                rate = (k - 1) / span if k > 1 and span > 0 else float("nan")
                 log(f"[teleop] {rate:6.1f} Hz, latency median {np.median(recent):.2f} ms p95 "
-                    f"{np.percentile(recent, 95):.2f} ms, theta_task {np.degrees(r.intent.theta_task):+.1f} deg "
-                    f"theta_robot {np.degrees(r.theta_robot):+.1f} deg{' (grip)' if r.intent.active else ''}")
+                    f"{np.percentile(recent, 95):.2f} ms, theta_task {np.degrees(r.intent.theta_task):+.1f} "
+                    f"deg theta_robot {np.degrees(r.theta_robot):+.1f} deg"
+                    f"{' (grip)' if r.intent.active else ''}")
     except KeyboardInterrupt:
         say("interrupted")
     rep.wall_s = time.perf_counter() - start

@@ -165,7 +165,7 @@ class TrackAnimation:
             return
         if jstype == "quaternion" and values:
             prev = values[-1]
-            if sum(a * b for a, b in zip(prev, value)) < 0:
+            if sum(a * b for a, b in zip(prev, value, strict=True)) < 0:
                 value = [-v for v in value]
         times.append(float(frame))
         values.append(value)

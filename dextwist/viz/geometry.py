@@ -211,7 +211,7 @@ def _tube_template(n: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """Open unit cylinder along z from 0 to 1, radius 1."""
     ang = 2 * np.pi * np.arange(n) / n
     ring = np.column_stack([np.cos(ang), np.sin(ang), np.zeros(n)])
-    verts = np.vstack([ring, ring + [0, 0, 1.0]])
+    verts = np.vstack([ring, ring + np.array([0.0, 0.0, 1.0])])
     faces = []
     for j in range(n):
         j2 = (j + 1) % n
@@ -234,7 +234,7 @@ def skeleton_mesh(points: np.ndarray, radii: np.ndarray, bones: list[tuple[int, 
     V, F, C = [], [], []
     n = 0
     sv, sf = _SPHERE
-    for p, r in zip(points, radii):
+    for p, r in zip(points, radii, strict=True):
         if not np.all(np.isfinite(p)):
             continue
         V.append(sv * r + p)

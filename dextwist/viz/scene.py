@@ -299,7 +299,8 @@ class HandScene:
         node["shaft"].set_object(vg.mesh(mg.Cylinder(shaft, 0.002), vg.phong(color)))
         node["shaft"].set_transform(vg.translation([0, 0, shaft / 2]) @ vg.Y_TO_Z)
         head = length - shaft
-        node["head"].set_object(vg.mesh(mg.Cylinder(head, radiusTop=0.0, radiusBottom=0.006), vg.phong(color)))
+        cone = mg.Cylinder(head, radiusTop=0.0, radiusBottom=0.006)
+        node["head"].set_object(vg.mesh(cone, vg.phong(color)))
         node["head"].set_transform(vg.translation([0, 0, shaft + head / 2]) @ vg.Y_TO_Z)
 
     # ---- per frame ---------------------------------------------------------------------------

@@ -110,7 +110,8 @@ class FrameBuilder:
         q = np.asarray(res["q"], float)
         T = len(q)
         if q.ndim != 2 or q.shape[1] != self.hand.n:
-            raise InputError(f"result q has shape {q.shape}, the robot {self.desc.name} has {self.hand.n} joints")
+            raise InputError(f"result q has shape {q.shape}, the robot {self.desc.name} has "
+                             f"{self.hand.n} joints")
         if recording is not None and len(recording) != T:
             raise InputError(f"the recording has {len(recording)} frames, the result {T}")
         ts = np.asarray(res["timestamps"], float) if "timestamps" in res else np.arange(T) / 30.0
@@ -139,7 +140,8 @@ class FrameBuilder:
             if recording is not None:
                 H, targets, R_P = self.human(recording[t])
             f = VizFrame(
-                t=float(ts[t]), q=q[t], human=H, targets=targets, robot_axis=None if ref is None else ref.a_ref,
+                t=float(ts[t]), q=q[t], human=H, targets=targets,
+                robot_axis=None if ref is None else ref.a_ref,
                 robot_sign=ref.sign if ref is not None else self._robot_sign(q[t]), active=bool(active[t]),
                 theta_task=float(th_task[t]), theta_robot=float(th_robot[t]), episode=int(episode[t]),
                 held=bool(held[t]),
