@@ -37,6 +37,7 @@ class LeastSquaresProblem:
     step_max: float | np.ndarray = 0.1
     symbolic: Any | None = None
     key: str = ""
+    residual_batch: Callable[[np.ndarray], np.ndarray] | None = None  # X (B, n) -> R (B, m)
 
     def cost(self, x: np.ndarray) -> float:
         r = self.residual(x)

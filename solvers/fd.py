@@ -34,7 +34,14 @@ class FiniteDifferenceSolver(Solver):
         self.max_halvings = int(max_halvings)
 
     def gradient(self, problem: LeastSquaresProblem, x: np.ndarray) -> np.ndarray:
-        """Central-difference gradient of J at x (n,)."""
+        """Central-difference gradient of J at x (n,) (2n evaluations, batched when the problem
+        offers ``residual_batch``)."""
+        if problem.residual_batch is not None:
+            n = len(x)
+            E = np.eye(n) * self.eps
+            R = problem.residual_batch(np.concatenate([x + E, x - E]))
+            J = (R * R).sum(axis=1)
+            return (J[:n] - J[n:]) / (2.0 * self.eps)
         g = np.empty_like(x)
         for i in range(len(x)):
             xp = x.copy()

@@ -71,3 +71,10 @@ def test_latch_refuses_a_degenerate_tripod(allegro):
             np.zeros(3), np.zeros(3), np.ones(3) * 0.01), None)
     with pytest.raises(DegenerateTripodError):
         obj.latch(q)
+
+
+def test_twist_batch_residuals_equal_single_ones(any_robot, rng):
+    obj = _twist(any_robot, rng)
+    D = rng.normal(scale=0.05, size=(7, obj.n_var))
+    R = obj.residual_batch(D)
+    assert np.allclose(R, np.array([obj.residual(d) for d in D]), atol=1e-12)

@@ -170,15 +170,20 @@ def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: st
         else:
             ray.init(address=address, configure_logging=False, log_to_driver=False)
         started = True
+    refs: dict = {}  # object ref → task, for the tasks in flight
     try:
         if ship_inputs is None:
             ship_inputs = address != "local"
         remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=False)(_ray_entry)
         cfg_ref = ray.put(config)
-        refs = {}
-        for t in tasks:
-            refs[remote.remote(t.with_payload() if ship_inputs else t, cfg_ref, chunk_frames)] = t
-        while refs:
+        # a bounded number of tasks in flight: a huge dataset is not read into memory at once
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        limit = max(2, 2 * cpus)
+        todo = deque(tasks)
+        while todo or refs:
+            while todo and len(refs) < limit:
+                t = todo.popleft()
+                refs[remote.remote(t.with_payload() if ship_inputs else t, cfg_ref, chunk_frames)] = t
             done, _ = ray.wait(list(refs), num_returns=1, timeout=1.0)
             for ref in done:
                 t = refs.pop(ref)
@@ -189,6 +194,13 @@ def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: st
                     out = TaskOutcome(t.index, t.name, t.output, "failed", attempts=retries + 1,
                                       error=f"{type(e).__name__}: {first}")
                 yield out
+    except BaseException:  # interrupted (or the consumer stopped): do not leave tasks running
+        for ref in refs:
+            try:
+                ray.cancel(ref)
+            except Exception:
+                pass
+        raise
     finally:
         if started:
             ray.shutdown()

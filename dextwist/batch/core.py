@@ -248,7 +248,9 @@ def run_batch(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, co
             seen[index] = frames
 
     n_workers = 1 if backend == "serial" else (workers or default_workers())
-    if backend == "serial":
+    if not todo:
+        stream = iter(())
+    elif backend == "serial":
         stream = run_serial(todo, config, progress=on_progress, chunk_frames=chunk_frames)
     elif backend == "pool":
         stream = run_pool(todo, config, workers=n_workers, retries=retries, progress=on_progress,
@@ -309,9 +311,20 @@ def _progress_bar(total: int | None, enabled: bool):
                 smoothing=0.1)
 
 
+def _no_nan(v):
+    """Standard JSON: NaN and infinities become null."""
+    if isinstance(v, float) and not np.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _no_nan(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_no_nan(x) for x in v]
+    return v
+
+
 def _write_json_atomic(path: Path, data: dict) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=_json_default) + "\n")
+    tmp.write_text(json.dumps(_no_nan(data), indent=1, default=_json_default, allow_nan=False) + "\n")
     os.replace(tmp, path)
 
 

@@ -55,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     title = (f"Table II analog (PyBullet): {robot}, object {scfg.object.kind}, {len(recs)} generated twist "
              f"recordings ({sum(len(r) for r in recs)} frames), object angle vs θ_task while the gate is on")
     print(format_sim_table(rows, title))
-    print("columns: RMSE/MAE/ρ object vs intent; kin RMSE θ_robot vs intent; obj-rob object vs θ_robot; rot/"
+    print("columns: RMSE/MAE/ρ object vs intent (carried over grips); grip RMSE the same per grip; ratio: "
+          "object turn / intended turn per grip; kin RMSE θ_robot vs intent; obj-rob object vs θ_robot; rot/"
           "intent Σ|turn per grip| of object/intent; lost: grips with < 2 tips touching most of the grip; "
           "contact%: active frames with ≥ 2 tips touching; force: mean normal force of a touching tip; slip: "
           "sliding per grip (3 tips); idle: object turn between grips; q err: tripod joint tracking error")

@@ -40,7 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--lost-after", type=float, default=0.5,
                    help="seconds without a message before the stream counts as lost (default 0.5)")
     p.add_argument("--json", default=None, metavar="OUT.json", help="also write the timing report as JSON")
-    p.add_argument("--quiet", action="store_true", help="no per-second status lines")
+    p.add_argument("--quiet", action="store_true", help="no per-second status lines (events are still shown)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -96,7 +96,8 @@ def run(args: argparse.Namespace) -> int:
     source.start()
     try:
         rep = run_teleop(source, rt, duration=args.duration, sim=sim, viewer=bg, builder=builder,
-                         every=args.every, should_stop=done, log=None if args.quiet else print)
+                         every=args.every, should_stop=done, log=print,
+                         status_every=0.0 if args.quiet else 1.0)
     finally:
         source.stop()
         if server is not None:
@@ -108,6 +109,9 @@ def run(args: argparse.Namespace) -> int:
         if sim is not None:
             sim.close()
     print(rep.summary())
+    if rep.frames == 0:
+        print(f"no frames were received from {source.target}"
+              + (f": {source.stats.last_error}" if source.stats.last_error else ""), file=sys.stderr)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rep.as_dict(), f, indent=2)

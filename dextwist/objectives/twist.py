@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dextwist.errors import DegenerateTripodError
+from dextwist.geometry.batch import log3_batch, tripod_batch
 from dextwist.geometry.so3 import Jlog3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES, Tripod, cross, tripod_from_stack
 from dextwist.objectives.base import Objective
@@ -159,6 +160,29 @@ class TwistObjective(Objective):
 
     def residual(self, delta: np.ndarray) -> np.ndarray:
         return self._parts(delta, False)[0]
+
+    def residual_batch(self, deltas: np.ndarray) -> np.ndarray:
+        """Residuals (B, m) of many residuals δ (B, k) at once (for derivative-free backends)."""
+        ref, w = self.ref, self.weights
+        B = len(deltas)
+        Q = np.repeat(self.q_nominal[None], B, axis=0)
+        Q[:, self.idx] += deltas
+        P = np.array([self.hand.frame_positions(q, self._fids) for q in Q])
+        c, a, e, R_T, deg = tripod_batch(P)
+        if ref.sign < 0:
+            a, R_T = -a, R_T @ _FLIP
+        R = R_T @ ref.R_ref.T
+        th = log3_batch(R) @ ref.a_ref
+        s = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
+        r = np.concatenate([
+            s[0] * (th - self.theta_target)[:, None],
+            s[1] * (e - w.squeeze * ref.e_ref),
+            s[2] * np.cross(a, ref.a_ref),
+            s[3] * (c - ref.c_ref),
+            s[4] * deltas,
+        ], axis=1)
+        r[deg] = 1.0
+        return r
 
     def residual_jacobian(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r, J = self._parts(delta, True)

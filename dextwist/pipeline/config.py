@@ -43,7 +43,7 @@ class VectorConfig:
     beta: float = 4e-3
     low_pass_alpha: float = 1.0
     step_max: float = 0.6
-    solver: SolverConfig = field(default_factory=lambda: SolverConfig("gn_qp", {"max_iter": 2}))
+    solver: SolverConfig = field(default_factory=lambda: SolverConfig("gn_qp", {"max_iter": 5, "tol": 1e-4}))
     pinch: PinchConfig = field(default_factory=PinchConfig)
 
 

@@ -208,6 +208,7 @@ class Retargeter:
             step_max=cfg.step_max,
             symbolic=obj.symbolic,
             key=self._key + "twist",
+            residual_batch=obj.residual_batch,
         )
         res = self.twist_solver.solve(prob)
         delta = res.x if np.all(np.isfinite(res.x)) else np.zeros_like(base)

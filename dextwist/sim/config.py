@@ -111,7 +111,8 @@ class ObjectConfig:
         height: object length along the axis (m); ``top_margin``: how far (m) its palm-side face is above
             the tip-sphere centres (toward the palm); negative: below them, so the rim meets the lower
             half of the tip spheres and the distal links' boxes (wider than the spheres on the Allegro
-            description) stay clear of the object.
+            description) stay clear of the object. ``top_from``: measure that from the ``"mean"`` axial
+            position of the three sphere centres or from the ``"highest"`` (nearest the palm) one.
         mass: mass of the turning part (kg).
         friction_torque: Coulomb friction (N·m) of the object's joint (a velocity motor with zero target
             and this force limit).
@@ -130,7 +131,8 @@ class ObjectConfig:
     interference: float = 0.0015
     centre: str = "circumcentre"
     height: float = 0.025
-    top_margin: float = -0.003
+    top_margin: float = 0.0
+    top_from: str = "highest"
     mass: float = 0.05
     friction_torque: float = 0.02
     damping: float = 1e-4
@@ -146,6 +148,8 @@ class ObjectConfig:
             raise ConfigError(f"object.kind must be one of {OBJECT_KINDS}, got {self.kind!r}")
         if self.centre not in ("centroid", "circumcentre"):
             raise ConfigError(f"object.centre must be 'centroid' or 'circumcentre', got {self.centre!r}")
+        if self.top_from not in ("mean", "highest"):
+            raise ConfigError(f"object.top_from must be 'mean' or 'highest', got {self.top_from!r}")
         if self.radius_rule not in ("mean", "min"):
             raise ConfigError(f"object.radius_rule must be 'mean' or 'min', got {self.radius_rule!r}")
         if self.place_from not in ("commanded", "measured"):

@@ -28,7 +28,8 @@ The result holds every array of :func:`dextwist.runner.run_recording` (the §5 r
   ``tip_gap``, ``tip_orbit``: the same for the measured spheres (NaN before placement);
 - ``object_kind``, ``object_frame`` (frame index of the placement, −1 if no grip ever activated),
   ``object_radius`` (m), ``object_height`` (m), ``object_pose`` (4, 4), ``object_tip_gaps`` (3,) m
-  (surface gap of each tip sphere at placement, negative = pressed in), ``sim_config`` (JSON),
+  (surface gap of each tip sphere at placement, negative = pressed in), ``object_tip_depths`` (3,) m
+  (each sphere centre's depth below the object's palm-side face), ``sim_config`` (JSON),
   ``n_substeps`` (T,).
 """
 
@@ -166,6 +167,7 @@ def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
             "object_height": np.array(obj.placement.height if obj else nan),
             "object_pose": obj.placement.T_world_object if obj else np.full((4, 4), nan),
             "object_tip_gaps": obj.placement.tip_gaps if obj else np.full(3, nan),
+            "object_tip_depths": obj.placement.tip_depths if obj else np.full(3, nan),
             "sim_config": np.array(_config_json(cfg)),
             "tripod_roles": np.array(TRIPOD_ROLES),
         }

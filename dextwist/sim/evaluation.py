@@ -79,6 +79,8 @@ class SimMetrics:
     rmse_deg: float
     mae_deg: float
     rho: float
+    grip_rmse_deg: float
+    grip_ratio: float
     robot_rmse_deg: float
     object_vs_robot_rmse_deg: float
     rotation_deg: float
@@ -112,6 +114,9 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     """Pool several simulated runs (as from :func:`dextwist.sim.episode.run_sim`).
 
     ``rmse/mae/rho``: the aligned object angle φ against θ_task over the active frames;
+    ``grip_rmse``: the same per grip (both counted from the frame before the grip: what a grip turns,
+    without what earlier grips and the pauses between them left behind); ``grip_ratio``: Σ of the object's
+    turn per grip in the intended direction / Σ |intended turn per grip|;
     ``robot_rmse``: θ_robot against θ_task (the kinematic Table I figure on the same frames);
     ``object_vs_robot_rmse``: φ against θ_robot (what the physics loses);
     ``rotation``: Σ over grips of |object turn| (deg, summed over runs; ``intent_rotation`` the same
@@ -122,7 +127,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     the object while they let go or come back); ``q_error``: mean |q_actual − q_target| of the tripod
     joints while active; ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11).
     """
-    e_o, e_r, e_or, phis, tasks = [], [], [], [], []
+    e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
+    g_obj = g_task = 0.0
     rot = irot = 0.0
     nets, forces, qerr, closure, drift, idle = [], [], [], [], [], []
     n_grips = lost = 0
@@ -148,6 +154,12 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         n_grips += len(gs)
         lost += sum(g.lost for g in gs)
         rot += sum(abs(g.d_object) for g in gs)
+        for g in gs:
+            sel = slice(g.first, g.last + 1)
+            b = g.first - 1 if g.first > 0 and np.isfinite(phi[g.first - 1]) else g.first
+            e_g.append((phi[sel] - phi[b]) - (th[sel] - th[b]))
+            g_obj += g.d_object * np.sign(g.d_task)
+            g_task += abs(g.d_task)
         irot += sum(abs(g.d_task) for g in gs)
         for g0, g1 in itertools.pairwise(gs):
             idle.append(abs(phi[g1.first - 1] - phi[g0.last]) if g1.first > 0 else 0.0)
@@ -169,6 +181,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         rmse_deg=rms(eo),
         mae_deg=float(deg(np.mean(np.abs(eo)))) if len(eo) else float("nan"),
         rho=pearson(_cat(phis), _cat(tasks)),
+        grip_rmse_deg=rms(_cat(e_g)),
+        grip_ratio=g_obj / g_task if g_task > 0 else float("nan"),
         robot_rmse_deg=rms(er),
         object_vs_robot_rmse_deg=rms(eor),
         rotation_deg=float(deg(rot)),
@@ -205,6 +219,7 @@ def _tripod_columns(r: dict[str, np.ndarray]) -> np.ndarray:
 def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "") -> str:
     """Plain-text Table II, one row per method."""
     cols = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
+            ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("ratio", "grip_ratio", "{:.2f}"),
             ("kin RMSE°", "robot_rmse_deg", "{:.1f}"), ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
             ("rot°", "rotation_deg", "{:.0f}"), ("intent°", "intent_rotation_deg", "{:.0f}"),
             ("grips", "grips", "{:d}"), ("lost", "lost_grips", "{:d}"), ("contact%", "contact_pct", "{:.0f}"),

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,6 +34,8 @@ class Placement:
         width: the key's width across the axis (m); 0 for round objects.
         tip_gaps: (3,) surface distance of each tripod tip sphere (thumb, index, middle) from the object
             at placement (m; negative = the rim reaches into the sphere).
+        tip_depths: (3,) how far (m) each tip-sphere centre is below the object's palm-side face, along
+            the axis (positive: beside the rim; negative: above the face, toward the palm).
     """
 
     T_world_object: np.ndarray
@@ -41,6 +43,7 @@ class Placement:
     height: float
     width: float
     tip_gaps: np.ndarray
+    tip_depths: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def axis(self) -> np.ndarray:
@@ -88,8 +91,10 @@ def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray,
     s_ax = rel @ a  # axial coordinates of the sphere centres
     radial = rel - np.outer(s_ax, a)
     d = np.linalg.norm(radial, axis=1)
-    # axial extent: the palm-side face is top_margin above the sphere centres (toward −a, the palm)
-    s_top = float(s_ax.mean()) - cfg.top_margin
+    # axial extent: the palm-side face is top_margin above the sphere centres (toward −a, the palm):
+    # above their mean, or above the highest one (nearest the palm)
+    s_ref = float(s_ax.min()) if cfg.top_from == "highest" else float(s_ax.mean())
+    s_top = s_ref - cfg.top_margin
     o = o + a * (s_top + 0.5 * cfg.height)
     x = radial[0] if d[0] > 1e-9 else np.cross(a, [1.0, 0.0, 0.0])
     x = _unit(x - (x @ a) * a)
@@ -120,7 +125,7 @@ def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray,
         tip_gaps = d - rs - radius
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, np.cross(a, x), a, o
-    return Placement(T, radius, cfg.height, width, tip_gaps)
+    return Placement(T, radius, cfg.height, width, tip_gaps, s_ax - s_top)
 
 
 def _inertia_cylinder(m: float, r: float, h: float) -> tuple[float, float, float]:

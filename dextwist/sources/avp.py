@@ -134,6 +134,7 @@ class AVPSource:
         self._thread: threading.Thread | None = None
         self._watchdog: threading.Thread | None = None
         self._call = None
+        self._ready = None
         self._streaming = False
         self._was_streaming = False
         self._last_msg = -float("inf")
@@ -162,9 +163,11 @@ class AVPSource:
     def stop(self) -> None:
         """Stop receiving (pending frames stay readable)."""
         self._stop.set()
-        call = self._call
+        call, ready = self._call, self._ready
         if call is not None:
             call.cancel()
+        if ready is not None:
+            ready.cancel()
         with self._cv:
             self._cv.notify_all()
         for t in (self._thread, self._watchdog):
@@ -235,8 +238,12 @@ class AVPSource:
         while not self._stop.is_set():
             self._set_state("connecting")
             channel = grpc.insecure_channel(self.target, options=_CHANNEL_OPTIONS)
+            ready = self._ready = grpc.channel_ready_future(channel)
             try:
-                grpc.channel_ready_future(channel).result(timeout=self.connect_timeout)
+                ready.result(timeout=self.connect_timeout)
+            except grpc.FutureCancelledError:  # stop() was called
+                channel.close()
+                break
             except grpc.FutureTimeoutError:
                 channel.close()
                 self.stats.failures += 1

@@ -165,6 +165,7 @@ def run_teleop(source, rt, *, duration: float | None = None, sim: LiveSim | None
     t_cmds: list[float] = []
     start = time.perf_counter()
     last_status = start
+    last_wait = start
     lost_reported = False
     last_result = last_frame = None
 
@@ -197,6 +198,11 @@ def run_teleop(source, rt, *, duration: float | None = None, sim: LiveSim | None
                 break
             frame = source.get(0.02) if every else source.latest(0.02)
             if frame is None:
+                if source.stats.connects == 0 and now - last_wait >= 2.0:
+                    last_wait = now
+                    err = source.stats.last_error
+                    where = getattr(source, "target", "the source")
+                    say(f"waiting for the stream at {where}" + (f" ({err})" if err else ""))
                 if source.lost and source.stats.connects > 0 and not lost_reported:
                     lost_reported = True
                     say("stream lost: holding the last command")
