@@ -17,6 +17,7 @@ task, exactly once, whatever happens to the workers:
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 from collections import deque
@@ -196,10 +197,8 @@ def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: st
                 yield out
     except BaseException:  # interrupted (or the consumer stopped): do not leave tasks running
         for ref in refs:
-            try:
+            with contextlib.suppress(Exception):
                 ray.cancel(ref)
-            except Exception:
-                pass
         raise
     finally:
         if started:

@@ -92,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
     label = f"{cfg.mode} [{cfg.solver.name}]" if cfg.mode == "dextwist" else "vector"
     print(format_sim_table([(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, "
                                          f"object {scfg.object.kind}"))
+    print(format_sim_table([(label, m)], columns="diagnostics"))
     for g in grips(res):
         print(f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
               f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "

@@ -11,6 +11,23 @@ from pathlib import Path
 from dextwist.cli.common import method_config_name
 from dextwist.cli.sim import add_sim_arguments, sim_config_from_args, squeeze_changes
 
+LEGEND = """
+RMSE/MAE/ρ: object angle vs θ_task over the active frames, carried over the grips (aligned at the first
+activation); grip RMSE: the same per grip (both counted from the frame before the grip); ratio: Σ object
+turn per grip in the intended direction / Σ |intended turn per grip|; rot / intent: Σ |turn per grip| of
+the object / of θ_task; lost: grips in which fewer than 2 tripod tips touch for most of the grip; kin RMSE:
+θ_robot vs θ_task (Table I on the same frames); closure/drift: the kinematic grip figures (mm).
+obj-rob: object vs θ_robot; contact%: active frames with ≥ 2 tips touching; force: mean normal force of a
+touching tip; slip: tangential sliding per grip (3 tips); idle: |object turn| between grips; q err: tripod
+joint tracking error while active; cmd orbit: orbit of the commanded tip-sphere centres about the object's
+axis per unit intended turn; gap rng: variation of the commanded tip-to-rim gap within a grip; rel jump:
+largest tripod-joint step of the command in the frame after a grip ends; net rot: |final − first| object
+angle per run."""
+
+
+def _slug(label: str) -> str:
+    return label.lower().replace(" ", "_").replace("[", "").replace("]", "").replace(",", "")
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default=None, help="bundled robot (default allegro_right)")
@@ -23,6 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--plot-dir", default=None, help="write one figure per method and recording here")
+    p.add_argument("--save-dir", default=None, help="write every simulated result .npz here")
     p.add_argument("--no-progress", action="store_true")
     add_sim_arguments(p)
 
@@ -55,19 +73,23 @@ def run(args: argparse.Namespace) -> int:
     title = (f"Table II analog (PyBullet): {robot}, object {scfg.object.kind}, {len(recs)} generated twist "
              f"recordings ({sum(len(r) for r in recs)} frames), object angle vs θ_task while the gate is on")
     print(format_sim_table(rows, title))
-    print("columns: RMSE/MAE/ρ object vs intent (carried over grips); grip RMSE the same per grip; ratio: "
-          "object turn / intended turn per grip; kin RMSE θ_robot vs intent; obj-rob object vs θ_robot; rot/"
-          "intent Σ|turn per grip| of object/intent; lost: grips with < 2 tips touching most of the grip; "
-          "contact%: active frames with ≥ 2 tips touching; force: mean normal force of a touching tip; slip: "
-          "sliding per grip (3 tips); idle: object turn between grips; q err: tripod joint tracking error")
+    print()
+    print(format_sim_table(rows, "physics diagnostics (same runs)", columns="diagnostics"))
+    print(LEGEND)
+    if args.save_dir:
+        from dextwist.runner import save_result
+
+        for m in methods:
+            for i, r in enumerate(res[m.label]):
+                save_result(Path(args.save_dir) / f"{_slug(m.label)}_{i:02d}.npz", r)
+        print(f"results -> {args.save_dir}/")
     if args.plot_dir:
         from dextwist.sim.plot import plot_sim
 
         out = Path(args.plot_dir)
         for m in methods:
             for i, r in enumerate(res[m.label]):
-                slug = m.label.lower().replace(" ", "_").replace("[", "").replace("]", "").replace(",", "")
-                plot_sim(r, out / f"{slug}_{i:02d}.png",
+                plot_sim(r, out / f"{_slug(m.label)}_{i:02d}.png",
                          title=f"{m.label} · recording {i} · {recs[i].source}")
         print(f"figures -> {out}/")
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")

@@ -28,7 +28,7 @@ class TwistWeights:
 
     w_rot: float = 1.0
     w_conn: float = 2000.0
-    w_axis: float = 2.0
+    w_axis: float = 10.0
     w_pos: float = 2000.0
     w_reg: float = 1e-3
     squeeze: float = 1.0

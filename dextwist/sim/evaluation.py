@@ -95,6 +95,9 @@ class SimMetrics:
     q_error_deg: float
     closure_mm: float
     drift_mm: float
+    cmd_orbit_ratio: float
+    cmd_gap_range_mm: float
+    release_jump_deg: float
     runs: int
 
     def as_dict(self) -> dict[str, float]:
@@ -125,10 +128,18 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     ``force_n``: mean normal force of a touching tip; ``slip_mm_per_grip``: tangential sliding summed over
     the three tips per grip; ``idle_turn``: mean |object turn| between grips (gate off; fingers dragging
     the object while they let go or come back); ``q_error``: mean |q_actual − q_target| of the tripod
-    joints while active; ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11).
+    joints while active; ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11);
+    ``cmd_orbit_ratio``: how far the *commanded* tip-sphere centres orbit the object's axis during a grip
+    (mean of the three, in the intended direction) per unit of intended turn (1 = the command turns the
+    contacts about the object as intended; it is what a rigid grip would give without slip or rolling);
+    ``cmd_gap_range_mm``: mean over grips and tips of how much the commanded sphere's gap to the rim
+    varies during a grip (a held grip keeps it constant; the servos saturate where it goes negative and
+    the tip leaves where it goes positive); ``release_jump_deg``: mean largest tripod-joint step of the
+    command in the frame after a grip ends (the refinement's residual dropped at once).
     """
     e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
     g_obj = g_task = 0.0
+    orb, orb_task, gap_range, jumps = 0.0, 0.0, [], []
     rot = irot = 0.0
     nets, forces, qerr, closure, drift, idle = [], [], [], [], [], []
     n_grips = lost = 0
@@ -160,6 +171,16 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
             e_g.append((phi[sel] - phi[b]) - (th[sel] - th[b]))
             g_obj += g.d_object * np.sign(g.d_task)
             g_task += abs(g.d_task)
+            if "cmd_orbit" in r:
+                co = np.asarray(r["cmd_orbit"])
+                orb += float(np.mean(co[g.last] - co[g.first])) * np.sign(g.d_task)
+                orb_task += abs(float(r["theta_task"][g.last] - r["theta_task"][g.first]))
+                cg = np.asarray(r["cmd_gap"])[sel]
+                gap_range.append(np.nanmax(cg, axis=0) - np.nanmin(cg, axis=0))
+            if "q" in r and g.last + 1 < len(a):
+                tri = _tripod_columns(r)
+                q = np.asarray(r["q"])
+                jumps.append(float(np.max(np.abs(q[g.last + 1, tri] - q[g.last, tri]))))
         irot += sum(abs(g.d_task) for g in gs)
         for g0, g1 in itertools.pairwise(gs):
             idle.append(abs(phi[g1.first - 1] - phi[g0.last]) if g1.first > 0 else 0.0)
@@ -197,6 +218,9 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         q_error_deg=float(deg(_nanmean(_cat(qerr)))),
         closure_mm=_nanmean(_cat(closure)) * 1e3,
         drift_mm=_nanmean(_cat(drift)) * 1e3,
+        cmd_orbit_ratio=orb / orb_task if orb_task > 0 else float("nan"),
+        cmd_gap_range_mm=1e3 * float(np.mean(gap_range)) if gap_range else float("nan"),
+        release_jump_deg=float(deg(np.mean(jumps))) if jumps else float("nan"),
         runs=len(results),
     )
 
@@ -216,22 +240,31 @@ def _tripod_columns(r: dict[str, np.ndarray]) -> np.ndarray:
     return _TRIPOD_COLS[robot]
 
 
-def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "") -> str:
-    """Plain-text Table II, one row per method."""
-    cols = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
-            ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("ratio", "grip_ratio", "{:.2f}"),
-            ("kin RMSE°", "robot_rmse_deg", "{:.1f}"), ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
-            ("rot°", "rotation_deg", "{:.0f}"), ("intent°", "intent_rotation_deg", "{:.0f}"),
-            ("grips", "grips", "{:d}"), ("lost", "lost_grips", "{:d}"), ("contact%", "contact_pct", "{:.0f}"),
-            ("force N", "force_n", "{:.1f}"), ("slip mm", "slip_mm_per_grip", "{:.1f}"),
-            ("idle°", "idle_turn_deg", "{:.1f}"), ("q err°", "q_error_deg", "{:.1f}"),
-            ("closure mm", "closure_mm", "{:.1f}"), ("drift mm", "drift_mm", "{:.1f}")]
+MAIN_COLUMNS = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
+                ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("ratio", "grip_ratio", "{:.2f}"),
+                ("rot°", "rotation_deg", "{:.0f}"), ("intent°", "intent_rotation_deg", "{:.0f}"),
+                ("grips", "grips", "{:d}"), ("lost", "lost_grips", "{:d}"),
+                ("kin RMSE°", "robot_rmse_deg", "{:.1f}"), ("closure mm", "closure_mm", "{:.1f}"),
+                ("drift mm", "drift_mm", "{:.1f}")]
+DIAGNOSTIC_COLUMNS = [
+    ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"), ("contact%", "contact_pct", "{:.0f}"),
+    ("force N", "force_n", "{:.1f}"), ("slip mm", "slip_mm_per_grip", "{:.1f}"),
+    ("idle°", "idle_turn_deg", "{:.1f}"), ("q err°", "q_error_deg", "{:.1f}"),
+    ("cmd orbit", "cmd_orbit_ratio", "{:.2f}"), ("gap rng mm", "cmd_gap_range_mm", "{:.1f}"),
+    ("rel jump°", "release_jump_deg", "{:.1f}"), ("net rot°", "net_rotation_deg", "{:.0f}"),
+]
+
+
+def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "",
+                     columns: str = "main") -> str:
+    """Plain-text Table II, one row per method: the ``main`` figures or the physics ``diagnostics``."""
+    cols = MAIN_COLUMNS if columns == "main" else DIAGNOSTIC_COLUMNS
     name_w = max([len("method")] + [len(n) for n, _ in rows])
-    head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>9}" for c, _, _ in cols)
+    head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
     lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]
     for name, m in rows:
         d = m.as_dict()
-        lines.append(f"{name:<{name_w}}  " + "  ".join(f"{fmt.format(d[k]):>9}" for _, k, fmt in cols))
+        lines.append(f"{name:<{name_w}}  " + "  ".join(f"{fmt.format(d[k]):>10}" for _, k, fmt in cols))
     return "\n".join(lines)
 
 
