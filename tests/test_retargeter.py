@@ -98,3 +98,18 @@ def test_arm_command_scales_translation_from_the_first_frame():
     a1 = rt.step(f1).arm_cmd
     assert np.allclose(a1[:3, 3] - a0[:3, 3], [0.2, 0.0, 0.0])
     assert np.allclose(a1[:3, :3], a0[:3, :3])
+
+
+def test_a_hand_from_outside_the_package_runs_the_pipeline(tmp_path):
+    import shutil
+
+    from dextwist import synth
+    from dextwist.robots import robot_dir
+
+    shutil.copytree(robot_dir("leap_right"), tmp_path / "myhand")
+    toml = tmp_path / "myhand" / "hand.toml"
+    toml.write_text(toml.read_text().replace('name = "leap_right"', 'name = "myhand"'))
+    rt = dextwist.Retargeter.from_config("default", robot=str(toml))
+    res = run_recording(rt, synth.make_twist_recording(1, n_grips=2))
+    assert str(res["robot"]) == "myhand" and res["active"].any()
+    assert np.all(np.isfinite(res["q"]))

@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "view": ("view", "show a recording or result in Meshcat, or export it to HTML"),
     "teleop": ("teleop", "live teleoperation from the Vision Pro stream"),
     "batch": ("batch", "retarget many recordings in parallel (process pool or Ray)"),
+    "hand": ("hand", "check a robot description (bundled name or role file) and print its conventions"),
 }
 
 
