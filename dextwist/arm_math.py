@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
     """(3, 3) rotation by ``angle`` rad about unit ``axis``."""
-    a = axis / np.linalg.norm(axis)
-    K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+    x, y, z = axis.tolist() if hasattr(axis, "tolist") else axis
+    n = math.sqrt(x * x + y * y + z * z)
+    x, y, z = x / n, y / n, z / n
+    s, c = math.sin(angle), math.cos(angle)
+    t = 1.0 - c  # Rodrigues: I + s K + (1 − c) K²
+    return np.array([[c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+                     [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+                     [t * x * z - s * y, t * y * z + s * x, c + t * z * z]])

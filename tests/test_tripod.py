@@ -3,7 +3,7 @@ import pytest
 
 from dextwist.errors import DegenerateTripodError
 from dextwist.geometry import tripod_geometry
-from dextwist.geometry.so3 import best_rotation, log3
+from dextwist.geometry.so3 import inplane_rotation, log3
 
 from _helpers import fd_jacobian
 
@@ -53,7 +53,14 @@ def test_rotating_the_tips_turns_the_tool_frame_about_the_normal(rng):
     P1 = (P - t0.centroid) @ R.T + t0.centroid
     t1 = tripod_geometry(*P1)
     assert np.isclose(a @ log3(t1.R_tool @ t0.R_tool.T), ang)
-    assert np.isclose(a @ log3(best_rotation(P, P1)), ang)
+    Pc, P1c = P - t0.centroid, P1 - t0.centroid
+    assert np.isclose(inplane_rotation(Pc, P1c, a), ang)
+    # a tilt of the tripod out of the plane adds no in-plane angle
+    b = np.cross(a, [1.0, 0, 0])
+    b /= np.linalg.norm(b)
+    Kb = np.array([[0, -b[2], b[1]], [b[2], 0, -b[0]], [-b[1], b[0], 0]])
+    Rb = np.eye(3) + np.sin(0.1) * Kb + (1 - np.cos(0.1)) * Kb @ Kb
+    assert abs(inplane_rotation(Pc, Pc @ Rb.T, a)) < 0.01
 
 
 @pytest.mark.parametrize("P", [

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -21,11 +23,13 @@ def project_twist(R_new: np.ndarray, R_old: np.ndarray, axis: np.ndarray) -> flo
     return float(axis @ log3(R_new @ R_old.T))
 
 
-def best_rotation(P_old: np.ndarray, P_new: np.ndarray) -> np.ndarray:
-    """Least-squares rotation R (3, 3) with P_new - mean ≈ R (P_old - mean) (Kabsch), points as rows."""
-    A = P_old - P_old.mean(axis=0)
-    B = P_new - P_new.mean(axis=0)
-    H = A.T @ B
-    U, _, Vt = np.linalg.svd(H)
-    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0])
-    return Vt.T @ D @ U.T
+def inplane_rotation(P_old: np.ndarray, P_new: np.ndarray, axis: np.ndarray) -> float:
+    """Least-squares rotation angle (rad) about unit ``axis`` taking the centred points P_old (k, 3)
+    to the centred points P_new (k, 3): the 2-D Procrustes angle in the plane normal to the axis,
+    atan2(Σ a·(p × q), Σ p⊥·q⊥). Points must already be centred."""
+    ax, ay, az = axis.tolist()
+    s = c = 0.0
+    for (px, py, pz), (qx, qy, qz) in zip(P_old.tolist(), P_new.tolist()):
+        s += ax * (py * qz - pz * qy) + ay * (pz * qx - px * qz) + az * (px * qy - py * qx)
+        c += px * qx + py * qy + pz * qz - (ax * px + ay * py + az * pz) * (ax * qx + ay * qy + az * qz)
+    return math.atan2(s, c)

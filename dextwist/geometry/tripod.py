@@ -52,7 +52,7 @@ class Tripod(NamedTuple):
     @property
     def max_distance(self) -> float:
         """Largest pairwise distance (m): the gate's opening measure."""
-        return float(np.max(self.closure))
+        return max(self.closure.tolist())
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -86,18 +86,21 @@ def tripod_geometry(
 def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = False) -> Tripod:
     """:func:`tripod_geometry` of a (3, 3) array whose rows are the thumb, index and middle tips.
 
-    (The hot path of the pipeline: written for few numpy calls.)
+    (The pipeline's hot path: the 3-vector arithmetic is done on Python floats, which is several
+    times faster than numpy's per-call overhead for arrays this small.)
     """
-    c = P.sum(axis=0) / 3.0
-    D = P[_I] - P[_J]
-    d = np.sqrt((D * D).sum(axis=1))
-    u = D[0] * -1.0
-    v = D[1] * -1.0
-    n = cross(u, v)
-    n_norm = math.sqrt(n @ n)
+    (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = P.tolist()
+    cx, cy, cz = (x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, (z0 + z1 + z2) / 3.0
+    ux, uy, uz = x1 - x0, y1 - y0, z1 - z0
+    vx, vy, vz = x2 - x0, y2 - y0, z2 - z0
+    wx, wy, wz = x2 - x1, y2 - y1, z2 - z1
+    d = [math.sqrt(ux * ux + uy * uy + uz * uz), math.sqrt(vx * vx + vy * vy + vz * vz),
+         math.sqrt(wx * wx + wy * wy + wz * wz)]
+    nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    n_norm = math.sqrt(nx * nx + ny * ny + nz * nz)
     area = 0.5 * n_norm
-    d_min = min(d.tolist())
-    finite = math.isfinite(n_norm) and math.isfinite(d_min) and math.isfinite(c.sum())
+    d_min = min(d)
+    finite = math.isfinite(n_norm) and math.isfinite(d_min) and math.isfinite(cx + cy + cz)
     if not finite or d_min < MIN_TIP_DISTANCE or area < MIN_AREA:
         if strict:
             raise DegenerateTripodError(
@@ -106,17 +109,25 @@ def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = F
                 f"≥ {MIN_AREA * 1e6:.0f} mm²)"
             )
         if not finite:
-            c, d, area, d_min = np.zeros(3), np.zeros(3), 0.0, 0.0
-        return Tripod(c, np.array([0.0, 0.0, 1.0]), d, np.eye(3), area, d_min, True, None)
-    a = n / n_norm
-    w = P[0] - c
-    w_perp = w - a * (a @ w)
-    wp_norm = math.sqrt(w_perp @ w_perp)
-    x = w_perp / wp_norm
-    y = cross(a, x)
-    R = np.array([x, y, a]).T
-    jac = _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) if jacobian else None
-    return Tripod(c, a, d, R, area, d_min, False, jac)
+            return Tripod(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), np.eye(3), 0.0, 0.0, True)
+        return Tripod(np.array([cx, cy, cz]), np.array([0.0, 0.0, 1.0]), np.array(d), np.eye(3), area,
+                      d_min, True, None)
+    ax, ay, az = nx / n_norm, ny / n_norm, nz / n_norm
+    px, py, pz = x0 - cx, y0 - cy, z0 - cz  # centroid → thumb
+    k = ax * px + ay * py + az * pz
+    qx, qy, qz = px - k * ax, py - k * ay, pz - k * az
+    q_norm = math.sqrt(qx * qx + qy * qy + qz * qz)
+    ex, ey, ez = qx / q_norm, qy / q_norm, qz / q_norm
+    fx, fy, fz = ay * ez - az * ey, az * ex - ax * ez, ax * ey - ay * ex  # y = z × x
+    c = np.array([cx, cy, cz])
+    a = np.array([ax, ay, az])
+    dd = np.array(d)
+    R = np.array([[ex, fx, ax], [ey, fy, ay], [ez, fz, az]])
+    jac = None
+    if jacobian:
+        jac = _jacobians(P, c, np.array([ux, uy, uz]), np.array([vx, vy, vz]), n_norm, a,
+                         np.array([px, py, pz]), np.array([qx, qy, qz]), q_norm, R[:, 0], R[:, 1], dd)
+    return Tripod(c, a, dd, R, area, d_min, False, jac)
 
 
 def _jacobians(P, c, u, v, n_norm, a, w, w_perp, wp_norm, x, y, d) -> TripodJacobians:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dextwist.errors import ConfigError
-from dextwist.geometry.so3 import best_rotation, log3
+from dextwist.geometry.so3 import inplane_rotation
 from dextwist.geometry.tripod import tripod_from_stack
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, TripodGate
@@ -189,7 +189,7 @@ class IntentEstimator:
         if float(a @ self._a_task) < np.cos(np.radians(c.outlier_deg)):
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         self._a_prev = a
-        dtheta = float(self._a_task @ log3(best_rotation(self._P_prev, P_c)))
+        dtheta = inplane_rotation(self._P_prev, P_c, self._a_task)
         lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
         dtheta = min(max(dtheta, -lim), lim)
         self.theta_task += dtheta

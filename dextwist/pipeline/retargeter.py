@@ -315,7 +315,7 @@ class Retargeter:
             tri = self._tri
             ref = self.twist_objective.ref
             if not tri.degenerate:
-                axis_dev = float(np.arccos(np.clip(abs(tri.normal @ ref.a_ref), 0.0, 1.0)))
+                axis_dev = math.acos(min(1.0, abs(float(tri.normal @ ref.a_ref))))
                 closure = float(np.max(np.abs(tri.closure - self._e_act)))
                 drift = float(np.linalg.norm(tri.centroid - self._c_act))
         qt = self._q_cmd[self.tripod_idx]
