@@ -201,3 +201,26 @@ def test_cli_sim_writes_result_and_plot(tmp_path):
     assert str(res["mode"]) == "vector" and str(res["object_kind"]) == "cap"
     assert res["object_angle"].shape == (len(rec),) and res["q_actual"].shape == res["q"].shape
     assert png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("robot", ["allegro_right", "allegro_left", "leap_right"])
+def test_every_bundled_hand_loads_and_follows_its_base_target(robot):
+    from dextwist.pipeline.arm import rotation_about
+
+    T = np.eye(4)
+    T[:3, :3] = rotation_about(np.array([0.3, -0.5, 0.8]), 0.7)
+    T[:3, 3] = [0.3, -0.1, 1.1]
+    with SimScene(robot, SimConfig()) as scene:
+        q = scene.hand.neutral()
+        scene.reset(q, T)
+        assert np.allclose(scene.T_world_mount(), T, atol=1e-6)
+        assert all(s.radius > 0 for s in scene.tip_sphere.values())
+        T2 = T.copy()
+        T2[:3, 3] += [0.02, 0.0, -0.01]
+        scene.set_base_target(T2)
+        scene.step(120, q)  # 0.5 s
+        assert np.linalg.norm(scene.T_world_mount()[:3, 3] - T2[:3, 3]) < 2e-3
+        # the kinematic model and Bullet agree on where the tips are
+        P_cmd, C_cmd, _ = scene.commanded_tips_world(scene.q_actual())
+        assert np.allclose(P_cmd, scene.tip_frames_world(), atol=2e-3)
+        assert np.allclose(C_cmd, scene.tip_spheres_world()[0], atol=2e-3)

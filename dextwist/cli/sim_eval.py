@@ -30,7 +30,7 @@ def _slug(label: str) -> str:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default=None, help="bundled robot (default allegro_right)")
+    p.add_argument("--robot", default=None, help="bundled robot or role file (default: the config's robot)")
     p.add_argument("--config", default=None, help="config name or TOML path")
     p.add_argument("--solvers", default="gn_qp", help="comma-separated solver backends (default gn_qp)")
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")

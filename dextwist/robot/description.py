@@ -20,7 +20,7 @@ ROLES = ("thumb", "index", "middle", "ring", "little")
 TRIPOD = ("thumb", "index", "middle")
 
 _TOP_KEYS = {"name", "urdf", "hand", "palm_frame", "palm_normal", "R_operator_to_palm", "mount_frame",
-             "vector", "fingers", "description"}
+             "vector", "fingers", "description", "motor_torque"}
 _VECTOR_KEYS = {"origin_frame", "fingers", "scaling"}
 _FINGER_KEYS = {"tip", "joints"}
 
@@ -48,6 +48,7 @@ class RobotDescription:
     vector_fingers: tuple[str, ...]
     vector_scaling: float
     fingers: dict[str, FingerRole]
+    motor_torque: float | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
 
@@ -139,12 +140,21 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         vector_fingers=vfingers,
         vector_scaling=scaling,
         fingers=fingers,
+        motor_torque=_motor_torque(src, raw.get("motor_torque")),
         extra={k: raw[k] for k in ("description",) if k in raw},
         source=src,
     )
     if check:
         _check_against_urdf(desc)
     return desc
+
+
+def _motor_torque(src: Path, v: Any) -> float | None:
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or v <= 0:
+        raise _err(src, f"motor_torque must be a positive number (N·m), got {v!r}")
+    return float(v)
 
 
 def _check_against_urdf(desc: RobotDescription) -> None:

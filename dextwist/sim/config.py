@@ -17,11 +17,9 @@ from dextwist.errors import ConfigError
 OBJECT_KINDS = ("cap", "key", "knob")
 HOLD_BASE = ("never", "grip", "object")
 
-#: Continuous torque (N·m) of the real motors where the URDF's ``effort`` is a placeholder. The Allegro
-#: descriptions say ``effort="15"``; Wonik's motors deliver about 0.7 N·m (stall torque of the v4 joint
-#: modules), so ``max_torque="auto"`` uses 0.7 on the Allegro and the URDF value elsewhere (LEAP: 0.95,
-#: the Dynamixel XC330's stall torque, is already realistic).
-REAL_MOTOR_TORQUE: dict[str, float] = {"allegro_right": 0.7, "allegro_left": 0.7}
+#: ``max_torque="auto"`` uses the role file's ``motor_torque`` (the real motors' torque, N·m, where the
+#: URDF's ``effort`` is a placeholder: the Allegro descriptions say 15, Wonik's motors deliver about
+#: 0.7) and the URDF's effort when the role file gives none (LEAP: 0.95, already realistic).
 
 
 @dataclass(frozen=True)
@@ -30,7 +28,7 @@ class HandSimConfig:
 
     Attributes:
         max_torque: joint torque limit (N·m) of the position servos: a number, ``"urdf"`` (the URDF's
-            ``effort``) or ``"auto"`` (:data:`REAL_MOTOR_TORQUE` if the robot is listed, else the URDF).
+            ``effort``) or ``"auto"`` (the role file's ``motor_torque`` if it gives one, else the URDF).
         position_gain, velocity_gain: Bullet's POSITION_CONTROL gains (dimensionless: the fraction of the
             position error the servo tries to remove per time step, and the weight of the velocity error).
             With 240 Hz steps, 0.1/1.0 gives an unloaded joint a time constant of about 40 ms (0.05: 80 ms,

@@ -28,7 +28,7 @@ from dextwist.errors import RobotDescriptionError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
 from dextwist.robot.model import RobotHand
-from dextwist.sim.config import REAL_MOTOR_TORQUE, SimConfig
+from dextwist.sim.config import SimConfig
 
 
 def pose_to_matrix(pos: Sequence[float], quat: Sequence[float]) -> np.ndarray:
@@ -78,7 +78,7 @@ class SimScene:
         config: the simulation parameters.
     """
 
-    def __init__(self, robot: str | os.PathLike | RobotDescription = "allegro_right",
+    def __init__(self, robot: str | os.PathLike | RobotDescription,
                  config: SimConfig | None = None) -> None:
         import pybullet as p
 
@@ -185,7 +185,7 @@ class SimScene:
         bc, b, c = self.bc, self.body, self.config.hand
         mt = c.max_torque
         if mt == "auto":
-            mt = REAL_MOTOR_TORQUE.get(self.desc.name, "urdf")
+            mt = self.desc.motor_torque if self.desc.motor_torque is not None else "urdf"
         if mt == "urdf":
             self.max_torque = np.array([self._effort[nm] if self._effort[nm] > 0 else 1.0
                                         for nm in self.hand.joint_names])
