@@ -113,3 +113,27 @@ def test_a_hand_from_outside_the_package_runs_the_pipeline(tmp_path):
     res = run_recording(rt, synth.make_twist_recording(1, n_grips=2))
     assert str(res["robot"]) == "myhand" and res["active"].any()
     assert np.all(np.isfinite(res["q"]))
+
+
+def test_release_fades_the_correction_instead_of_dropping_it():
+    from dextwist import synth
+
+    rt = _rt("gn_qp")
+    res = run_recording(rt, synth.make_twist_recording(2, n_grips=2))
+    a = res["active"]
+    ends = np.flatnonzero(a[:-1] & ~a[1:])
+    idx = rt.tripod_idx
+    jumps = [np.abs(res["q"][t + 1, idx] - res["q"][t, idx]).max() for t in ends]
+    fade = np.abs(res["q"][ends[0] + 1, idx] - res["q_vector"][ends[0] + 1, idx]).max()
+    assert fade > 1e-3  # the correction is still partly applied right after the release
+    assert max(jumps) < np.radians(12.0)  # and the tripod joints do not jump
+
+
+def test_circumcentre_is_equidistant():
+    from dextwist.pipeline.grip import circumcentre
+
+    P = np.random.default_rng(3).normal(size=(3, 3))
+    c = circumcentre(P)
+    d = np.linalg.norm(P - c, axis=1)
+    assert np.allclose(d, d[0])
+    assert abs((c - P[0]) @ np.cross(P[1] - P[0], P[2] - P[0])) < 1e-12  # in the plane

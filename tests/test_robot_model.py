@@ -44,10 +44,10 @@ def _copy_hand(tmp_path, name="allegro_right"):
 
 
 @pytest.mark.parametrize("old,new,msg", [
-    ('tip = "index_tip"', 'tip = "index_tipp"', "fingers.index.tip 'index_tipp'"),
+    ('tip = "link_3.0_tip"', 'tip = "link_3.0_tipp"', "fingers.index.tip 'link_3.0_tipp'"),
     ('"joint_5.0"', '"joint_55.0"', "joint_55.0"),
     ('palm_frame = "palm"', 'palm_frame = "hand"', "palm_frame 'hand'"),
-    ('tip = "middle_tip"\n', '\n', "fingers.middle has no 'tip'"),
+    ('tip = "link_7.0_tip"\n', '\n', "fingers.middle has no 'tip'"),
     ('scaling = 1.6', 'scaling = 1.6\nscale = 2', "unknown keys ['scale']"),
 ])
 def test_bad_role_file_names_the_wrong_entry(tmp_path, old, new, msg):

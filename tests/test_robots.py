@@ -245,15 +245,18 @@ def test_allegro_right_matches_numpy_chain():
     cf = role("allegro_right")["fingers"]
     for _ in range(5):
         q = random_q(ALLEGRO_LIMITS, rng)
-        frames = list(ALLEGRO_CENTRE_FRAME.values()) + [cf[f]["tip"] for f in ALLEGRO_RIGHT]
+        surface = [f"{f}_tip" for f in ALLEGRO_RIGHT]
+        frames = list(ALLEGRO_CENTRE_FRAME.values()) + surface
         got = poses("allegro_right", q, frames, relative_to="palm")
         for finger in ALLEGRO_RIGHT:
             np.testing.assert_allclose(
                 got[ALLEGRO_CENTRE_FRAME[finger]], allegro_right_tip(finger, q), atol=1e-9
             )
             np.testing.assert_allclose(
-                got[cf[finger]["tip"]], allegro_right_tip(finger, q, surface=True), atol=1e-9
+                got[f"{finger}_tip"], allegro_right_tip(finger, q, surface=True), atol=1e-9
             )
+            # the role file's tips are the sphere centres
+            assert cf[finger]["tip"] == ALLEGRO_CENTRE_FRAME[finger]
 
 
 @pytest.mark.parametrize("name", ["allegro_right", "allegro_left"])

@@ -88,8 +88,9 @@ class BatchSummary:
             if k == 0 or k == len(rows) - 2:
                 lines.append("  ".join("-" * w for w in widths))
         fps = self.frames_per_second
+        where = f"{self.workers} workers" if self.workers else "a Ray cluster"
         lines.append(f"{self.frames_run} frames retargeted in {self.wall_time:.1f} s "
-                     f"({fps:.0f} frames/s, backend {self.backend}, {self.workers} workers)")
+                     f"({fps:.0f} frames/s, backend {self.backend}, {where})")
         return "\n".join(lines)
 
     def to_json(self) -> dict:

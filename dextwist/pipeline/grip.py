@@ -36,6 +36,8 @@ class GripConfig:
         arm_assist: hand the twist the tripod cannot make to the arm.
         arm_deadband: shortfall (rad) the fingers may leave before the arm takes over.
         arm_return_time: after a grip the arm's extra rotation returns to zero over this time.
+        release_time: after a grip the refinement's correction of the tripod joints fades out over
+            this time instead of vanishing in one frame (which would flick the object back).
     """
 
     closure_ref: str = "robot"
@@ -44,14 +46,17 @@ class GripConfig:
     arm_assist: bool = True
     arm_deadband: float = 0.02
     arm_return_time: float = 0.4
+    release_time: float = 0.3
 
     def __post_init__(self) -> None:
         if self.closure_ref not in CLOSURE_REFS:
             raise ConfigError(f"grip.closure_ref must be one of {CLOSURE_REFS}, got {self.closure_ref!r}")
         if self.direction not in DIRECTIONS:
             raise ConfigError(f"grip.direction must be one of {DIRECTIONS}, got {self.direction!r}")
-        if self.arm_deadband < 0 or self.arm_return_time < 0 or abs(self.prerotate) > np.pi / 2:
-            raise ConfigError("grip: need arm_deadband ≥ 0, arm_return_time ≥ 0, |prerotate| ≤ π/2")
+        if (self.arm_deadband < 0 or self.arm_return_time < 0 or self.release_time < 0
+                or abs(self.prerotate) > np.pi / 2):
+            raise ConfigError("grip: need arm_deadband, arm_return_time, release_time ≥ 0 and "
+                              "|prerotate| ≤ π/2")
 
 
 def arm_share(shortfall: float, deadband: float) -> float:
@@ -61,6 +66,15 @@ def arm_share(shortfall: float, deadband: float) -> float:
     if shortfall < -deadband:
         return shortfall + deadband
     return 0.0
+
+
+def circumcentre(P: np.ndarray) -> np.ndarray:
+    """Centre (3,) of the circle through three points P (3, 3): where the screw axis of a round object
+    held by the three tips passes (the centroid only coincides with it for an equilateral grip)."""
+    a, b, c = P
+    u, v = b - a, c - a
+    w = np.cross(u, v)
+    return a + (np.cross(w, u) * (v @ v) + np.cross(v, w) * (u @ u)) / (2.0 * (w @ w))
 
 
 def T_rotation_about_line(axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:

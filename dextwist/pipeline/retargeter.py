@@ -18,7 +18,7 @@ from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, load_config
-from dextwist.pipeline.grip import T_rotation_about_line, arm_share, rotate_pair_vectors
+from dextwist.pipeline.grip import T_rotation_about_line, arm_share, circumcentre, rotate_pair_vectors
 from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
@@ -133,6 +133,8 @@ class Retargeter:
         self._c_act = np.zeros(3)
         self._latched = False
         self._tri = None  # the robot tripod of this frame's command, when active
+        self._release: tuple[np.ndarray, float] | None = None  # fading correction after a grip
+        self._axis_point = np.zeros(3)  # where the screw axis passes (palm frame), for the arm twist
 
     # ---- stages ------------------------------------------------------------------------------
     def _human(self, frame: HandFrame):
@@ -246,10 +248,12 @@ class Retargeter:
             if self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
                 g = self.config.twist.grip
                 self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
-                ref = self.twist_objective.ref
-                self._arm_offset = (ref.a_ref, ref.c_ref, self._theta_arm_ep)
-        elif self._arm_offset is not None:
-            self._return_arm(dt)
+                self._arm_offset = (self.twist_objective.ref.a_ref, self._axis_point, self._theta_arm_ep)
+        else:
+            if self._arm_offset is not None:
+                self._return_arm(dt)
+            if self._release is not None:
+                q = self._fade_release(q, dt)
         q = self._safe(q)
         self._q_cmd = q
         return self._result(intent, held=False, t0=t0, vector_cost=vector_cost, twist_cost=twist_cost,
@@ -265,6 +269,9 @@ class Retargeter:
         self._latched = True
         self._delta = np.zeros(len(self.tripod_idx))
         self._e_act, self._c_act = ref.e_ref.copy(), ref.c_ref.copy()
+        self._release = None
+        tips = self.hand.tips_in_palm(self._q_vec, TRIPOD_ROLES)
+        self._axis_point = circumcentre(tips)
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
@@ -272,6 +279,8 @@ class Retargeter:
             ref.e_ref = self.config.vector.pinch.scaling * e_h
 
     def _end_episode(self, dt: float) -> None:
+        if self.config.mode == "dextwist" and self.config.twist.grip.release_time > 0:
+            self._release = (self._delta.copy(), self.config.twist.grip.release_time)
         theta_ep = self._theta_episode + self._theta_arm_ep
         self._theta_carried += theta_ep
         self._theta_arm_carried += self._theta_arm_ep
@@ -282,6 +291,18 @@ class Retargeter:
         self._theta_episode = 0.0
         self._theta_arm_ep = 0.0
         self._latched = False
+
+    def _fade_release(self, q: np.ndarray, dt: float) -> np.ndarray:
+        """After a grip, the last correction of the tripod joints fades out linearly."""
+        delta, left = self._release
+        left -= dt
+        if left <= 0:
+            self._release = None
+            return q
+        self._release = (delta, left)
+        q = q.copy()
+        q[self.tripod_idx] += delta * (left / self.config.twist.grip.release_time)
+        return self.hand.clip(q)
 
     def _return_arm(self, dt: float) -> None:
         """After a grip, the arm's extra rotation returns to zero at a constant rate."""
