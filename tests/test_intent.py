@@ -82,12 +82,22 @@ def test_axis_is_the_screw_axis_with_palm_normal_sign():
 
 def test_noise_is_filtered():
     tips, truth, _ = _session([50, 50, 50], noise_mm=2.0, seed=3)
-    raw = _run(IntentEstimator(IntentConfig(filter=False)), tips)
-    filt = _run(IntentEstimator(), tips)
-    e_raw = abs(raw[-1].theta_task - truth[-1])
-    e_f = abs(filt[-1].theta_task - truth[-1])
-    assert np.degrees(e_f) < 8.0
-    assert e_f < e_raw + np.radians(1.0)
+
+    def frame_error(out):
+        act = np.array([o.active for o in out])
+        th = np.array([o.theta_task for o in out])
+        ep = np.array([o.episode for o in out])
+        e = []
+        for k in np.unique(ep[act]):
+            sel = act & (ep == k)
+            i0 = np.argmax(sel)
+            e.append((th[sel] - th[i0]) - (truth[sel] - truth[i0]))
+        return np.sqrt(np.mean(np.concatenate(e) ** 2)), abs(th[-1] - truth[-1])
+
+    raw_rms, raw_end = frame_error(_run(IntentEstimator(IntentConfig(filter=False)), tips))
+    f_rms, f_end = frame_error(_run(IntentEstimator(), tips))
+    assert f_rms < raw_rms  # the One-Euro filter removes per-frame jitter
+    assert np.degrees(f_end) < 5.0 and np.degrees(raw_end) < 5.0  # no drift with or without it
 
 
 def test_glitches_and_missing_frames_add_no_twist():

@@ -30,6 +30,9 @@ class IntentConfig:
         outlier_deg: a normal further than this from a_task adds no twist.
         glitch_speed: a tip faster than this (m/s) for one frame is a glitch and is ignored.
         glitch_frames: after this many consecutive glitch frames the jump is accepted as real.
+        key_angle: the twist is measured from a key frame of the tips (not summed frame by frame, so
+            tracking noise does not accumulate); the key frame advances when the twist since it
+            exceeds this (rad), so the measured rotation stays small and well defined.
         open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
             settled value is opening or closing, not turning: such frames add no twist (0
             disables). While the tripod closes further the settled value and the reference follow
@@ -47,6 +50,7 @@ class IntentConfig:
     open_tol: float = 0.006
     open_follow: float = 0.05
     open_raw: bool = True
+    key_angle: float = 0.35
     filter: bool = True
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
@@ -106,13 +110,18 @@ class IntentEstimator:
         self.episode = 0
         self._a_task: np.ndarray | None = None
         self._a_prev: np.ndarray | None = None
-        self._P_prev: np.ndarray | None = None  # centred reference tips for the increment
+        self._P_key: np.ndarray | None = None  # centred tips of the key frame
+        self._theta_key = 0.0  # θ_task at the key frame
         self._t_last: float | None = None  # time of the last valid frame
         self._t_prev: float | None = None  # time of the previous frame (valid or not)
         self._P_last_raw: np.ndarray | None = None
         self._e_grip: float | None = None
-        self._t_ref = 0.0  # time of the reference tips _P_prev
+        # (t, mean tip distance) of recent valid frames, filtered and raw tips
+        self._hist_f: list[tuple[float, float]] = []
+        self._hist_r: list[tuple[float, float]] = []
+        self._t_ref = 0.0  # time of the last update of θ_task
         self._glitches = 0
+        self._noise = 0.0  # running estimate of the tips' tracking noise (m)
 
     # ------------------------------------------------------------------------------------------
     def _accept(self, P: np.ndarray | None, dt_valid: float) -> np.ndarray | None:
@@ -132,7 +141,10 @@ class IntentEstimator:
         self._P_last_raw = P
         if not c.filter:
             return P.copy()
-        return self._filter(P, dt_valid)
+        F = self._filter(P, dt_valid)
+        D = P - F
+        self._noise += 0.05 * (math.sqrt(float((D * D).sum()) / 3.0) - self._noise)
+        return F
 
     def update(self, tips_in_palm: np.ndarray | None, t: float, palm_scale: float = 1.0) -> IntentState:
         """Advance by one frame.
@@ -153,15 +165,19 @@ class IntentEstimator:
         gap = self._t_last is not None and (t - self._t_last) > self.gate.config.max_gap
         self._t_last = t
         tri = tripod_from_stack(P)
+        # closing/opening rates over a short window: of the filtered tips for the gate (robust to
+        # tracking noise), of the raw tips for the opening test (less lag)
+        rate_f = self._closure_rate(self._hist_f, t, float(tri.closure.sum()) / 3.0)
+        rate = self._closure_rate(self._hist_r, t, self._closure_mean(P))
         ev = self.gate.update(tri.max_distance, tri.min_distance if not tri.degenerate else 0.0,
-                              dt_frame, palm_scale)
+                              dt_frame, palm_scale, rate_f)
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
             a = tri.normal if tri.normal @ Z_PALM >= 0 else -tri.normal
             self._a_task = a.copy()
             self._a_prev = a.copy()
-            self._P_prev, self._t_ref = P - P.mean(axis=0), t
+            self._set_key(P - P.mean(axis=0), t)
             self._e_grip = self._closure_mean(P)
             self._theta_at_activation = self.theta_task
             self.episode += 1
@@ -173,15 +189,19 @@ class IntentEstimator:
         P_c = P - P.mean(axis=0)
         if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
             dev = self._closure_mean(P) - self._e_grip
-            if dev < -c.open_tol:  # closing further: the grip and the reference follow the tips
+            if dev < -max(c.open_tol, 2.5 * self._noise):  # closing further: grip and reference follow
                 self._e_grip += 0.5 * dev
-                self._P_prev, self._t_ref = P_c, t
+                self._set_key(P_c, t)
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
-            if dev > c.open_tol:  # opening: keep the last rigid reference, add no twist (yet)
+            # thresholds above the tracking noise (estimated online from raw − filtered tips)
+            tol = max(c.open_tol, 2.5 * self._noise)
+            v = max(self.gate.config.v_settle, 2.5 * self._noise / 0.1) if self.gate.config.v_settle > 0 else 0
+            if dev > tol or (v > 0 and rate > v):
+                # opening: keep the last rigid reference, add no twist (yet)
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
             self._e_grip += c.open_follow * dev
-        if gap or self._P_prev is None:
-            self._P_prev, self._t_ref = P_c, t
+        if gap or self._P_key is None:
+            self._set_key(P_c, t)
             return self._state(False, False, 0.0, valid=True, relatched=True, P=P)
         if tri.degenerate:
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -189,15 +209,33 @@ class IntentEstimator:
         if float(a @ self._a_task) < np.cos(np.radians(c.outlier_deg)):
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         self._a_prev = a
-        dtheta = inplane_rotation(self._P_prev, P_c, self._a_task)
+        # the twist since the key frame, not a sum of frame-to-frame increments: tracking noise
+        # then does not accumulate as a random walk; the key frame advances every key_angle
+        phi = inplane_rotation(self._P_key, P_c, self._a_task)
         lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
-        dtheta = min(max(dtheta, -lim), lim)
+        dtheta = min(max(self._theta_key + phi - self.theta_task, -lim), lim)
         self.theta_task += dtheta
-        self._P_prev, self._t_ref = P_c, t
+        self._t_ref = t
+        if abs(phi) > c.key_angle:
+            self._set_key(P_c, t)
         if c.axis_smoothing > 0:
             m = (1.0 - c.axis_smoothing) * self._a_task + c.axis_smoothing * a
             self._a_task = m / np.linalg.norm(m)
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
+
+    def _set_key(self, P_c: np.ndarray, t: float) -> None:
+        """Take the centred tips P_c as the key frame the twist is measured from."""
+        self._P_key, self._theta_key, self._t_ref = P_c, self.theta_task, t
+
+    def _closure_rate(self, h: list[tuple[float, float]], t: float, e_mean: float) -> float:
+        """Rate (m/s) of the mean tip distance over the last ``max(t_on, 0.1)`` s (history ``h``): a
+        window, so that tracking noise does not look like closing."""
+        window = max(self.gate.config.t_on, 0.1)
+        h.append((t, e_mean))
+        while len(h) > 2 and h[1][0] <= t - window:
+            h.pop(0)
+        t0, e0 = h[0]
+        return (e_mean - e0) / (t - t0) if t > t0 else 0.0
 
     def _closure_mean(self, P: np.ndarray) -> float:
         """Mean pairwise tip distance (m) of the raw (``open_raw``: less lag) or filtered tips."""

@@ -12,7 +12,9 @@ class GateConfig:
 
     Distances are metres, or fractions of the palm length when ``relative`` is true.
     ``t_on``/``t_off`` are seconds that the condition must hold; ``max_gap`` seconds of missing
-    frames after which an active episode's references are re-latched.
+    frames after which an active episode's references are re-latched. ``v_settle`` (m/s): the
+    tripod must also have stopped closing (its mean tip distance changing slower than this) before
+    the gate opens, so the closing motion of a grip is not taken for twist (0 disables).
     """
 
     d_on: float = 0.060
@@ -22,6 +24,7 @@ class GateConfig:
     t_off: float = 0.10
     max_gap: float = 0.25
     relative: bool = False
+    v_settle: float = 0.05
 
     def __post_init__(self) -> None:
         from dextwist.errors import ConfigError
@@ -54,10 +57,12 @@ class TripodGate:
         self.active = False
         self._hold = 0.0
 
-    def update(self, d_max: float | None, d_min: float | None, dt: float, scale: float = 1.0) -> GateEvent:
+    def update(self, d_max: float | None, d_min: float | None, dt: float, scale: float = 1.0,
+               closure_rate: float = 0.0) -> GateEvent:
         """Advance by one frame of ``dt`` s. ``None`` distances mean a missing frame (no change).
 
-        ``scale`` is the palm length (m) when thresholds are relative.
+        ``scale`` is the palm length (m) when thresholds are relative; ``closure_rate`` the rate of
+        change (m/s) of the tripod's mean tip distance.
         """
         c = self.config
         if d_max is None or d_min is None:
@@ -65,6 +70,8 @@ class TripodGate:
         k = scale if c.relative else 1.0
         if not self.active:
             ok = d_max < c.d_on * k and d_min > c.d_min * k
+            if c.v_settle > 0 and abs(closure_rate) > c.v_settle * k:
+                ok = False
             self._hold = self._hold + dt if ok else 0.0
             if ok and self._hold >= c.t_on - 1e-9:
                 self.active, self._hold = True, 0.0

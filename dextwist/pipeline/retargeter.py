@@ -128,7 +128,8 @@ class Retargeter:
         self._theta_arm_carried = 0.0
         self._arm_offset: tuple[np.ndarray, np.ndarray, float] | None = None  # axis, point, angle
         self._direction = 0.0  # expected turning direction for the next grip (+1, −1, 0)
-        self._prerotation = 0.0
+        self._prerotation = 0.0  # pre-rotation of the pinch targets in force
+        self._prerotation_next = 0.0  # ... and for the next grip, applied once the pinch let go
         self._e_act = np.zeros(3)
         self._c_act = np.zeros(3)
         self._latched = False
@@ -231,6 +232,8 @@ class Retargeter:
         self._t_prev = frame.timestamp
         d_max = float(np.max(np.linalg.norm(tips_in_palm[[0, 0, 1]] - tips_in_palm[[1, 2, 2]], axis=1)))
         w_pinch = self.pinch.update(d_max, max(dt, 1e-4))
+        if not self.pinch.engaged:  # the fingers have let go: the next grip's pre-rotation applies
+            self._prerotation = self._prerotation_next
         vector_cost = self._vector_stage(v_target, pinch_target, w_pinch)
         intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
         q = self._q_vec.copy()
@@ -250,8 +253,8 @@ class Retargeter:
                 self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
                 self._arm_offset = (self.twist_objective.ref.a_ref, self._axis_point, self._theta_arm_ep)
         else:
-            if self._arm_offset is not None:
-                self._return_arm(dt)
+            if self._arm_offset is not None and not self.pinch.engaged:
+                self._return_arm(dt)  # only once the fingers have let go of the object
             if self._release is not None:
                 q = self._fade_release(q, dt)
         q = self._safe(q)
@@ -287,7 +290,7 @@ class Retargeter:
         g = self.config.twist.grip
         if g.direction == "previous" and abs(theta_ep) > np.radians(5.0):
             self._direction = float(np.sign(theta_ep))
-        self._prerotation = -self._direction * g.prerotate
+        self._prerotation_next = -self._direction * g.prerotate
         self._theta_episode = 0.0
         self._theta_arm_ep = 0.0
         self._latched = False
