@@ -63,8 +63,10 @@ def profile_one(path: Path, cfg, top: int) -> str:
     pr.disable()
     dt = time.perf_counter() - t0
     buf = io.StringIO()
-    buf.write(f"cProfile of one worker: {len(rec)} frames in {dt:.2f} s under the profiler "
-              f"({len(rec) / dt:.0f} frames/s profiled)\n")
+    buf.write(
+        f"cProfile of one worker: {len(rec)} frames in {dt:.2f} s under the profiler "
+        f"({len(rec) / dt:.0f} frames/s profiled)\n"
+    )
     st = pstats.Stats(pr, stream=buf)
     st.sort_stats("tottime").print_stats(top)
     st.sort_stats("cumulative").print_stats(top)
@@ -81,8 +83,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--backends", default="serial,pool,ray")
     ap.add_argument("--profile", action="store_true", help="cProfile one recording and print the top entries")
     ap.add_argument("--top", type=int, default=25)
-    ap.add_argument("--repeat", type=int, default=2, help="time each case this many times, keep the best "
-                    "(the machine may be shared)")
+    ap.add_argument(
+        "--repeat",
+        type=int,
+        default=2,
+        help="time each case this many times, keep the best (the machine may be shared)",
+    )
     args = ap.parse_args(argv)
 
     cfg = load_config(args.config)
@@ -92,9 +98,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="dextwist-bench-") as tmp:
         tmp = Path(tmp)
         paths, frames = make_inputs(tmp / "in", args.recordings, args.grips)
-        print(f"{len(paths)} generated recordings, {frames} frames; solver {args.solver}; "
-              f"{os.cpu_count()} CPUs visible, {default_workers()} usable; python {sys.version.split()[0]}; "
-              f"load average {os.getloadavg()[0]:.2f} at the start")
+        print(
+            f"{len(paths)} generated recordings, {frames} frames; solver {args.solver}; "
+            f"{os.cpu_count()} CPUs visible, {default_workers()} usable; python {sys.version.split()[0]}; "
+            f"load average {os.getloadavg()[0]:.2f} at the start"
+        )
         ray_init = []
         for backend in backends:
             counts = [1] if backend == "serial" else sorted({1, args.workers})
@@ -108,36 +116,67 @@ def main(argv: list[str] | None = None) -> int:
             for n in counts:
                 if backend == "ray":  # a local Ray with n CPUs, started and warmed outside the clock
                     t0 = time.perf_counter()
-                    ray.init(num_cpus=n, include_dashboard=False, configure_logging=False,
-                             log_to_driver=False)
+                    ray.init(
+                        num_cpus=n, include_dashboard=False, configure_logging=False, log_to_driver=False
+                    )
                     ray_init.append(time.perf_counter() - t0)
                     time_batch(paths[:n], tmp / f"warm-{n}", cfg, backend, n)
                 try:
-                    dt, fr, cpu = min(time_batch(paths, tmp / f"out-{backend}-{n}-{r}", cfg, backend, n)
-                                      for r in range(args.repeat))
+                    dt, fr, cpu = min(
+                        time_batch(paths, tmp / f"out-{backend}-{n}-{r}", cfg, backend, n)
+                        for r in range(args.repeat)
+                    )
                 finally:
                     if backend == "ray":
                         ray.shutdown()
                 fps = fr / dt
                 base = base or fps
                 rows.append((backend, n, fr, dt, fps, fps / n, fr / cpu, fps / base, fps / base / n))
-                print(f"  {backend:6s} x{n}: {fr} frames in {dt:.2f} s = {fps:.0f} frames/s "
-                      f"({fr / cpu:.0f} frames per worker CPU-second)", flush=True)
+                print(
+                    f"  {backend:6s} x{n}: {fr} frames in {dt:.2f} s = {fps:.0f} frames/s "
+                    f"({fr / cpu:.0f} frames per worker CPU-second)",
+                    flush=True,
+                )
         print()
-        head = ("backend", "workers", "frames", "wall (s)", "frames/s", "frames/s/worker", "frames/CPU-s",
-                "speedup", "efficiency")
-        table = [head] + [(b, str(n), str(fr), f"{dt:.2f}", f"{fps:.0f}", f"{pw:.0f}", f"{pc:.0f}",
-                           f"{sp:.2f}x", f"{eff:.0%}") for b, n, fr, dt, fps, pw, pc, sp, eff in rows]
+        head = (
+            "backend",
+            "workers",
+            "frames",
+            "wall (s)",
+            "frames/s",
+            "frames/s/worker",
+            "frames/CPU-s",
+            "speedup",
+            "efficiency",
+        )
+        table = [head] + [
+            (
+                b,
+                str(n),
+                str(fr),
+                f"{dt:.2f}",
+                f"{fps:.0f}",
+                f"{pw:.0f}",
+                f"{pc:.0f}",
+                f"{sp:.2f}x",
+                f"{eff:.0%}",
+            )
+            for b, n, fr, dt, fps, pw, pc, sp, eff in rows
+        ]
         w = [max(len(r[i]) for r in table) for i in range(len(head))]
         for k, r in enumerate(table):
             print("  ".join(c.ljust(w[0]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(r)))
             if k == 0:
                 print("  ".join("-" * x for x in w))
         if ray_init:
-            print(f"(Ray start-up, not in the table: {max(ray_init):.1f} s at most; the pool's times include "
-                  "spawning its workers)")
-        print(f"frames/CPU-s: frames per CPU-second spent in the workers' tasks (reading + retargeting), "
-              f"unaffected by other load; load average {os.getloadavg()[0]:.2f} at the end")
+            print(
+                f"(Ray start-up, not in the table: {max(ray_init):.1f} s at most; the pool's times include "
+                "spawning its workers)"
+            )
+        print(
+            f"frames/CPU-s: frames per CPU-second spent in the workers' tasks (reading + retargeting), "
+            f"unaffected by other load; load average {os.getloadavg()[0]:.2f} at the end"
+        )
         if args.profile:
             print()
             print(profile_one(paths[0], cfg, args.top))

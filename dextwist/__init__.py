@@ -1,9 +1,9 @@
 """DexTwist: functional twist retargeting of a tracked human hand onto dexterous robot hands.
 
-    import dextwist
-    rt = dextwist.Retargeter.from_config("allegro_right")
-    for frame in dextwist.load_recording("take.npz"):
-        out = rt.step(frame)   # out.q, out.intent, out.arm_cmd
+import dextwist
+rt = dextwist.Retargeter.from_config("allegro_right")
+for frame in dextwist.load_recording("take.npz"):
+    out = rt.step(frame)   # out.q, out.intent, out.arm_cmd
 """
 
 from dextwist.errors import (
@@ -18,7 +18,7 @@ from dextwist.errors import (
     UnknownSolverError,
 )
 from dextwist.human import HandFrame, get_layout
-from dextwist.pipeline import RetargeterConfig, RetargetResult, Retargeter, load_config
+from dextwist.pipeline import Retargeter, RetargeterConfig, RetargetResult, load_config
 from dextwist.recording import Recording, load_recording, save_recording
 from dextwist.robot import RobotHand, load_description
 

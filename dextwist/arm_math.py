@@ -14,6 +14,10 @@ def rotation_about(axis: np.ndarray, angle: float) -> np.ndarray:
     x, y, z = x / n, y / n, z / n
     s, c = math.sin(angle), math.cos(angle)
     t = 1.0 - c  # Rodrigues: I + s K + (1 − c) K²
-    return np.array([[c + t * x * x, t * x * y - s * z, t * x * z + s * y],
-                     [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
-                     [t * x * z - s * y, t * y * z + s * x, c + t * z * z]])
+    return np.array(
+        [
+            [c + t * x * x, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, c + t * y * y, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, c + t * z * z],
+        ]
+    )

@@ -33,8 +33,9 @@ class Backend:
     refine: str = "warm"
 
     def config(self, base: RetargeterConfig) -> RetargeterConfig:
-        return apply_changes(base, {"solver": self.twist, "vector": {"solver": self.vector},
-                                    "twist": {"refine": self.refine}})
+        return apply_changes(
+            base, {"solver": self.twist, "vector": {"solver": self.vector}, "twist": {"refine": self.refine}}
+        )
 
 
 def default_backends(names: Sequence[str], qp_solvers: Sequence[str] = ()) -> list[Backend]:
@@ -49,8 +50,13 @@ def default_backends(names: Sequence[str], qp_solvers: Sequence[str] = ()) -> li
             continue
         out.append(Backend(n, SolverConfig(n, dict(base_vec.options)), SolverConfig(n)))
     for qp in qp_solvers:
-        out.append(Backend(f"gn_qp/{qp}", SolverConfig("gn_qp", {**base_vec.options, "qp_solver": qp}),
-                           SolverConfig("gn_qp", {"qp_solver": qp})))
+        out.append(
+            Backend(
+                f"gn_qp/{qp}",
+                SolverConfig("gn_qp", {**base_vec.options, "qp_solver": qp}),
+                SolverConfig("gn_qp", {"qp_solver": qp}),
+            )
+        )
     return out
 
 
@@ -65,8 +71,9 @@ class PipelineRow:
     metrics: TrackingMetrics
 
 
-def bench_pipeline(backends: Sequence[Backend], recordings: Sequence[Recording], config: str = "default",
-                   repeats: int = 1) -> list[PipelineRow]:
+def bench_pipeline(
+    backends: Sequence[Backend], recordings: Sequence[Recording], config: str = "default", repeats: int = 1
+) -> list[PipelineRow]:
     """Full pipeline per backend, interleaved recording by recording so load affects all alike."""
     base = load_config(config)
     rts = {b.label: Retargeter(b.config(base)) for b in backends}
@@ -84,10 +91,17 @@ def bench_pipeline(backends: Sequence[Backend], recordings: Sequence[Recording],
         ta = np.concatenate([r["solve_time"][r["active"]] for r in rs]) * 1e3
         vc = np.concatenate([r["vector_cost"] for r in rs])
         tc = np.concatenate([r["twist_cost"][r["active"]] for r in rs])
-        rows.append(PipelineRow(b.label, float(np.median(t)), float(np.percentile(t, 95)),
-                                float(np.median(ta)) if len(ta) else float("nan"),
-                                float(np.nanmean(vc)), float(np.nanmean(tc)) if len(tc) else float("nan"),
-                                tracking_metrics(rs)))
+        rows.append(
+            PipelineRow(
+                b.label,
+                float(np.median(t)),
+                float(np.percentile(t, 95)),
+                float(np.median(ta)) if len(ta) else float("nan"),
+                float(np.nanmean(vc)),
+                float(np.nanmean(tc)) if len(tc) else float("nan"),
+                tracking_metrics(rs),
+            )
+        )
     return rows
 
 
@@ -99,8 +113,9 @@ class VectorRow:
     loss: float
 
 
-def bench_vector(backends: Sequence[Backend], rec: Recording, config: str = "default",
-                 peer: bool = True) -> tuple[list[VectorRow], dict[str, float]]:
+def bench_vector(
+    backends: Sequence[Backend], rec: Recording, config: str = "default", peer: bool = True
+) -> tuple[list[VectorRow], dict[str, float]]:
     """The vector stage alone (mode ``vector``) on every frame of ``rec``, and the peer on the same
     target vectors, frame by frame in the same loop. Loss: dex-retargeting's vector loss (mean
     smooth-L1 over the vectors) of each method's q on the same targets."""
@@ -133,10 +148,20 @@ def bench_vector(backends: Sequence[Backend], rec: Recording, config: str = "def
             peer_t.append(dt)
             loss_obj.target = human[1]
             peer_l.append(loss_obj.vector_loss(q))
-    rows = [VectorRow(k, float(np.median(times[k]) * 1e3), float(np.percentile(times[k], 95) * 1e3),
-                      float(np.mean(losses[k]))) for k in rts]
+    rows = [
+        VectorRow(
+            k,
+            float(np.median(times[k]) * 1e3),
+            float(np.percentile(times[k], 95) * 1e3),
+            float(np.mean(losses[k])),
+        )
+        for k in rts
+    ]
     peer_row = {}
     if peer_t:
-        peer_row = {"ms_median": float(np.median(peer_t) * 1e3), "ms_p95": float(np.percentile(peer_t, 95) * 1e3),
-                    "loss": float(np.mean(peer_l))}
+        peer_row = {
+            "ms_median": float(np.median(peer_t) * 1e3),
+            "ms_p95": float(np.percentile(peer_t, 95) * 1e3),
+            "loss": float(np.mean(peer_l)),
+        }
     return rows, peer_row

@@ -39,20 +39,24 @@ def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
-def standard_methods(config: str = "default", solvers: Sequence[str] = ("fd",),
-                     refine: Sequence[str] = ("warm",)) -> list[Method]:
+def standard_methods(
+    config: str = "default", solvers: Sequence[str] = ("fd",), refine: Sequence[str] = ("warm",)
+) -> list[Method]:
     """The vector baseline, then DexTwist with each solver (and refine mode)."""
     out = [Method("Vector retargeting", config, {"mode": "vector"})]
     for s in solvers:
         for r in refine:
             label = f"DexTwist [{s}]" if len(refine) == 1 else f"DexTwist [{s}, {r}]"
-            out.append(Method(label, config, {"mode": "dextwist", "solver": SolverConfig(s),
-                                              "twist": {"refine": r}}))
+            out.append(
+                Method(label, config, {"mode": "dextwist", "solver": SolverConfig(s), "twist": {"refine": r}})
+            )
     return out
 
 
-_NO_LEVERS = {"vector": {"pinch": {"enabled": False}},
-              "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}}}
+_NO_LEVERS = {
+    "vector": {"pinch": {"enabled": False}},
+    "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}},
+}
 
 
 def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Method]:
@@ -64,16 +68,27 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
     sol = SolverConfig(solver)
 
     def levers(pinch=False, closure=False, pre=0.0, arm=False) -> dict[str, Any]:
-        return {"solver": sol, "vector": {"pinch": {"enabled": pinch}},
-                "twist": {"refine": "warm", "grip": {"arm_assist": arm, "prerotate": pre,
-                                                     "closure_ref": "human" if closure else "robot"}}}
+        return {
+            "solver": sol,
+            "vector": {"pinch": {"enabled": pinch}},
+            "twist": {
+                "refine": "warm",
+                "grip": {"arm_assist": arm, "prerotate": pre, "closure_ref": "human" if closure else "robot"},
+            },
+        }
 
     pre = float(np.radians(20.0))
     return [
         Method("Vector retargeting", config, {"mode": "vector", **_NO_LEVERS}),
-        Method("Paper (fd, restart, no lever)", config,
-               {"solver": SolverConfig("fd"), "twist": {"refine": "restart", **_NO_LEVERS["twist"]},
-                "vector": _NO_LEVERS["vector"]}),
+        Method(
+            "Paper (fd, restart, no lever)",
+            config,
+            {
+                "solver": SolverConfig("fd"),
+                "twist": {"refine": "restart", **_NO_LEVERS["twist"]},
+                "vector": _NO_LEVERS["vector"],
+            },
+        ),
         Method(f"No lever [{solver}]", config, levers()),
         Method("1 pinch-aware nominal", config, levers(pinch=True)),
         Method("2 closed-pinch latch", config, levers(closure=True)),
@@ -96,8 +111,9 @@ def _run(task: tuple[Method, Recording]) -> dict[str, np.ndarray]:
     return run_recording(_cache[key], rec)
 
 
-def run_methods(methods: Sequence[Method], recordings: Sequence[Recording],
-                workers: int = 1) -> dict[str, list[dict[str, np.ndarray]]]:
+def run_methods(
+    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1
+) -> dict[str, list[dict[str, np.ndarray]]]:
     """Run every method on every recording; ``workers`` > 1 spreads the runs over processes."""
     tasks = [(m, r) for m in methods for r in recordings]
     if workers > 1:
@@ -111,8 +127,9 @@ def run_methods(methods: Sequence[Method], recordings: Sequence[Recording],
     return res
 
 
-def evaluate(methods: Sequence[Method], recordings: Sequence[Recording],
-             workers: int = 1) -> list[tuple[str, TrackingMetrics, int]]:
+def evaluate(
+    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1
+) -> list[tuple[str, TrackingMetrics, int]]:
     """Table I rows: (label, metrics, false activations) per method."""
     res = run_methods(methods, recordings, workers)
     return [(m.label, tracking_metrics(res[m.label]), false_activations(res[m.label])) for m in methods]

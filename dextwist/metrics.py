@@ -79,7 +79,10 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
             it.append(_intent_error(r))
         if "episode" in r and len(r["episode"]):
             episodes += int(np.max(r["episode"]))
-    cat = (lambda xs: np.concatenate(xs) if xs else np.zeros(0))
+
+    def cat(xs: list[np.ndarray]) -> np.ndarray:
+        return np.concatenate(xs) if xs else np.zeros(0)
+
     e_all, g_all = cat(e), cat(g)
     t_all = cat(tm) * 1e3
     deg = np.degrees
@@ -94,7 +97,7 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         drift_mm=_nanmean(cat(dr)) * 1e3,
         at_limit_pct=float(100.0 * np.mean(cat(lim))) if len(cat(lim)) else float("nan"),
         intent_rmse_deg=float(deg(np.sqrt(np.mean(cat(it) ** 2)))) if it else float("nan"),
-        active_frames=int(len(e_all)),
+        active_frames=len(e_all),
         episodes=episodes,
         solve_ms_median=float(np.median(t_all)) if len(t_all) else float("nan"),
         solve_ms_p95=float(np.percentile(t_all, 95)) if len(t_all) else float("nan"),
@@ -134,17 +137,30 @@ def _intent_error(r: dict[str, np.ndarray]) -> np.ndarray:
 
 def false_activations(results: list[dict[str, np.ndarray]]) -> int:
     """Frames where the gate is on although the recording's truth says no grip."""
-    return int(sum(np.sum(np.asarray(r["active"], bool) & ~np.asarray(r["truth_active"], bool))
-                   for r in results if "truth_active" in r))
+    return int(
+        sum(
+            np.sum(np.asarray(r["active"], bool) & ~np.asarray(r["truth_active"], bool))
+            for r in results
+            if "truth_active" in r
+        )
+    )
 
 
 def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "") -> str:
     """A plain-text table of Table I figures, one row per method."""
-    cols = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
-            ("AxisDev°", "axis_dev_deg", "{:.2f}"), ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("arm %", "arm_share_pct", "{:.0f}"),
-            ("closure mm", "closure_mm", "{:.2f}"), ("drift mm", "drift_mm", "{:.2f}"),
-            ("at limit %", "at_limit_pct", "{:.1f}"), ("ms med", "solve_ms_median", "{:.3f}"),
-            ("ms p95", "solve_ms_p95", "{:.3f}")]
+    cols = [
+        ("RMSE°", "rmse_deg", "{:.1f}"),
+        ("MAE°", "mae_deg", "{:.1f}"),
+        ("ρ", "rho", "{:.3f}"),
+        ("AxisDev°", "axis_dev_deg", "{:.2f}"),
+        ("grip RMSE°", "grip_rmse_deg", "{:.1f}"),
+        ("arm %", "arm_share_pct", "{:.0f}"),
+        ("closure mm", "closure_mm", "{:.2f}"),
+        ("drift mm", "drift_mm", "{:.2f}"),
+        ("at limit %", "at_limit_pct", "{:.1f}"),
+        ("ms med", "solve_ms_median", "{:.3f}"),
+        ("ms p95", "solve_ms_p95", "{:.3f}"),
+    ]
     name_w = max([len("method")] + [len(n) for n, _ in rows])
     head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
     lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]

@@ -8,12 +8,17 @@ from pathlib import Path
 
 import numpy as np
 
-from dextwist.pipeline.retargeter import RetargetResult, Retargeter
+from dextwist.pipeline.retargeter import Retargeter, RetargetResult
 from dextwist.recording import Recording, save_npz_atomic
 
 
-def run_recording(rt: Retargeter, rec: Recording, *, reset: bool = True,
-                  on_frame: Callable[[int, RetargetResult], None] | None = None) -> dict[str, np.ndarray]:
+def run_recording(
+    rt: Retargeter,
+    rec: Recording,
+    *,
+    reset: bool = True,
+    on_frame: Callable[[int, RetargetResult], None] | None = None,
+) -> dict[str, np.ndarray]:
     """Retarget every frame of ``rec``; returns the result arrays (contract of §5 plus diagnostics).
 
     Extra arrays beyond the contract: ``theta_arm`` (the arm-assisted part of ``theta_robot``),

@@ -142,8 +142,11 @@ class _ResidualEvaluator:
         self.r = np.zeros(m)
         self.Jt = np.zeros((n, m))  # casadi stores J (m, n) by columns: rows of Jt
         self.compiled = False
-        self._call = _Buffered(fun, {fun.name_in(0): self.x, fun.name_in(1): self.p},
-                               {fun.name_out(0): self.r, fun.name_out(1): self.Jt})
+        self._call = _Buffered(
+            fun,
+            {fun.name_in(0): self.x, fun.name_in(1): self.p},
+            {fun.name_out(0): self.r, fun.name_out(1): self.Jt},
+        )
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         self.x[:] = x
@@ -156,13 +159,20 @@ class _Trial:
     (‖r(x)‖², ‖r(x + d)‖², d) with d the box QP step."""
 
     def __init__(self, fun: Any, n: int, n_p: int) -> None:
-        self.x, self.p, self.lo, self.hi, self.sm = (np.zeros(n), np.zeros(n_p), np.zeros(n), np.zeros(n),
-                                                      np.zeros(n))
+        self.x, self.p, self.lo, self.hi, self.sm = (
+            np.zeros(n),
+            np.zeros(n_p),
+            np.zeros(n),
+            np.zeros(n),
+            np.zeros(n),
+        )
         self.lam, self.cost, self.cost_new, self.d = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(n)
         self.compiled = False
-        self._call = _Buffered(fun, {"x": self.x, "p": self.p, "lam": self.lam, "lo": self.lo,
-                                     "hi": self.hi, "sm": self.sm},
-                               {"cost": self.cost, "cost_new": self.cost_new, "d": self.d})
+        self._call = _Buffered(
+            fun,
+            {"x": self.x, "p": self.p, "lam": self.lam, "lo": self.lo, "hi": self.hi, "sm": self.sm},
+            {"cost": self.cost, "cost_new": self.cost_new, "d": self.d},
+        )
 
     def __call__(self) -> None:
         self.d[:] = np.nan
@@ -193,8 +203,13 @@ def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
     qp = ca.conic(f"box_qp_{qp_solver}_{n}", qp_solver, shapes, _qp_options(qp_solver))
     d = ca.fmin(ca.fmax(qp(h=H, g=g, lbx=lbd, ubx=ubd)["x"], lbd), ubd)
     r_new = fr(x + d, p)
-    return ca.Function("gn_trial", [x, p, lam, lo, hi, sm], [ca.dot(r, r), ca.dot(r_new, r_new), d],
-                       ["x", "p", "lam", "lo", "hi", "sm"], ["cost", "cost_new", "d"])
+    return ca.Function(
+        "gn_trial",
+        [x, p, lam, lo, hi, sm],
+        [ca.dot(r, r), ca.dot(r_new, r_new), d],
+        ["x", "p", "lam", "lo", "hi", "sm"],
+        ["cost", "cost_new", "d"],
+    )
 
 
 class CasadiSolver(Solver):
@@ -203,11 +218,21 @@ class CasadiSolver(Solver):
     name: ClassVar[str] = "casadi"
     needs_symbolic: ClassVar[bool] = True
 
-    def __init__(self, mode: str = "gn", max_iter: int = 3, tol: float = 1e-6, damping: float = 1e-6,
-                 qp_solver: str = "daqp", qp_interface: str | None = None, codegen: bool | str = "auto",
-                 cache_dir: str | os.PathLike | None = None, cflags: Sequence[str] = ("-O1",),
-                 nlp_solver: str = "sqpmethod", nlp_options: dict[str, Any] | None = None,
-                 **options: Any) -> None:
+    def __init__(
+        self,
+        mode: str = "gn",
+        max_iter: int = 3,
+        tol: float = 1e-6,
+        damping: float = 1e-6,
+        qp_solver: str = "daqp",
+        qp_interface: str | None = None,
+        codegen: bool | str = "auto",
+        cache_dir: str | os.PathLike | None = None,
+        cflags: Sequence[str] = ("-O1",),
+        nlp_solver: str = "sqpmethod",
+        nlp_options: dict[str, Any] | None = None,
+        **options: Any,
+    ) -> None:
         super().__init__(**options)
         if ca is None:
             raise SolverError("the casadi solver needs CasADi: pip install 'dextwist[casadi]' (casadi>=3.6)")
@@ -236,8 +261,10 @@ class CasadiSolver(Solver):
             import qpsolvers
 
             if qp_solver not in qpsolvers.available_solvers:
-                raise SolverError(f"QP solver {qp_solver!r} is not installed; available: "
-                                  f"{sorted(qpsolvers.available_solvers)}")
+                raise SolverError(
+                    f"QP solver {qp_solver!r} is not installed; available: "
+                    f"{sorted(qpsolvers.available_solvers)}"
+                )
         else:
             raise SolverError(f"qp_interface must be 'conic' or 'qpsolvers', not {qp_interface!r}")
         self.qp_interface = qp_interface
@@ -275,8 +302,11 @@ class CasadiSolver(Solver):
                 except (SolverError, OSError, RuntimeError) as exc:
                     if self.codegen is True:
                         raise SolverError(f"casadi code generation failed: {exc}") from exc
-                    warnings.warn(f"casadi code generation unavailable ({exc}); using the SX virtual "
-                                  "machine", RuntimeWarning, stacklevel=4)
+                    warnings.warn(
+                        f"casadi code generation unavailable ({exc}); using the SX virtual machine",
+                        RuntimeWarning,
+                        stacklevel=4,
+                    )
             _JAC_CACHE[ck] = hit = (fr, fj, compiled)
         return hit
 
@@ -318,8 +348,13 @@ class CasadiSolver(Solver):
         return self._solve_gn_qpsolvers(problem, sym, x0)
 
     def _nonfinite(self, problem: LeastSquaresProblem, x: np.ndarray) -> SolveResult:
-        return SolveResult(x=x, cost=problem.cost(x), iterations=0, status="nonfinite",
-                           info={"mode": self.mode, "compiled": self.compiled})
+        return SolveResult(
+            x=x,
+            cost=problem.cost(x),
+            iterations=0,
+            status="nonfinite",
+            info={"mode": self.mode, "compiled": self.compiled},
+        )
 
     def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
         tr = self._trial(sym)
@@ -360,11 +395,23 @@ class CasadiSolver(Solver):
                 status = "converged"
                 break
         x = clip_box(x, problem.lower, problem.upper)
-        return SolveResult(x=x, cost=float(cost), iterations=it, status=status,
-                           info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled})
+        return SolveResult(
+            x=x,
+            cost=float(cost),
+            iterations=it,
+            status=status,
+            info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled},
+        )
 
-    def _qp(self, JtJ: np.ndarray, Jtr: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam: float,
-            init: np.ndarray | None) -> np.ndarray | None:
+    def _qp(
+        self,
+        JtJ: np.ndarray,
+        Jtr: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        lam: float,
+        init: np.ndarray | None,
+    ) -> np.ndarray | None:
         import qpsolvers
 
         P = JtJ + lam * np.eye(len(Jtr))
@@ -422,28 +469,51 @@ class CasadiSolver(Solver):
                 status = "converged"
                 break
         x = clip_box(x, problem.lower, problem.upper)
-        return SolveResult(x=x, cost=cost, iterations=it, status=status,
-                           info={"mode": "gn", "qp": f"qpsolvers:{self.qp_solver}",
-                                 "compiled": self.compiled})
+        return SolveResult(
+            x=x,
+            cost=cost,
+            iterations=it,
+            status=status,
+            info={"mode": "gn", "qp": f"qpsolvers:{self.qp_solver}", "compiled": self.compiled},
+        )
 
     def _nlp(self, sym: Any) -> Any:
         if self.nlp_solver == "ipopt":
-            opts: dict[str, Any] = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                                    "ipopt.max_iter": self.max_iter, "ipopt.tol": self.tol}
+            opts: dict[str, Any] = {
+                "print_time": False,
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "ipopt.max_iter": self.max_iter,
+                "ipopt.tol": self.tol,
+            }
         else:
             qpsol = self.qp_solver if ca.has_conic(self.qp_solver) else "qrqp"
-            opts = {"print_time": False, "print_header": False, "print_iteration": False,
-                    "print_status": False, "qpsol": qpsol, "qpsol_options": _qp_options(qpsol),
-                    "max_iter": self.max_iter, "tol_pr": self.tol, "tol_du": self.tol,
-                    "convexify_strategy": "regularize", "max_iter_ls": 10, "error_on_fail": False}
+            opts = {
+                "print_time": False,
+                "print_header": False,
+                "print_iteration": False,
+                "print_status": False,
+                "qpsol": qpsol,
+                "qpsol_options": _qp_options(qpsol),
+                "max_iter": self.max_iter,
+                "tol_pr": self.tol,
+                "tol_du": self.tol,
+                "convexify_strategy": "regularize",
+                "max_iter_ls": 10,
+                "error_on_fail": False,
+            }
         opts.update(self.nlp_options)
         ck = (sym.key, self.nlp_solver, repr(sorted(opts.items())))
         nlp = _NLP_CACHE.get(ck)
         if nlp is None:
             x = ca.SX.sym("x", sym.n_x)
             p = ca.SX.sym("p", len(sym.params))
-            nlp = ca.nlpsol(f"dextwist_{self.nlp_solver}", self.nlp_solver,
-                            {"x": x, "p": p, "f": ca.sumsqr(sym.function(x, p))}, opts)
+            nlp = ca.nlpsol(
+                f"dextwist_{self.nlp_solver}",
+                self.nlp_solver,
+                {"x": x, "p": p, "f": ca.sumsqr(sym.function(x, p))},
+                opts,
+            )
             _NLP_CACHE[ck] = nlp
         return nlp
 
@@ -463,6 +533,10 @@ class CasadiSolver(Solver):
         cost = float(r @ r)
         if not np.isfinite(cost):
             cost = problem.cost(x)
-        return SolveResult(x=x, cost=cost, iterations=int(st.get("iter_count", 0)), status=status,
-                           info={"mode": "nlpsol", "solver": self.nlp_solver,
-                                 "return_status": st.get("return_status")})
+        return SolveResult(
+            x=x,
+            cost=cost,
+            iterations=int(st.get("iter_count", 0)),
+            status=status,
+            info={"mode": "nlpsol", "solver": self.nlp_solver, "return_status": st.get("return_status")},
+        )

@@ -14,8 +14,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-
-from dextwist.solvers.base import LeastSquaresProblem, SolveResult, Solver, clip_box
+from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 
 class FiniteDifferenceSolver(Solver):
@@ -24,8 +23,15 @@ class FiniteDifferenceSolver(Solver):
 
     name: ClassVar[str] = "fd"
 
-    def __init__(self, iterations: int = 5, lr: float = 10.0, eps: float = 1e-5, backtrack: bool = True,
-                 max_halvings: int = 12, **options: Any) -> None:
+    def __init__(
+        self,
+        iterations: int = 5,
+        lr: float = 10.0,
+        eps: float = 1e-5,
+        backtrack: bool = True,
+        max_halvings: int = 12,
+        **options: Any,
+    ) -> None:
         super().__init__(**options)
         self.iterations = int(iterations)
         self.lr = float(lr)

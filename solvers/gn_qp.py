@@ -13,9 +13,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
+from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 from dextwist.errors import SolverError
-from dextwist.solvers.base import LeastSquaresProblem, SolveResult, Solver, clip_box
 
 # QP solvers whose qpsolvers interface accepts an initial guess
 _WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
@@ -27,8 +27,14 @@ class GaussNewtonQPSolver(Solver):
     name: ClassVar[str] = "gn_qp"
     needs_jacobian: ClassVar[bool] = True
 
-    def __init__(self, max_iter: int = 3, tol: float = 1e-6, damping: float = 1e-6,
-                 qp_solver: str = "daqp", **options: Any) -> None:
+    def __init__(
+        self,
+        max_iter: int = 3,
+        tol: float = 1e-6,
+        damping: float = 1e-6,
+        qp_solver: str = "daqp",
+        **options: Any,
+    ) -> None:
         super().__init__(**options)
         if qp_solver not in qpsolvers.available_solvers:
             raise SolverError(
@@ -43,8 +49,15 @@ class GaussNewtonQPSolver(Solver):
     def reset(self) -> None:
         self._last_step.clear()
 
-    def _qp(self, JtJ: np.ndarray, Jtr: np.ndarray, lb: np.ndarray, ub: np.ndarray, lam: float,
-            init: np.ndarray | None) -> np.ndarray | None:
+    def _qp(
+        self,
+        JtJ: np.ndarray,
+        Jtr: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        lam: float,
+        init: np.ndarray | None,
+    ) -> np.ndarray | None:
         P = JtJ + lam * np.eye(len(Jtr))
         # The box QP's solution is the unconstrained minimiser whenever that is inside the box.
         try:

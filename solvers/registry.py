@@ -9,8 +9,9 @@ from __future__ import annotations
 from importlib.metadata import entry_points
 from typing import Any
 
-from dextwist.errors import UnknownSolverError
 from dextwist.solvers.base import Solver
+
+from dextwist.errors import UnknownSolverError
 
 GROUP = "dextwist.solvers"
 _runtime: dict[str, type[Solver]] = {}

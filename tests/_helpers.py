@@ -17,8 +17,11 @@ def random_q(hand: RobotHand, rng: np.random.Generator, margin: float = 0.1) -> 
 def grip_q(hand: RobotHand) -> np.ndarray:
     """A configuration with a closed, non-degenerate tripod on the Allegro-like hands."""
     q = hand.neutral()
-    for role, vals in {"thumb": (1.2, 0.6, 0.5, 0.5), "index": (0.0, 0.9, 0.6, 0.4),
-                       "middle": (0.0, 0.9, 0.6, 0.4)}.items():
+    for role, vals in {
+        "thumb": (1.2, 0.6, 0.5, 0.5),
+        "index": (0.0, 0.9, 0.6, 0.4),
+        "middle": (0.0, 0.9, 0.6, 0.4),
+    }.items():
         idx = hand.finger_joints([role])
         q[idx] = np.clip(vals, hand.q_lower[idx], hand.q_upper[idx])
     return q

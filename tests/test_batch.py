@@ -30,8 +30,10 @@ def inputs(tmp_path_factory) -> list[Path]:
     """Four recordings in three formats, in two folders."""
     d = tmp_path_factory.mktemp("inputs")
     (d / "sub").mkdir()
-    paths = [save_recording(d / "rec0.npz", demo_recording(0, n_grips=1)),
-             save_recording(d / "sub" / "rec1.npz", demo_recording(1, n_grips=1))]
+    paths = [
+        save_recording(d / "rec0.npz", demo_recording(0, n_grips=1)),
+        save_recording(d / "sub" / "rec1.npz", demo_recording(1, n_grips=1)),
+    ]
     write_egodex(d / "rec2.hdf5", demo_recording(2, n_grips=1))
     write_avp_jsonl(d / "sub" / "rec3.jsonl", demo_recording(5, n_grips=1))
     return [*paths, d / "rec2.hdf5", d / "sub" / "rec3.jsonl"]
@@ -79,8 +81,7 @@ def test_serial_results_follow_the_contract(serial, inputs):
 
 
 def test_pool_is_identical_to_serial(serial, inputs, config, tmp_path):
-    summary = run_batch(inputs, tmp_path, config, backend="pool", workers=2, progress=False,
-                        chunk_frames=20)
+    summary = run_batch(inputs, tmp_path, config, backend="pool", workers=2, progress=False, chunk_frames=20)
     assert [o.status for o in summary.outcomes] == ["ok"] * 4, summary.table()
     _assert_same(tmp_path, serial[0])
     # a different order of work on the workers does not change anything either
@@ -132,8 +133,21 @@ def test_corrupt_input_is_reported_and_the_batch_goes_on(serial, inputs, tmp_pat
     (d / "broken.npz").write_bytes(inputs[0].read_bytes()[:500])  # truncated
     (d / "garbage.hdf5").write_bytes(b"not hdf5 at all")
     out = tmp_path / "out"
-    rc = main(["batch", str(d), "-o", str(out), "--robot", "allegro_right", "--solver", "gn_qp",
-               "--workers", "2", "--no-progress"])
+    rc = main(
+        [
+            "batch",
+            str(d),
+            "-o",
+            str(out),
+            "--robot",
+            "allegro_right",
+            "--solver",
+            "gn_qp",
+            "--workers",
+            "2",
+            "--no-progress",
+        ]
+    )
     text = capsys.readouterr().out
     assert rc == 1
     assert "broken.npz" in text and "garbage.hdf5" in text and "2 ok, 0 skipped, 2 failed" in text
@@ -185,8 +199,9 @@ def test_resume_skips_finished_results(inputs, config, tmp_path, monkeypatch):
     assert [o.status for o in again.outcomes] == ["skipped"] * 4
     assert again.frames_run == 0
     # another config is another result: nothing is skipped
-    vec = run_batch(inputs[:1], out, config.replace(mode="vector"), backend="serial", progress=False,
-                    resume=True)
+    vec = run_batch(
+        inputs[:1], out, config.replace(mode="vector"), backend="serial", progress=False, resume=True
+    )
     assert [o.status for o in vec.outcomes] == ["ok"]
 
 

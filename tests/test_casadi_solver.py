@@ -26,8 +26,13 @@ FD_WEIGHTS = TwistWeights(w_rot=1.0, w_conn=20.0, w_axis=1.0, w_pos=20.0, w_reg=
 
 
 # ------------------------------------------------------------------------------------ problems
-def vector_problem(hand: RobotHand, obj: VectorObjective, rng: np.random.Generator,
-                   box: float | None = None, step_max: float = 0.6) -> LeastSquaresProblem:
+def vector_problem(
+    hand: RobotHand,
+    obj: VectorObjective,
+    rng: np.random.Generator,
+    box: float | None = None,
+    step_max: float = 0.6,
+) -> LeastSquaresProblem:
     """Targets from a configuration near a random one, x0 there; ``box`` narrows the bounds around x0."""
     q0 = rng.uniform(hand.q_lower, hand.q_upper)
     qs = hand.clip(q0 + rng.normal(0.0, 0.15, hand.n))
@@ -35,12 +40,26 @@ def vector_problem(hand: RobotHand, obj: VectorObjective, rng: np.random.Generat
     lo, hi = hand.q_lower.copy(), hand.q_upper.copy()
     if box is not None:
         lo, hi = np.maximum(lo, q0 - box), np.minimum(hi, q0 + box)
-    return LeastSquaresProblem(residual=obj.residual, residual_jacobian=obj.residual_jacobian, x0=q0,
-                               lower=lo, upper=hi, step_max=step_max, symbolic=obj.symbolic, key="vector")
+    return LeastSquaresProblem(
+        residual=obj.residual,
+        residual_jacobian=obj.residual_jacobian,
+        x0=q0,
+        lower=lo,
+        upper=hi,
+        step_max=step_max,
+        symbolic=obj.symbolic,
+        key="vector",
+    )
 
 
-def twist_problem(hand: RobotHand, obj: TwistObjective, rng: np.random.Generator, theta: float = 0.4,
-                  delta_max: float = 0.6, step_max: float = 0.25) -> LeastSquaresProblem:
+def twist_problem(
+    hand: RobotHand,
+    obj: TwistObjective,
+    rng: np.random.Generator,
+    theta: float = 0.4,
+    delta_max: float = 0.6,
+    step_max: float = 0.25,
+) -> LeastSquaresProblem:
     """Latched at a random configuration, a random target twist, δ bounded by limits and delta_max."""
     for _ in range(200):
         q = rng.uniform(hand.q_lower, hand.q_upper)
@@ -54,9 +73,16 @@ def twist_problem(hand: RobotHand, obj: TwistObjective, rng: np.random.Generator
     base = q_nom[obj.idx]
     lo = np.maximum(hand.q_lower[obj.idx] - base, -delta_max)
     hi = np.minimum(hand.q_upper[obj.idx] - base, delta_max)
-    return LeastSquaresProblem(residual=obj.residual, residual_jacobian=obj.residual_jacobian,
-                               x0=np.zeros(len(base)), lower=lo, upper=hi, step_max=step_max,
-                               symbolic=obj.symbolic, key="twist")
+    return LeastSquaresProblem(
+        residual=obj.residual,
+        residual_jacobian=obj.residual_jacobian,
+        x0=np.zeros(len(base)),
+        lower=lo,
+        upper=hi,
+        step_max=step_max,
+        symbolic=obj.symbolic,
+        key="twist",
+    )
 
 
 @pytest.fixture(scope="module")
@@ -64,8 +90,11 @@ def setups():
     out = {}
     for name in ("allegro_right", "leap_right"):
         hand = RobotHand.load(name)
-        out[name] = (hand, VectorObjective(hand, hand.desc.vector_fingers),
-                     TwistObjective(hand, hand.finger_joints(TRIPOD_ROLES), FD_WEIGHTS))
+        out[name] = (
+            hand,
+            VectorObjective(hand, hand.desc.vector_fingers),
+            TwistObjective(hand, hand.finger_joints(TRIPOD_ROLES), FD_WEIGHTS),
+        )
     return out
 
 
@@ -121,9 +150,16 @@ def _rosenbrock() -> tuple[SymbolicResidual, LeastSquaresProblem]:
     def rj(z):
         return res(z), np.array([[-1.0, 0.0], [-20.0 * z[0], 10.0]])
 
-    pr = LeastSquaresProblem(residual=res, residual_jacobian=rj, x0=np.array([-1.2, 0.4]),
-                             lower=np.array([-2.0, -2.0]), upper=np.array([2.0, 0.5]), step_max=0.5,
-                             symbolic=sym, key="rosen")
+    pr = LeastSquaresProblem(
+        residual=res,
+        residual_jacobian=rj,
+        x0=np.array([-1.2, 0.4]),
+        lower=np.array([-2.0, -2.0]),
+        upper=np.array([2.0, 0.5]),
+        step_max=0.5,
+        symbolic=sym,
+        key="rosen",
+    )
     return sym, pr
 
 
@@ -132,8 +168,15 @@ def test_bounded_rosenbrock_against_gn_qp():
     from scipy.optimize import least_squares
 
     _, pr = _rosenbrock()
-    best = least_squares(pr.residual, pr.x0, jac=lambda z: pr.residual_jacobian(z)[1],
-                         bounds=(pr.lower, pr.upper), xtol=1e-15, ftol=1e-15, gtol=1e-15).x
+    best = least_squares(
+        pr.residual,
+        pr.x0,
+        jac=lambda z: pr.residual_jacobian(z)[1],
+        bounds=(pr.lower, pr.upper),
+        xtol=1e-15,
+        ftol=1e-15,
+        gtol=1e-15,
+    ).x
     assert best[1] == pytest.approx(0.5)
     modes = ({}, {"qp_interface": "qpsolvers"}, {"mode": "nlpsol"}, {"mode": "nlpsol", "nlp_solver": "ipopt"})
     for opts in modes:
@@ -150,10 +193,19 @@ def test_bounded_rosenbrock_against_gn_qp():
 def test_nonfinite_start():
     x, p = ca.SX.sym("x", 1), ca.SX.sym("p", 0)
     r = ca.sqrt(x) - 1.0
-    sym = SymbolicResidual(ca.Function("s_r", [x, p], [r]),
-                           ca.Function("s_rj", [x, p], [r, ca.jacobian(r, x)]), np.zeros(0), "sqrt:test")
-    pr = LeastSquaresProblem(residual=lambda z: np.sqrt(z) - 1.0, x0=np.array([-1.0]), lower=np.array([-2.0]),
-                             upper=np.array([2.0]), symbolic=sym)
+    sym = SymbolicResidual(
+        ca.Function("s_r", [x, p], [r]),
+        ca.Function("s_rj", [x, p], [r, ca.jacobian(r, x)]),
+        np.zeros(0),
+        "sqrt:test",
+    )
+    pr = LeastSquaresProblem(
+        residual=lambda z: np.sqrt(z) - 1.0,
+        x0=np.array([-1.0]),
+        lower=np.array([-2.0]),
+        upper=np.array([2.0]),
+        symbolic=sym,
+    )
     with np.errstate(invalid="ignore"):
         res = make_solver("casadi", codegen=False).solve(pr)
     assert res.status == "nonfinite" and np.all(np.isfinite(res.x)) and _in_bounds(res.x, pr)
@@ -169,8 +221,11 @@ def test_same_minimum_as_gn_qp_and_fd(setups, name):
     fd = make_solver("fd", iterations=200, lr=1.0)
     for kind in ("vector", "twist"):
         for _ in range(2):
-            pr = vector_problem(hand, vec, rng, step_max=0.1) if kind == "vector" else \
-                twist_problem(hand, tw, rng, theta=0.2, step_max=0.1)
+            pr = (
+                vector_problem(hand, vec, rng, step_max=0.1)
+                if kind == "vector"
+                else twist_problem(hand, tw, rng, theta=0.2, step_max=0.1)
+            )
             c0 = pr.cost(pr.x0)
             a = ca_s.solve(pr)
             b = gn.solve(pr)
@@ -211,8 +266,9 @@ def test_nlpsol_modes_reach_the_gn_minimum(setups):
     for pr in (vector_problem(hand, vec, rng, step_max=0.1), twist_problem(hand, tw, rng, theta=0.2)):
         ref = make_solver("casadi", max_iter=100, tol=1e-12, codegen=False).solve(pr)
         for nlp, opts in (("sqpmethod", {"hessian_approximation": "limited-memory"}), ("ipopt", {})):
-            res = make_solver("casadi", mode="nlpsol", nlp_solver=nlp, max_iter=300, tol=1e-10,
-                              nlp_options=opts).solve(pr)
+            res = make_solver(
+                "casadi", mode="nlpsol", nlp_solver=nlp, max_iter=300, tol=1e-10, nlp_options=opts
+            ).solve(pr)
             assert _in_bounds(res.x, pr)
             assert res.cost == pytest.approx(ref.cost, rel=1e-5, abs=1e-10), nlp
             assert res.info["mode"] == "nlpsol"
@@ -287,12 +343,15 @@ def benchmark(robot: str = "allegro_right", n: int = 30) -> None:
         "casadi gn, SX virtual machine, conic daqp": make_solver("casadi", max_iter=3, codegen=False),
         "casadi gn, compiled, qpsolvers daqp": make_solver("casadi", max_iter=3, qp_interface="qpsolvers"),
         "casadi gn, compiled, conic qrqp": make_solver("casadi", max_iter=3, qp_solver="qrqp"),
-        "casadi nlpsol sqpmethod + daqp, exact Hessian (3 its)": make_solver("casadi", mode="nlpsol",
-                                                                            max_iter=3),
+        "casadi nlpsol sqpmethod + daqp, exact Hessian (3 its)": make_solver(
+            "casadi", mode="nlpsol", max_iter=3
+        ),
         "casadi nlpsol sqpmethod + daqp, L-BFGS (3 its)": make_solver(
-            "casadi", mode="nlpsol", max_iter=3, nlp_options={"hessian_approximation": "limited-memory"}),
-        "casadi nlpsol ipopt (10 iterations)": make_solver("casadi", mode="nlpsol", nlp_solver="ipopt",
-                                                            max_iter=10),
+            "casadi", mode="nlpsol", max_iter=3, nlp_options={"hessian_approximation": "limited-memory"}
+        ),
+        "casadi nlpsol ipopt (10 iterations)": make_solver(
+            "casadi", mode="nlpsol", nlp_solver="ipopt", max_iter=10
+        ),
     }
     print(f"robot {robot}, {n} problems per kind, median µs per solve() call")
     print(f"{'variant':55s} {'vector':>9s} {'twist':>9s}")

@@ -52,8 +52,16 @@ def _joint_poses_world(rec: Recording) -> np.ndarray:
     return P
 
 
-def write_egodex(path, rec: Recording, *, side: str = "right", drop: tuple[str, ...] = (),
-                 confidences: bool = True, other_hand: bool = True, extra=None) -> np.ndarray:
+def write_egodex(
+    path,
+    rec: Recording,
+    *,
+    side: str = "right",
+    drop: tuple[str, ...] = (),
+    confidences: bool = True,
+    other_hand: bool = True,
+    extra=None,
+) -> np.ndarray:
     """An EgoDex-like file (ARKit y-up world) for ``rec``; returns the confidences written."""
     P = np.einsum("ij,tkjl->tkil", T_YUP_FROM_ZUP, _joint_poses_world(rec))
     names = egodex_joint_names(side, rec.layout.name)
@@ -83,8 +91,15 @@ def _colmajor(M: np.ndarray) -> list[float]:
     return M.T.reshape(-1).tolist()
 
 
-def write_avp_jsonl(path, rec: Recording, *, side: str = "right", flavour: str = "streamer",
-                    timestamps: bool = True, edit=None) -> None:
+def write_avp_jsonl(
+    path,
+    rec: Recording,
+    *,
+    side: str = "right",
+    flavour: str = "streamer",
+    timestamps: bool = True,
+    edit=None,
+) -> None:
     """avp-stream JSON lines: streamer samples (get_latest() dicts) or the app's tracking.jsonl."""
     P = _joint_poses_world(rec)
     names = rec.layout.names[:25]
@@ -94,9 +109,13 @@ def write_avp_jsonl(path, rec: Recording, *, side: str = "right", flavour: str =
             local = np.linalg.inv(W) @ P[t, :25]  # joints relative to the wrist
             local[0] = np.eye(4)
             if flavour == "streamer":
-                obj = {"head": [np.eye(4).tolist()], f"{side}_wrist": [W.tolist()],
-                       f"{side}_fingers": local.tolist(), f"{side}_pinch_distance": 0.05,
-                       f"{side}_wrist_roll": 0.0}
+                obj = {
+                    "head": [np.eye(4).tolist()],
+                    f"{side}_wrist": [W.tolist()],
+                    f"{side}_fingers": local.tolist(),
+                    f"{side}_pinch_distance": 0.05,
+                    f"{side}_wrist_roll": 0.0,
+                }
             else:
                 hand = {"wrist": _colmajor(T_YUP_FROM_ZUP @ W)}
                 hand.update({n: _colmajor(local[j]) for j, n in enumerate(names) if j})
@@ -289,8 +308,9 @@ def test_avp_jsonl_truncated(tmp_path, rec):
 
 def test_avp_jsonl_wrong_shape_and_nan_only(tmp_path, rec):
     path = tmp_path / "shape.jsonl"
-    write_avp_jsonl(path, rec,
-                    edit=lambda t, o: {**o, "right_fingers": o["right_fingers"][:24]} if t == 3 else o)
+    write_avp_jsonl(
+        path, rec, edit=lambda t, o: {**o, "right_fingers": o["right_fingers"][:24]} if t == 3 else o
+    )
     with pytest.raises(RecordingError, match=r"line 4: right_fingers must have shape \(25, 4, 4\)"):
         read_avp_jsonl(path)
     nan = tmp_path / "nan.jsonl"

@@ -63,7 +63,7 @@ def test_operator_frame_points_to_palm_side_and_thumb():
 
 
 def test_handframe_validates_and_converts():
-    L, kp = _flat_right_hand()
+    _, kp = _flat_right_hand()
     with pytest.raises(LayoutError, match=r"\(25, 3\)"):
         HandFrame(kp[:20], "avp25", 0.0)
     with pytest.raises(InputError, match="hand"):

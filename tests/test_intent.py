@@ -26,19 +26,28 @@ def _session(grips_deg, axis=(0.0, 0.2, 1.0), noise_mm=0.0, seed=0, rate=RATE):
     n_tw = int(1.0 * rate)
     for g in grips_deg:
         for s in np.linspace(0, 1, int(0.3 * rate)):  # close from 3x open
-            tips.append(center + base * (3 - 2 * s)); truth.append(theta); active.append(False)
-        for k in range(int(0.3 * rate)):  # hold still
-            tips.append(center + base); truth.append(theta); active.append(True)
+            tips.append(center + base * (3 - 2 * s))
+            truth.append(theta)
+            active.append(False)
+        for _ in range(int(0.3 * rate)):  # hold still
+            tips.append(center + base)
+            truth.append(theta)
+            active.append(True)
         for s in np.linspace(0, 1, n_tw):
             ph = np.radians(g) * (10 * s**3 - 15 * s**4 + 6 * s**5)
-            tips.append(center + base @ rotation_about(a, ph).T); truth.append(theta + ph); active.append(True)
+            tips.append(center + base @ rotation_about(a, ph).T)
+            truth.append(theta + ph)
+            active.append(True)
         theta += np.radians(g)
         R_end = rotation_about(a, np.radians(g))
         for s in np.linspace(0, 1, int(0.3 * rate)):  # open
-            tips.append(center + (base @ R_end.T) * (1 + 2 * s)); truth.append(theta); active.append(False)
+            tips.append(center + (base @ R_end.T) * (1 + 2 * s))
+            truth.append(theta)
+            active.append(False)
         for s in np.linspace(0, 1, int(0.3 * rate)):  # come back while open
             tips.append(center + 3 * base @ rotation_about(a, np.radians(g) * (1 - s)).T)
-            truth.append(theta); active.append(False)
+            truth.append(theta)
+            active.append(False)
     tips = np.array(tips) + rng.normal(scale=noise_mm * 1e-3, size=(len(tips), 3, 3))
     return tips, np.array(truth), np.array(active)
 
@@ -112,7 +121,6 @@ def test_glitches_and_missing_frames_add_no_twist():
 
 
 def test_rate_clip_is_in_radians_per_second():
-    tips, _, _ = _session([60])
     for rate in (30.0, 90.0):
         t2, _, _ = _session([60], rate=rate)
         est = IntentEstimator(IntentConfig(dtheta_max=0.5))  # 0.5 rad/s
@@ -126,4 +134,4 @@ def test_free_motion_never_activates():
     est = IntentEstimator()
     for k in range(300):  # open tripod wandering around
         P = _tripod(0.05 + 0.01 * np.sin(k / 10)) + rng.normal(scale=0.002, size=(3, 3))
-        assert not est.update(P + [0.08, 0, 0.05], k / RATE).active
+        assert not est.update(P + np.array([0.08, 0, 0.05]), k / RATE).active

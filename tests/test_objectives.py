@@ -68,7 +68,10 @@ def test_latch_refuses_a_degenerate_tripod(allegro):
     # coincident tips cannot be reached on the Allegro, so feed the latch a collapsed tripod
     obj.tripod = lambda q, jacobian=False: (  # type: ignore[method-assign]
         __import__("dextwist.geometry", fromlist=["tripod_geometry"]).tripod_geometry(
-            np.zeros(3), np.zeros(3), np.ones(3) * 0.01), None)
+            np.zeros(3), np.zeros(3), np.ones(3) * 0.01
+        ),
+        None,
+    )
     with pytest.raises(DegenerateTripodError):
         obj.latch(q)
 

@@ -35,18 +35,20 @@ def test_dextwist_tracks_the_twist_with_the_grip_held(recordings, solver):
 
 
 def test_intent_recovers_the_object_angle(recordings):
-    (_, m, _), = evaluate([Method("v", "default", {"mode": "vector"})], recordings)
+    ((_, m, _),) = evaluate([Method("v", "default", {"mode": "vector"})], recordings)
     assert m.intent_rmse_deg < 4.0
 
 
 def test_gestures_never_activate(gestures):
-    (_, _, false_frames), = evaluate([Method("v", "default", {"mode": "vector"})], gestures)
+    ((_, _, false_frames),) = evaluate([Method("v", "default", {"mode": "vector"})], gestures)
     assert false_frames == 0
 
 
 def test_leap_hand_meets_the_same_targets(recordings):
-    methods = [Method("vector", "leap_right", {"mode": "vector"}),
-               Method("dextwist", "leap_right", {"solver": SolverConfig("gn_qp")})]
+    methods = [
+        Method("vector", "leap_right", {"mode": "vector"}),
+        Method("dextwist", "leap_right", {"solver": SolverConfig("gn_qp")}),
+    ]
     (_, vec, _), (_, dt, _) = evaluate(methods, recordings)
     assert dt.rmse_deg < 6.0 and dt.axis_dev_deg < 2.0, dt
     assert dt.closure_mm < 3.0 and dt.drift_mm < 3.0
@@ -56,7 +58,6 @@ def test_leap_hand_meets_the_same_targets(recordings):
 def test_paper_mode_is_worse_than_the_levers(recordings):
     """The paper's configuration (no pinch terms, no grip levers) cannot hold a closed grip and turn:
     the design's §3.11 measurement, reproduced."""
-    (_, paper, _), (_, best, _) = evaluate([Method("paper", "paper"), Method("best", "default")],
-                                           recordings)
+    (_, paper, _), (_, best, _) = evaluate([Method("paper", "paper"), Method("best", "default")], recordings)
     assert best.rmse_deg < 0.5 * paper.rmse_deg
     assert np.isfinite(paper.rmse_deg)

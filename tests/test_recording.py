@@ -26,14 +26,17 @@ def test_real_recording_loads():
     assert rec.layout.name == "mano21" and len(rec) == 621 and rec.frame == "wrist"
 
 
-@pytest.mark.parametrize("change,msg", [
-    (lambda d: d.pop("layout"), "missing required array 'layout'"),
-    (lambda d: d.update(layout=np.array("kinect")), "unknown keypoint layout 'kinect'"),
-    (lambda d: d.update(keypoints=d["keypoints"][:, :20]), r"shape \(T, 25, 3\)"),
-    (lambda d: d.update(timestamps=d["timestamps"][::-1]), "strictly increasing"),
-    (lambda d: d.update(hand=np.array("both")), "hand must be"),
-    (lambda d: d.update(wrist=np.zeros((5, 3, 3))), r"wrist must have shape \(5, 4, 4\)"),
-])
+@pytest.mark.parametrize(
+    "change,msg",
+    [
+        (lambda d: d.pop("layout"), "missing required array 'layout'"),
+        (lambda d: d.update(layout=np.array("kinect")), "unknown keypoint layout 'kinect'"),
+        (lambda d: d.update(keypoints=d["keypoints"][:, :20]), r"shape \(T, 25, 3\)"),
+        (lambda d: d.update(timestamps=d["timestamps"][::-1]), "strictly increasing"),
+        (lambda d: d.update(hand=np.array("both")), "hand must be"),
+        (lambda d: d.update(wrist=np.zeros((5, 3, 3))), r"wrist must have shape \(5, 4, 4\)"),
+    ],
+)
 def test_malformed_recordings_name_the_problem(tmp_path, change, msg):
     d = _rec().to_arrays()
     change(d)

@@ -15,8 +15,10 @@ from dextwist.runner import run_recording
 def _rt(solver, mode="dextwist", refine="warm", robot="allegro_right"):
     from dextwist.evaluation import apply_changes
 
-    cfg = apply_changes(dextwist.load_config(robot), {"mode": mode, "solver": SolverConfig(solver),
-                                                      "twist": {"refine": refine}})
+    cfg = apply_changes(
+        dextwist.load_config(robot),
+        {"mode": mode, "solver": SolverConfig(solver), "twist": {"refine": refine}},
+    )
     return dextwist.Retargeter(cfg)
 
 
@@ -63,8 +65,9 @@ def test_missing_frames_hold_the_last_command():
     assert held.held and np.array_equal(held.q, out.q)
     conf = np.ones(21)
     conf[4] = 0.05  # thumb tip below the confidence threshold
-    held2 = rt.step(HandFrame(rec.keypoints[12], "mano21", rec.timestamps[12], frame="wrist",
-                              confidence=conf))
+    held2 = rt.step(
+        HandFrame(rec.keypoints[12], "mano21", rec.timestamps[12], frame="wrist", confidence=conf)
+    )
     assert held2.held
 
 
@@ -103,8 +106,9 @@ def test_arm_command_scales_translation_from_the_first_frame():
 def test_a_hand_from_outside_the_package_runs_the_pipeline(tmp_path):
     import shutil
 
-    from dextwist import synth
     from dextwist.robots import robot_dir
+
+    from dextwist import synth
 
     shutil.copytree(robot_dir("leap_right"), tmp_path / "myhand")
     toml = tmp_path / "myhand" / "hand.toml"

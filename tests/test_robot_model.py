@@ -3,10 +3,10 @@ import shutil
 import numpy as np
 import pytest
 from _helpers import fd_jacobian, random_q
+from dextwist.robots import robot_dir
 
 from dextwist.errors import RobotDescriptionError
 from dextwist.robot import RobotHand, load_description
-from dextwist.robots import robot_dir
 
 
 def test_tip_jacobians_match_finite_differences(any_robot, rng):
@@ -43,13 +43,16 @@ def _copy_hand(tmp_path, name="allegro_right"):
     return dst / "hand.toml"
 
 
-@pytest.mark.parametrize("old,new,msg", [
-    ('tip = "link_3.0_tip"', 'tip = "link_3.0_tipp"', "fingers.index.tip 'link_3.0_tipp'"),
-    ('"joint_5.0"', '"joint_55.0"', "joint_55.0"),
-    ('palm_frame = "palm"', 'palm_frame = "hand"', "palm_frame 'hand'"),
-    ('tip = "link_7.0_tip"\n', '\n', "fingers.middle has no 'tip'"),
-    ('scaling = 1.6', 'scaling = 1.6\nscale = 2', "unknown keys ['scale']"),
-])
+@pytest.mark.parametrize(
+    "old,new,msg",
+    [
+        ('tip = "link_3.0_tip"', 'tip = "link_3.0_tipp"', "fingers.index.tip 'link_3.0_tipp'"),
+        ('"joint_5.0"', '"joint_55.0"', "joint_55.0"),
+        ('palm_frame = "palm"', 'palm_frame = "hand"', "palm_frame 'hand'"),
+        ('tip = "link_7.0_tip"\n', "\n", "fingers.middle has no 'tip'"),
+        ("scaling = 1.6", "scaling = 1.6\nscale = 2", "unknown keys ['scale']"),
+    ],
+)
 def test_bad_role_file_names_the_wrong_entry(tmp_path, old, new, msg):
     toml = _copy_hand(tmp_path)
     text = toml.read_text()

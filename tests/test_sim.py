@@ -99,7 +99,7 @@ def test_release_leaves_the_cap_where_it_is(twists):
 def test_key_and_knob_are_placed_at_the_tripod(kind):
     cfg = sim_config(kind)
     with SimScene("allegro_right", cfg) as scene:
-        q = pinch_pose(scene.hand)
+        q = pinch_pose(scene.hand, side=0.04)  # tips are the sphere centres (role file)
         scene.reset(q, np.eye(4))
         scene.step(24, q)
         obj = add_object(scene, cfg.object)
@@ -123,11 +123,12 @@ def test_runner_never_sends_nan_or_out_of_limit_targets():
     kp = rec.keypoints.copy()
     T = len(kp)
     active = np.flatnonzero(rec.truth["truth_active"])
-    kp[active[5]: active[5] + 6] = np.nan  # a gap inside the grip
+    kp[active[5] : active[5] + 6] = np.nan  # a gap inside the grip
     kp[10:12, 4] = np.nan  # a missing thumb tip
     kp[20] = np.inf
-    rec = Recording(kp, rec.layout, rec.timestamps, hand=rec.hand, wrist=rec.wrist, frame=rec.frame,
-                    truth=rec.truth)
+    rec = Recording(
+        kp, rec.layout, rec.timestamps, hand=rec.hand, wrist=rec.wrist, frame=rec.frame, truth=rec.truth
+    )
     rt = Retargeter.from_config("allegro_right")
     sent = []
     with SimScene(rt.desc, SimConfig()) as scene:
@@ -139,8 +140,19 @@ def test_runner_never_sends_nan_or_out_of_limit_targets():
     assert np.all(np.isfinite(S)) and np.all(lo <= S) and np.all(hi >= S)
     assert np.all(np.isfinite(res["q_target"])) and np.all(np.isfinite(res["q_actual"]))
     # the result contract of the runner, plus the simulation's arrays
-    for k in ("q", "joint_names", "active", "theta_task", "theta_robot", "axis_dev", "solve_time", "arm_cmd",
-              "robot", "solver", "mode"):
+    for k in (
+        "q",
+        "joint_names",
+        "active",
+        "theta_task",
+        "theta_robot",
+        "axis_dev",
+        "solve_time",
+        "arm_cmd",
+        "robot",
+        "solver",
+        "mode",
+    ):
         assert k in res
     assert res["object_angle"].shape == (T,) and res["contact_force"].shape == (T, 3)
     assert res["contact_slip"].shape == (T, 3) and res["q_actual"].shape == (T, rt.hand.n)
@@ -163,9 +175,17 @@ def test_sim_metrics_on_a_made_up_result():
     frac[40:60, 0] = 1.0  # grip 2: only the thumb touches → lost
     obj = np.full(T, np.nan)
     obj[10:] = th[10:]
-    r = {"active": active, "episode": episode, "theta_task": th, "theta_robot": th, "object_angle": obj,
-         "object_frame": np.array(10), "contact_frac": frac, "contact_force": frac * 5.0,
-         "contact_slip": np.zeros((T, 3))}
+    r = {
+        "active": active,
+        "episode": episode,
+        "theta_task": th,
+        "theta_robot": th,
+        "object_angle": obj,
+        "object_frame": np.array(10),
+        "contact_frac": frac,
+        "contact_force": frac * 5.0,
+        "contact_slip": np.zeros((T, 3)),
+    }
     m = sim_metrics([r])
     assert m.rmse_deg == pytest.approx(0.0, abs=1e-9) and m.rho == pytest.approx(1.0)
     assert m.grips == 2 and m.lost_grips == 1
@@ -195,8 +215,24 @@ def test_cli_sim_writes_result_and_plot(tmp_path):
     rec = _short_recording(seed=5)
     src = save_recording(tmp_path / "rec.npz", rec)
     out, png = tmp_path / "res.npz", tmp_path / "res.png"
-    assert main(["sim", str(src), "--object", "cap", "--mode", "vector", "-o", str(out), "--plot", str(png),
-                 "--no-progress"]) == 0
+    assert (
+        main(
+            [
+                "sim",
+                str(src),
+                "--object",
+                "cap",
+                "--mode",
+                "vector",
+                "-o",
+                str(out),
+                "--plot",
+                str(png),
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     res = load_result(out)
     assert str(res["mode"]) == "vector" and str(res["object_kind"]) == "cap"
     assert res["object_angle"].shape == (len(rec),) and res["q_actual"].shape == res["q"].shape

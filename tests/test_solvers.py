@@ -4,20 +4,30 @@ import numpy as np
 import pytest
 from _helpers import grip_q, random_q
 from conftest import SOLVERS
+from dextwist.solvers import LeastSquaresProblem, Solver, SolveResult, available, make_solver, register
+from dextwist.solvers.registry import unregister
 
 from dextwist.errors import UnknownSolverError
 from dextwist.objectives import TwistObjective, VectorObjective
-from dextwist.solvers import LeastSquaresProblem, SolveResult, Solver, available, make_solver, register
-from dextwist.solvers.registry import unregister
 
-OPTIONS = {"fd": {"iterations": 300, "lr": 1.0}, "gn_qp": {"max_iter": 60, "tol": 1e-12},
-           "casadi": {"max_iter": 60, "tol": 1e-12}}
+OPTIONS = {
+    "fd": {"iterations": 300, "lr": 1.0},
+    "gn_qp": {"max_iter": 60, "tol": 1e-12},
+    "casadi": {"max_iter": 60, "tol": 1e-12},
+}
 
 
 def _problem(obj, x0, lower, upper, step=0.2):
-    return LeastSquaresProblem(residual=obj.residual, residual_jacobian=obj.residual_jacobian, x0=x0,
-                               lower=lower, upper=upper, step_max=step, symbolic=obj.symbolic,
-                               key=type(obj).__name__)
+    return LeastSquaresProblem(
+        residual=obj.residual,
+        residual_jacobian=obj.residual_jacobian,
+        x0=x0,
+        lower=lower,
+        upper=upper,
+        step_max=step,
+        symbolic=obj.symbolic,
+        key=type(obj).__name__,
+    )
 
 
 def _twist_problem(hand, rng):
@@ -40,7 +50,7 @@ def _vector_problem(hand, rng):
 
 def test_registry_lists_builtins_and_refuses_unknown_names():
     assert {"fd", "gn_qp"} <= set(available())
-    with pytest.raises(UnknownSolverError, match="registered solvers: .*fd"):
+    with pytest.raises(UnknownSolverError, match=r"registered solvers: .*fd"):
         make_solver("newton_raphson_9000")
 
 

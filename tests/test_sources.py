@@ -41,8 +41,13 @@ def _recording(n_grips: int = 1, rate: float = 60.0) -> Recording:
     kp = sk.keypoints(q)
     wrist = np.repeat(np.eye(4)[None], T, axis=0)
     wrist[:, :3, 3] = [0.3, 0.0, 1.1]
-    return Recording(keypoints=kp + wrist[:, None, :3, 3], layout="avp25", timestamps=np.arange(T) / rate,
-                     hand="right", wrist=wrist)
+    return Recording(
+        keypoints=kp + wrist[:, None, :3, 3],
+        layout="avp25",
+        timestamps=np.arange(T) / rate,
+        hand="right",
+        wrist=wrist,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +68,10 @@ def test_descriptor_is_avp_streams_byte_for_byte():
     assert m.server_streaming and not m.client_streaming
     hu = pb.HandUpdate.DESCRIPTOR.fields_by_name
     assert [(hu[n].number, hu[n].message_type.name) for n in ("left_hand", "right_hand", "Head")] == [
-        (1, "Hand"), (2, "Hand"), (3, "Matrix4x4")]
+        (1, "Hand"),
+        (2, "Hand"),
+        (3, "Matrix4x4"),
+    ]
     names = [f.name for f in pb.Matrix4x4.DESCRIPTOR.fields]
     assert names == [f"m{r}{c}" for r in range(4) for c in range(4)]
     sk = pb.Skeleton()
@@ -211,7 +219,7 @@ def test_every_frame_in_order_survives_a_server_restart_and_matches_offline(rec)
     assert np.all(np.diff(ts) > 0)
     assert src.stats.reconnects >= 1 and src.stats.lost_events >= 1 and src.stats.received == n
     states = [e for _, e in src.stats.events]
-    assert "streaming" in states[states.index("lost"):]  # lost, then streaming again
+    assert "streaming" in states[states.index("lost") :]  # lost, then streaming again
     # retargeting the received frames live and offline gives the same commands
     rt_off = Retargeter.from_config("allegro_right")
     off_q = [rt_off.step(f).q for f in got]
@@ -242,8 +250,9 @@ def test_no_server_times_out_with_backoff():
 def test_silent_stream_is_lost_then_reopened(rec):
     # a server that sends one frame per stream and then stays silent (a half-open connection)
     server = LoopbackServer(rec, rate=0.1).start()
-    src = AVPSource("127.0.0.1", server.port, lost_after=0.1, reconnect_after=0.3,
-                    backoff_initial=0.05).start()
+    src = AVPSource(
+        "127.0.0.1", server.port, lost_after=0.1, reconnect_after=0.3, backoff_initial=0.05
+    ).start()
     try:
         assert src.get(timeout=3.0) is not None
         time.sleep(0.2)
@@ -265,9 +274,17 @@ def test_teleop_loop_on_loopback_and_recording(rec, tmp_path):
     rt = Retargeter.from_config("allegro_right")
     msgs = []
     try:
-        rep = run_teleop(src, rt, every=True, duration=20.0, log=msgs.append, status_every=0.5,
-                         should_stop=lambda: server.done.is_set() and src.pending() == 0
-                         and src.seconds_since_message > 0.3)
+        rep = run_teleop(
+            src,
+            rt,
+            every=True,
+            duration=20.0,
+            log=msgs.append,
+            status_every=0.5,
+            should_stop=lambda: (
+                server.done.is_set() and src.pending() == 0 and src.seconds_since_message > 0.3
+            ),
+        )
     finally:
         src.stop()
         server.stop()
@@ -288,8 +305,21 @@ def test_teleop_cli_loopback(rec, tmp_path):
     from dextwist.recording import save_recording
 
     src = save_recording(tmp_path / "in.npz", rec)
-    code = main(["teleop", "--loopback", str(src), "--rate", "120", "--every", "--quiet",
-                 "--record", str(tmp_path / "out.npz"), "--json", str(tmp_path / "rep.json")])
+    code = main(
+        [
+            "teleop",
+            "--loopback",
+            str(src),
+            "--rate",
+            "120",
+            "--every",
+            "--quiet",
+            "--record",
+            str(tmp_path / "out.npz"),
+            "--json",
+            str(tmp_path / "rep.json"),
+        ]
+    )
     assert code == 0
     import json
 

@@ -69,10 +69,13 @@ def _chain_model() -> pin.Model:
     model = pin.Model()
     rng = np.random.default_rng(3)
     joints = [
-        pin.JointModelRX(), pin.JointModelRY(), pin.JointModelRZ(),
+        pin.JointModelRX(),
+        pin.JointModelRY(),
+        pin.JointModelRZ(),
         pin.JointModelRevoluteUnaligned(np.array([0.0, 0.0, -1.0])),  # a URDF axis "0 0 -1"
         pin.JointModelRevoluteUnaligned(np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5])),
-        pin.JointModelPX(), pin.JointModelPZ(),
+        pin.JointModelPX(),
+        pin.JointModelPZ(),
         pin.JointModelPrismaticUnaligned(np.array([0.6, 0.0, 0.8])),
     ]
     parent = 0
@@ -81,9 +84,14 @@ def _chain_model() -> pin.Model:
         parent = model.addJoint(parent, jm, placement, f"j{i}")
         model.addJointFrame(parent)
         model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
-        model.addFrame(pin.Frame(f"tip{i}", parent, pin.SE3(pin.exp3(rng.normal(size=3)),
-                                                            rng.normal(scale=0.03, size=3)),
-                                 pin.FrameType.OP_FRAME))
+        model.addFrame(
+            pin.Frame(
+                f"tip{i}",
+                parent,
+                pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(scale=0.03, size=3)),
+                pin.FrameType.OP_FRAME,
+            )
+        )
     return model
 
 
@@ -148,8 +156,9 @@ def test_log3_sym_matches_pinocchio_and_is_smooth_at_identity():
 # ------------------------------------------------------------------------------------ residuals
 def _vector_state(hand: RobotHand, obj: VectorObjective, rng: np.random.Generator, noise: float) -> None:
     q = _random_q(hand, rng)
-    obj.set_target(obj.vectors(q) + rng.normal(0.0, noise, obj.target.shape),
-                   hand.clip(q + rng.normal(0.0, 0.1, hand.n)))
+    obj.set_target(
+        obj.vectors(q) + rng.normal(0.0, noise, obj.target.shape), hand.clip(q + rng.normal(0.0, 0.1, hand.n))
+    )
 
 
 def _twist_state(hand: RobotHand, obj: TwistObjective, rng: np.random.Generator) -> None:

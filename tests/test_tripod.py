@@ -1,11 +1,10 @@
 import numpy as np
 import pytest
+from _helpers import fd_jacobian
 
 from dextwist.errors import DegenerateTripodError
 from dextwist.geometry import tripod_geometry
 from dextwist.geometry.so3 import inplane_rotation, log3
-
-from _helpers import fd_jacobian
 
 
 def _tips(rng):
@@ -18,8 +17,9 @@ def test_quantities_match_definitions(rng):
     assert np.allclose(t.centroid, P.mean(axis=0))
     n = np.cross(P[1] - P[0], P[2] - P[0])
     assert np.allclose(t.normal, n / np.linalg.norm(n))
-    assert np.allclose(t.closure, [np.linalg.norm(P[0] - P[1]), np.linalg.norm(P[0] - P[2]),
-                                   np.linalg.norm(P[1] - P[2])])
+    assert np.allclose(
+        t.closure, [np.linalg.norm(P[0] - P[1]), np.linalg.norm(P[0] - P[2]), np.linalg.norm(P[1] - P[2])]
+    )
     R = t.R_tool
     assert np.allclose(R.T @ R, np.eye(3)) and np.isclose(np.linalg.det(R), 1.0)
     assert np.allclose(R[:, 2], t.normal)
@@ -34,7 +34,7 @@ def test_jacobians_match_finite_differences(seed):
     P = _tips(rng)
     t = tripod_geometry(*P, jacobian=True)
     x = P.ravel()
-    f = lambda k: (lambda v: tripod_geometry(*v.reshape(3, 3))[k])  # noqa: E731
+    f = lambda k: lambda v: tripod_geometry(*v.reshape(3, 3))[k]  # noqa: E731
     assert np.allclose(t.jac.dc, fd_jacobian(f(0), x), atol=1e-7)
     assert np.allclose(t.jac.da, fd_jacobian(f(1), x), atol=1e-5)
     assert np.allclose(t.jac.de, fd_jacobian(f(2), x), atol=1e-6)
@@ -63,11 +63,14 @@ def test_rotating_the_tips_turns_the_tool_frame_about_the_normal(rng):
     assert abs(inplane_rotation(Pc, Pc @ Rb.T, a)) < 0.01
 
 
-@pytest.mark.parametrize("P", [
-    np.array([[0.0, 0, 0], [0.002, 0, 0], [0, 0.04, 0]]),       # two tips coincide
-    np.array([[0.0, 0, 0], [0.02, 0, 0], [0.04, 0.0001, 0]]),    # collinear
-    np.array([[np.nan, 0, 0], [0.02, 0, 0], [0.0, 0.03, 0]]),    # missing tip
-])
+@pytest.mark.parametrize(
+    "P",
+    [
+        np.array([[0.0, 0, 0], [0.002, 0, 0], [0, 0.04, 0]]),  # two tips coincide
+        np.array([[0.0, 0, 0], [0.02, 0, 0], [0.04, 0.0001, 0]]),  # collinear
+        np.array([[np.nan, 0, 0], [0.02, 0, 0], [0.0, 0.03, 0]]),  # missing tip
+    ],
+)
 def test_degenerate_tripods_are_flagged_not_nan(P):
     t = tripod_geometry(*P)
     assert t.degenerate

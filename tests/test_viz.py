@@ -78,7 +78,8 @@ def test_robot_visuals_come_from_the_urdf_and_ride_on_fk():
     vis = robot_visuals(hand.model, hand.desc.urdf)
     assert len(vis) == len(kinds) > 10
     assert sorted(type(v.obj.geometry).__name__ for v in vis) == sorted(
-        {"box": "Box", "sphere": "Sphere", "cylinder": "Cylinder"}[k] for k in kinds)
+        {"box": "Box", "sphere": "Sphere", "cylinder": "Cylinder"}[k] for k in kinds
+    )
     scene = HandScene(hand, None)
     q = hand.neutral() + 0.3 * (hand.q_upper - hand.q_lower) * 0.5
     q = hand.clip(q)
@@ -145,8 +146,15 @@ def test_states_follow_the_pipeline(run):
 
 
 def test_text_lines():
-    f = VizFrame(t=0.0, q=np.zeros(16), theta_task=np.radians(12.34), theta_robot=np.radians(-3.0),
-                 active=True, episode=2, status="stream lost")
+    f = VizFrame(
+        t=0.0,
+        q=np.zeros(16),
+        theta_task=np.radians(12.34),
+        theta_robot=np.radians(-3.0),
+        active=True,
+        episode=2,
+        status="stream lost",
+    )
     assert f.text_lines() == ["θ_task   +12.3°", "θ_robot   -3.0°", "grip 2 ON", "stream lost"]
 
 
@@ -180,8 +188,23 @@ def test_view_cli_writes_html_for_recordings_and_results(rec, run, tmp_path):
     r = save_recording(tmp_path / "rec.npz", rec)
     assert main(["view", str(r), "--html", str(tmp_path / "rec.html"), "--object", "virtual"]) == 0
     p = save_result(tmp_path / "res.npz", res)
-    assert main(["view", str(p), "--html", str(tmp_path / "res.html"), "--recording", str(r),
-                 "--start", "1.0", "--end", "3.0"]) == 0
+    assert (
+        main(
+            [
+                "view",
+                str(p),
+                "--html",
+                str(tmp_path / "res.html"),
+                "--recording",
+                str(r),
+                "--start",
+                "1.0",
+                "--end",
+                "3.0",
+            ]
+        )
+        == 0
+    )
     assert main(["view", str(p), "--html", str(tmp_path / "robot_only.html")]) == 0
     for name in ("rec.html", "res.html", "robot_only.html"):
         assert "MeshCat.Viewer" in (tmp_path / name).read_text()
@@ -209,8 +232,10 @@ def test_live_viewer_plays_in_real_time(run):
 # ---- real browser ---------------------------------------------------------------------------------
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
-needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed "
-                                    "(apt-get install -y chromium) — browser screenshots skipped")
+needs_chromium = pytest.mark.skipif(
+    CHROMIUM is None,
+    reason="chromium is not installed (apt-get install -y chromium) — browser screenshots skipped",
+)
 
 
 def screenshot(url: str, out: Path, tmp: Path, budget_ms: int = 5000) -> np.ndarray:
@@ -221,11 +246,22 @@ def screenshot(url: str, out: Path, tmp: Path, budget_ms: int = 5000) -> np.ndar
     if out.exists():
         out.unlink()
     profile = tmp / f"chromium-profile-{out.stem}"
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           "--no-first-run",
-           f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}", f"--screenshot={out}",
-           "--window-size=800,600", url]
+    cmd = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--use-angle=swiftshader",
+        "--enable-unsafe-swiftshader",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--no-first-run",
+        f"--user-data-dir={profile}",
+        f"--virtual-time-budget={budget_ms}",
+        f"--screenshot={out}",
+        "--window-size=800,600",
+        url,
+    ]
     subprocess.run(cmd, capture_output=True, timeout=90, env={**os.environ, "HOME": str(tmp)})
     assert out.is_file(), "chromium wrote no screenshot"
     return np.asarray(Image.open(out).convert("RGB")).astype(int)

@@ -41,8 +41,13 @@ def default_workers() -> int:
 
 
 # ---- serial ----------------------------------------------------------------------------------------
-def run_serial(tasks: Sequence[BatchTask], config: RetargeterConfig, *, progress: ProgressFn | None = None,
-               chunk_frames: int = 0) -> Iterator[TaskOutcome]:
+def run_serial(
+    tasks: Sequence[BatchTask],
+    config: RetargeterConfig,
+    *,
+    progress: ProgressFn | None = None,
+    chunk_frames: int = 0,
+) -> Iterator[TaskOutcome]:
     for t in tasks:
         yield run_task(t, config, progress=progress, chunk_frames=chunk_frames)
 
@@ -75,8 +80,9 @@ class _Slot:
     def __init__(self, ctx) -> None:
         # its own queue: a worker killed while writing could leave a shared queue's lock held
         self.queue = ctx.SimpleQueue()
-        self.executor = ProcessPoolExecutor(1, mp_context=ctx, initializer=_init_pool_worker,
-                                            initargs=(self.queue,))
+        self.executor = ProcessPoolExecutor(
+            1, mp_context=ctx, initializer=_init_pool_worker, initargs=(self.queue,)
+        )
 
     def drain(self, progress: ProgressFn | None) -> None:
         while not self.queue.empty():
@@ -88,9 +94,16 @@ class _Slot:
         self.executor.shutdown(wait=True, cancel_futures=True)
 
 
-def run_pool(tasks: Sequence[BatchTask], config: RetargeterConfig, *, workers: int | None = None,
-             retries: int = 2, progress: ProgressFn | None = None, chunk_frames: int = 0,
-             start_method: str = "spawn") -> Iterator[TaskOutcome]:
+def run_pool(
+    tasks: Sequence[BatchTask],
+    config: RetargeterConfig,
+    *,
+    workers: int | None = None,
+    retries: int = 2,
+    progress: ProgressFn | None = None,
+    chunk_frames: int = 0,
+    start_method: str = "spawn",
+) -> Iterator[TaskOutcome]:
     """Run the tasks on ``workers`` local processes (default: every core), one task per process at a time.
 
     A task whose worker process died (``BrokenProcessPool``) is resubmitted to a fresh process, up to
@@ -125,15 +138,26 @@ def run_pool(tasks: Sequence[BatchTask], config: RetargeterConfig, *, workers: i
                     slots[k] = None  # a fresh process next time
                     died[t.index] += 1
                     if died[t.index] > retries:
-                        yield TaskOutcome(t.index, t.name, t.output, "failed", attempts=died[t.index],
-                                          error=f"worker process died while retargeting it "
-                                                f"({died[t.index]} attempts)")
+                        yield TaskOutcome(
+                            t.index,
+                            t.name,
+                            t.output,
+                            "failed",
+                            attempts=died[t.index],
+                            error=f"worker process died while retargeting it ({died[t.index]} attempts)",
+                        )
                     else:
                         todo.appendleft(t)
                     continue
                 except Exception as e:  # e.g. a result that cannot be pickled back
-                    out = TaskOutcome(t.index, t.name, t.output, "failed", attempts=died[t.index] + 1,
-                                      error=f"{type(e).__name__}: {e}")
+                    out = TaskOutcome(
+                        t.index,
+                        t.name,
+                        t.output,
+                        "failed",
+                        attempts=died[t.index] + 1,
+                        error=f"{type(e).__name__}: {e}",
+                    )
                 yield out
     finally:
         for slot in slots:
@@ -146,8 +170,9 @@ def _import_ray():
     try:
         import ray
     except ImportError as e:
-        raise ImportError("the Ray backend needs Ray: pip install 'dextwist[ray]' "
-                          "(or pip install 'ray[default]')") from e
+        raise ImportError(
+            "the Ray backend needs Ray: pip install 'dextwist[ray]' (or pip install 'ray[default]')"
+        ) from e
     return ray
 
 
@@ -156,9 +181,17 @@ def _ray_entry(task: BatchTask, config: RetargeterConfig, chunk_frames: int) -> 
     return run_task(task, config, chunk_frames=0)
 
 
-def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: str = "local",
-            num_cpus: int | None = None, retries: int = 2, progress: ProgressFn | None = None,
-            chunk_frames: int = 0, ship_inputs: bool | None = None) -> Iterator[TaskOutcome]:
+def run_ray(
+    tasks: Sequence[BatchTask],
+    config: RetargeterConfig,
+    *,
+    address: str = "local",
+    num_cpus: int | None = None,
+    retries: int = 2,
+    progress: ProgressFn | None = None,
+    chunk_frames: int = 0,
+    ship_inputs: bool | None = None,
+) -> Iterator[TaskOutcome]:
     """Run the tasks on Ray: ``address="local"`` starts a local Ray with ``num_cpus`` CPUs (default all
     cores); another address connects to that cluster. ``ship_inputs`` (default: only for a cluster) sends
     the recordings' bytes with the tasks instead of their paths."""
@@ -166,8 +199,12 @@ def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: st
     started = False
     if not ray.is_initialized():
         if address == "local":
-            ray.init(num_cpus=num_cpus or default_workers(), include_dashboard=False,
-                     configure_logging=False, log_to_driver=False)
+            ray.init(
+                num_cpus=num_cpus or default_workers(),
+                include_dashboard=False,
+                configure_logging=False,
+                log_to_driver=False,
+            )
         else:
             ray.init(address=address, configure_logging=False, log_to_driver=False)
         started = True
@@ -192,8 +229,14 @@ def run_ray(tasks: Sequence[BatchTask], config: RetargeterConfig, *, address: st
                     out = ray.get(ref)
                 except Exception as e:  # the worker died more than `retries` times, or Ray failed
                     first = str(e).strip().splitlines()[0] if str(e).strip() else ""
-                    out = TaskOutcome(t.index, t.name, t.output, "failed", attempts=retries + 1,
-                                      error=f"{type(e).__name__}: {first}")
+                    out = TaskOutcome(
+                        t.index,
+                        t.name,
+                        t.output,
+                        "failed",
+                        attempts=retries + 1,
+                        error=f"{type(e).__name__}: {first}",
+                    )
                 yield out
     except BaseException:  # interrupted (or the consumer stopped): do not leave tasks running
         for ref in refs:

@@ -69,16 +69,27 @@ class BatchSummary:
             if o.status == "skipped":
                 status = "skipped (done)"
             num = o.status != "failed"
-            rows.append((o.name, str(o.frames) if num else "-", str(o.activations) if num else "-",
-                         f"{o.theta_task_deg:.1f}" if num else "-",
-                         f"{o.theta_robot_deg:.1f}" if num else "-",
-                         status))
+            rows.append(
+                (
+                    o.name,
+                    str(o.frames) if num else "-",
+                    str(o.activations) if num else "-",
+                    f"{o.theta_task_deg:.1f}" if num else "-",
+                    f"{o.theta_robot_deg:.1f}" if num else "-",
+                    status,
+                )
+            )
         done = [o for o in self.outcomes if o.status != "failed"]
-        rows.append((f"total ({len(self.outcomes)} recordings)", str(sum(o.frames for o in done)),
-                     str(sum(o.activations for o in done)),
-                     f"Σ|·| {sum(abs(o.theta_task_deg) for o in done):.1f}",
-                     f"Σ|·| {sum(abs(o.theta_robot_deg) for o in done):.1f}",
-                     f"{len(self.ok)} ok, {len(self.skipped)} skipped, {len(self.failed)} failed"))
+        rows.append(
+            (
+                f"total ({len(self.outcomes)} recordings)",
+                str(sum(o.frames for o in done)),
+                str(sum(o.activations for o in done)),
+                f"Σ|·| {sum(abs(o.theta_task_deg) for o in done):.1f}",
+                f"Σ|·| {sum(abs(o.theta_robot_deg) for o in done):.1f}",
+                f"{len(self.ok)} ok, {len(self.skipped)} skipped, {len(self.failed)} failed",
+            )
+        )
         widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
         lines = []
         for k, r in enumerate(rows):
@@ -89,19 +100,28 @@ class BatchSummary:
                 lines.append("  ".join("-" * w for w in widths))
         fps = self.frames_per_second
         where = f"{self.workers} workers" if self.workers else "a Ray cluster"
-        lines.append(f"{self.frames_run} frames retargeted in {self.wall_time:.1f} s "
-                     f"({fps:.0f} frames/s, backend {self.backend}, {where})")
+        lines.append(
+            f"{self.frames_run} frames retargeted in {self.wall_time:.1f} s "
+            f"({fps:.0f} frames/s, backend {self.backend}, {where})"
+        )
         return "\n".join(lines)
 
     def to_json(self) -> dict:
-        return {"backend": self.backend, "workers": self.workers, "wall_time": self.wall_time,
-                "frames_run": self.frames_run, "frames_per_second": self.frames_per_second,
-                "recordings": [o.summary_dict() for o in self.outcomes], **self.extra}
+        return {
+            "backend": self.backend,
+            "workers": self.workers,
+            "wall_time": self.wall_time,
+            "frames_run": self.frames_run,
+            "frames_per_second": self.frames_per_second,
+            "recordings": [o.summary_dict() for o in self.outcomes],
+            **self.extra,
+        }
 
 
 # ---- planning --------------------------------------------------------------------------------------
-def expand_inputs(patterns: Iterable[str | os.PathLike],
-                  exclude: str | os.PathLike | None = None) -> list[Path]:
+def expand_inputs(
+    patterns: Iterable[str | os.PathLike], exclude: str | os.PathLike | None = None
+) -> list[Path]:
     """Files named by paths, folders (every recording file inside, recursively) or glob patterns.
 
     Files found by a folder or a pattern inside ``exclude`` (the output folder: earlier results and
@@ -141,8 +161,13 @@ def expand_inputs(patterns: Iterable[str | os.PathLike],
     return unique
 
 
-def plan_tasks(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, *, hand: str | None = None,
-               rate: float | None = None) -> list[BatchTask]:
+def plan_tasks(
+    inputs: Sequence[str | os.PathLike],
+    outdir: str | os.PathLike,
+    *,
+    hand: str | None = None,
+    rate: float | None = None,
+) -> list[BatchTask]:
     """One task per input; results mirror the inputs' folders under ``outdir`` as ``<stem>.npz``
     (``<name>.npz`` for inputs whose stems collide, e.g. ``a.npz`` and ``a.hdf5``)."""
     paths = [Path(p) for p in inputs]
@@ -197,10 +222,22 @@ def _remove_stale_temporaries(tasks: Sequence[BatchTask]) -> int:
 
 
 # ---- running ---------------------------------------------------------------------------------------
-def run_batch(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, config: RetargeterConfig, *,
-              backend: str = "pool", workers: int | None = None, ray_address: str = "local",
-              resume: bool = False, retries: int = 2, chunk_frames: int = 500, hand: str | None = None,
-              rate: float | None = None, progress: bool = True, write_summary: bool = True) -> BatchSummary:
+def run_batch(
+    inputs: Sequence[str | os.PathLike],
+    outdir: str | os.PathLike,
+    config: RetargeterConfig,
+    *,
+    backend: str = "pool",
+    workers: int | None = None,
+    ray_address: str = "local",
+    resume: bool = False,
+    retries: int = 2,
+    chunk_frames: int = 500,
+    hand: str | None = None,
+    rate: float | None = None,
+    progress: bool = True,
+    write_summary: bool = True,
+) -> BatchSummary:
     """Retarget every recording in ``inputs`` into ``outdir`` (one result ``.npz`` each).
 
     Args:
@@ -254,11 +291,19 @@ def run_batch(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, co
     elif backend == "serial":
         stream = run_serial(todo, config, progress=on_progress, chunk_frames=chunk_frames)
     elif backend == "pool":
-        stream = run_pool(todo, config, workers=n_workers, retries=retries, progress=on_progress,
-                          chunk_frames=chunk_frames)
+        stream = run_pool(
+            todo, config, workers=n_workers, retries=retries, progress=on_progress, chunk_frames=chunk_frames
+        )
     else:
-        stream = run_ray(todo, config, address=ray_address, num_cpus=workers, retries=retries,
-                         progress=on_progress, chunk_frames=chunk_frames)
+        stream = run_ray(
+            todo,
+            config,
+            address=ray_address,
+            num_cpus=workers,
+            retries=retries,
+            progress=on_progress,
+            chunk_frames=chunk_frames,
+        )
         if ray_address != "local":
             n_workers = workers or 0
     frames_run = 0
@@ -283,10 +328,14 @@ def run_batch(inputs: Sequence[str | os.PathLike], outdir: str | os.PathLike, co
             bar.set_postfix_str(f"{len(outcomes)}/{len(tasks)} recordings", refresh=False)
     finally:
         bar.close()
-    summary = BatchSummary([outcomes[t.index] for t in tasks if t.index in outcomes],
-                           wall_time=time.perf_counter() - t0, backend=backend, workers=n_workers,
-                           frames_run=frames_run, extra={"config_digest": digest,
-                                                         "stale_temporaries_removed": removed})
+    summary = BatchSummary(
+        [outcomes[t.index] for t in tasks if t.index in outcomes],
+        wall_time=time.perf_counter() - t0,
+        backend=backend,
+        workers=n_workers,
+        frames_run=frames_run,
+        extra={"config_digest": digest, "stale_temporaries_removed": removed},
+    )
     if write_summary:
         _write_json_atomic(Path(outdir) / SUMMARY_NAME, summary.to_json())
     return summary
@@ -308,8 +357,9 @@ def _progress_bar(total: int | None, enabled: bool):
         from tqdm import tqdm
     except ImportError:  # pragma: no cover - tqdm is in the datasets extra
         return _NoBar()
-    return tqdm(total=total, unit="frame", unit_scale=True, dynamic_ncols=True, desc="retarget",
-                smoothing=0.1)
+    return tqdm(
+        total=total, unit="frame", unit_scale=True, dynamic_ncols=True, desc="retarget", smoothing=0.1
+    )
 
 
 def _no_nan(v):

@@ -97,8 +97,12 @@ def stats_of(result: dict[str, np.ndarray]) -> dict:
     def last(key: str) -> float:
         return float(np.degrees(result[key][-1])) if frames else float("nan")
 
-    return {"frames": frames, "activations": rises, "theta_task_deg": last("theta_task"),
-            "theta_robot_deg": last("theta_robot")}
+    return {
+        "frames": frames,
+        "activations": rises,
+        "theta_task_deg": last("theta_task"),
+        "theta_robot_deg": last("theta_robot"),
+    }
 
 
 # ---- inside a worker process -----------------------------------------------------------------------
@@ -149,8 +153,14 @@ def _open(task: BatchTask):
         os.unlink(tmp)
 
 
-def run_task(task: BatchTask, config: RetargeterConfig, *, progress: ProgressFn | None = None,
-             chunk_frames: int = 0, attempts: int = 1) -> TaskOutcome:
+def run_task(
+    task: BatchTask,
+    config: RetargeterConfig,
+    *,
+    progress: ProgressFn | None = None,
+    chunk_frames: int = 0,
+    attempts: int = 1,
+) -> TaskOutcome:
     """Retarget one recording; never raises for a bad input (the outcome says ``failed`` and why).
 
     ``progress(index, frames_done)`` is called every ``chunk_frames`` frames (0: only at the end).
@@ -165,15 +175,33 @@ def run_task(task: BatchTask, config: RetargeterConfig, *, progress: ProgressFn 
         rt = _retargeter(config, digest)
         on_frame = None
         if progress is not None and chunk_frames > 0:
+
             def on_frame(t: int, _r, _n=chunk_frames) -> None:
                 if (t + 1) % _n == 0:
                     progress(task.index, t + 1)
+
         res = run_recording(rt, rec, reset=True, on_frame=on_frame)
         res["batch_source"] = np.array(task.name)
         res["config_digest"] = np.array(digest)
     except Exception as e:  # a bad input must not stop the batch
         msg = str(e).strip().splitlines()[0] if str(e).strip() else ""
-        return TaskOutcome(task.index, task.name, task.output, "failed", seconds=time.perf_counter() - t0,
-                           error=f"{type(e).__name__}: {msg}", attempts=attempts)
-    return TaskOutcome(task.index, task.name, task.output, "ok", seconds=time.perf_counter() - t0,
-                       cpu_seconds=time.process_time() - c0, attempts=attempts, result=res, **stats_of(res))
+        return TaskOutcome(
+            task.index,
+            task.name,
+            task.output,
+            "failed",
+            seconds=time.perf_counter() - t0,
+            error=f"{type(e).__name__}: {msg}",
+            attempts=attempts,
+        )
+    return TaskOutcome(
+        task.index,
+        task.name,
+        task.output,
+        "ok",
+        seconds=time.perf_counter() - t0,
+        cpu_seconds=time.process_time() - c0,
+        attempts=attempts,
+        result=res,
+        **stats_of(res),
+    )

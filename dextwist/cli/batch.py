@@ -16,27 +16,60 @@ from dextwist.cli.common import add_pipeline_arguments, config_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help="recording files, folders or glob patterns (e.g. 'data/**/*.hdf5')")
+    p.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="recording files, folders or glob patterns (e.g. 'data/**/*.hdf5')",
+    )
     p.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="folder of the result files")
     add_pipeline_arguments(p)
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes (local Ray: CPUs); default every core; 0 runs serially in "
-                        "this process")
-    p.add_argument("--ray", default=None, metavar="ADDRESS|local",
-                   help="run on Ray: 'local' starts a local Ray with --workers CPUs, anything else is the "
-                        "address of a running cluster (auto, ray://head:10001, host:6379)")
-    p.add_argument("--resume", action="store_true",
-                   help="skip recordings whose result is already in OUTDIR (made with the same config)")
-    p.add_argument("--retries", type=int, default=2, metavar="N",
-                   help="times a recording is re-run after its worker process died (default 2)")
-    p.add_argument("--chunk-frames", type=int, default=500, metavar="N",
-                   help="workers report progress every N frames (0: per recording). Recordings are "
-                        "never split: the retargeter's state is sequential (docs/batch.md)")
-    p.add_argument("--hand", choices=["right", "left"], default=None,
-                   help="hand to read from EgoDex / avp-stream files (default right)")
-    p.add_argument("--rate", type=float, default=None,
-                   help="frame rate (Hz) of files without timestamps (default: EgoDex 30, avp-stream 90)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes (local Ray: CPUs); default every core; 0 runs serially in this process",
+    )
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="ADDRESS|local",
+        help="run on Ray: 'local' starts a local Ray with --workers CPUs, anything else is the "
+        "address of a running cluster (auto, ray://head:10001, host:6379)",
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="skip recordings whose result is already in OUTDIR (made with the same config)",
+    )
+    p.add_argument(
+        "--retries",
+        type=int,
+        default=2,
+        metavar="N",
+        help="times a recording is re-run after its worker process died (default 2)",
+    )
+    p.add_argument(
+        "--chunk-frames",
+        type=int,
+        default=500,
+        metavar="N",
+        help="workers report progress every N frames (0: per recording). Recordings are "
+        "never split: the retargeter's state is sequential (docs/batch.md)",
+    )
+    p.add_argument(
+        "--hand",
+        choices=["right", "left"],
+        default=None,
+        help="hand to read from EgoDex / avp-stream files (default right)",
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="frame rate (Hz) of files without timestamps (default: EgoDex 30, avp-stream 90)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -54,9 +87,19 @@ def run(args: argparse.Namespace) -> int:
         backend, workers = "serial", 1
     else:
         backend, workers = "pool", args.workers
-    summary = run_batch(inputs, args.output, cfg, backend=backend, workers=workers,
-                        ray_address=args.ray or "local", resume=args.resume, retries=args.retries,
-                        chunk_frames=args.chunk_frames, hand=args.hand, rate=args.rate,
-                        progress=not args.no_progress)
+    summary = run_batch(
+        inputs,
+        args.output,
+        cfg,
+        backend=backend,
+        workers=workers,
+        ray_address=args.ray or "local",
+        resume=args.resume,
+        retries=args.retries,
+        chunk_frames=args.chunk_frames,
+        hand=args.hand,
+        rate=args.rate,
+        progress=not args.no_progress,
+    )
     print(summary.table())
     return 1 if summary.failed else 0

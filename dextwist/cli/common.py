@@ -9,15 +9,27 @@ from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
 
 
 def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> None:
-    p.add_argument("--robot", default=None, help="bundled robot name or role-file path "
-                   "(default: the config's robot)")
-    p.add_argument("--config", default=None, help="bundled config name or TOML path "
-                   "(default: the robot's bundled config, else the bundled default)")
-    p.add_argument("--solver", default=None, help="solver backend for the twist refinement "
-                   "(see `dextwist bench` for the registered ones)")
+    p.add_argument(
+        "--robot", default=None, help="bundled robot name or role-file path (default: the config's robot)"
+    )
+    p.add_argument(
+        "--config",
+        default=None,
+        help="bundled config name or TOML path "
+        "(default: the robot's bundled config, else the bundled default)",
+    )
+    p.add_argument(
+        "--solver",
+        default=None,
+        help="solver backend for the twist refinement (see `dextwist bench` for the registered ones)",
+    )
     p.add_argument("--qp-solver", default=None, help="QP solver for gn_qp (daqp, osqp, proxqp, ...)")
-    p.add_argument("--refine", choices=["restart", "warm"], default=None,
-                   help="restart from the vector pose every frame (the paper) or warm-start")
+    p.add_argument(
+        "--refine",
+        choices=["restart", "warm"],
+        default=None,
+        help="restart from the vector pose every frame (the paper) or warm-start",
+    )
     if mode:
         p.add_argument("--mode", choices=["vector", "dextwist"], default="dextwist")
 

@@ -19,8 +19,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=default_workers())
-    p.add_argument("--ablation", action="store_true", help="one row per lever of the grip (design §3.11)"
-                   " on and off, with the first solver of --solvers (default gn_qp for the ablation)")
+    p.add_argument(
+        "--ablation",
+        action="store_true",
+        help="one row per lever of the grip (design §3.11)"
+        " on and off, with the first solver of --solvers (default gn_qp for the ablation)",
+    )
 
 
 def suites(n: int, seed: int, hand: str, noise_mm: float | None):
@@ -50,12 +54,16 @@ def run(args: argparse.Namespace) -> int:
     rows = evaluate(methods, twist, args.workers)
     g_rows = evaluate(methods[:1], gestures, args.workers)
     robot = args.robot or methods[0].build().robot
-    title = (f"Table I analog: {robot}, {len(twist)} generated twist recordings "
-             f"({sum(len(r) for r in twist)} frames), while the tripod gate is active")
+    title = (
+        f"Table I analog: {robot}, {len(twist)} generated twist recordings "
+        f"({sum(len(r) for r in twist)} frames), while the tripod gate is active"
+    )
     print(format_table([(lbl, m) for lbl, m, _ in rows], title))
     m0 = rows[0][1]
-    print(f"\nintent vs true object angle: RMSE {m0.intent_rmse_deg:.2f} deg over {m0.active_frames} "
-          f"active frames, {m0.episodes} grips; false activations on {len(gestures)} gesture "
-          f"recordings: {g_rows[0][2]} frames")
+    print(
+        f"\nintent vs true object angle: RMSE {m0.intent_rmse_deg:.2f} deg over {m0.active_frames} "
+        f"active frames, {m0.episodes} grips; false activations on {len(gestures)} gesture "
+        f"recordings: {g_rows[0][2]} frames"
+    )
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0

@@ -11,8 +11,13 @@ from dextwist.robot.model import RobotHand
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", help="bundled robot name or path of a role file (hand.toml)")
-    p.add_argument("--eval", type=int, default=0, metavar="N",
-                   help="also run the Table I evaluation on N generated twist recordings")
+    p.add_argument(
+        "--eval",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also run the Table I evaluation on N generated twist recordings",
+    )
 
 
 def conventions(hand: RobotHand) -> dict[str, object]:
@@ -35,8 +40,11 @@ def conventions(hand: RobotHand) -> dict[str, object]:
         d = hand.tips_in_palm(q, [r])[0] - P0[i]
         curl[r] = float(d @ hand.desc.palm_normal / max(np.linalg.norm(d), 1e-12))
     mid = 0.5 * (P0[roles.index("index")] + P0[roles.index("middle")])
-    return {"tips_at_q0": dict(zip(roles, P0.round(4).tolist())), "curl_along_normal": curl,
-            "thumb_side": (P0[roles.index("thumb")] - mid).round(4).tolist()}
+    return {
+        "tips_at_q0": dict(zip(roles, P0.round(4).tolist())),
+        "curl_along_normal": curl,
+        "thumb_side": (P0[roles.index("thumb")] - mid).round(4).tolist(),
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,8 +58,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {r:7s} tip {f.tip!r}, joints {list(f.joints)}")
     c = conventions(hand)
     print(f"  tips at neutral + 10% of each range (palm frame, m): {c['tips_at_q0']}")
-    print(f"  fingers curl along the palm normal (1 = exactly): "
-          f"{ {k: round(v, 2) for k, v in c['curl_along_normal'].items()} }")
+    print(
+        f"  fingers curl along the palm normal (1 = exactly): "
+        f"{ {k: round(v, 2) for k, v in c['curl_along_normal'].items()} }"
+    )
     print(f"  thumb relative to the index–middle midpoint (m): {c['thumb_side']}")
     bad = [k for k, v in c["curl_along_normal"].items() if v < 0.3]
     if bad:
@@ -62,8 +72,10 @@ def run(args: argparse.Namespace) -> int:
         from dextwist.metrics import format_table
 
         recs = synth.standard_suite("twist", n=args.eval, hands=(d.hand,))
-        methods = [Method("Vector retargeting", "default", {"robot": args.robot, "mode": "vector"}),
-                   Method("DexTwist", "default", {"robot": args.robot})]
+        methods = [
+            Method("Vector retargeting", "default", {"robot": args.robot, "mode": "vector"}),
+            Method("DexTwist", "default", {"robot": args.robot}),
+        ]
         rows = evaluate(methods, recs)
         print(format_table([(lbl, m) for lbl, m, _ in rows], f"{d.name}: {len(recs)} generated twists"))
     return 0

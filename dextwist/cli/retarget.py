@@ -25,7 +25,9 @@ def run(args: argparse.Namespace) -> int:
     save_result(args.output, res)
     a = res["active"]
     ms = np.median(res["solve_time"]) * 1e3
-    print(f"{len(rec)} frames, {int(a.sum())} active in {int(res['episode'].max())} grips; "
-          f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
-          f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}")
+    print(
+        f"{len(rec)} frames, {int(a.sum())} active in {int(res['episode'].max())} grips; "
+        f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
+        f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}"
+    )
     return 0

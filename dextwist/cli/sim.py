@@ -20,18 +20,32 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("simulation (defaults: docs/simulation.md)")
     g.add_argument("--object", choices=OBJECT_KINDS, default="cap", help="object to turn (default cap)")
     g.add_argument("--radius", default=None, help="object radius in m, or 'auto' (sized to the tripod)")
-    g.add_argument("--centre", choices=["centroid", "circumcentre"], default=None,
-                   help="object axis through the tripod's centroid or its tip spheres' circumcentre")
-    g.add_argument("--interference", type=float, default=None, help="rim inside the tip spheres at "
-                   "placement (m)")
+    g.add_argument(
+        "--centre",
+        choices=["centroid", "circumcentre"],
+        default=None,
+        help="object axis through the tripod's centroid or its tip spheres' circumcentre",
+    )
+    g.add_argument(
+        "--interference", type=float, default=None, help="rim inside the tip spheres at placement (m)"
+    )
     g.add_argument("--friction-torque", type=float, default=None, help="object joint friction (N·m)")
     g.add_argument("--max-torque", default=None, help="finger servo torque limit: N·m, 'auto' or 'urdf'")
     g.add_argument("--tip-friction", type=float, default=None, help="fingertip lateral friction μ")
-    g.add_argument("--hold-base", choices=HOLD_BASE, default=None,
-                   help="hold the hand's base still: never, during grips, or from the object's placement on")
+    g.add_argument(
+        "--hold-base",
+        choices=HOLD_BASE,
+        default=None,
+        help="hold the hand's base still: never, during grips, or from the object's placement on",
+    )
     g.add_argument("--time-step", type=float, default=None, help="physics step (s), default 1/240")
-    g.add_argument("--squeeze", type=float, default=None, help="retargeter change: the twist objective's "
-                   "closure squeeze factor (TwistWeights.squeeze, < 1 presses the object)")
+    g.add_argument(
+        "--squeeze",
+        type=float,
+        default=None,
+        help="retargeter change: the twist objective's "
+        "closure squeeze factor (TwistWeights.squeeze, < 1 presses the object)",
+    )
 
 
 def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
@@ -52,8 +66,12 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         hand["lateral_friction"] = args.tip_friction
     if args.hold_base:
         hand["hold_base"] = args.hold_base
-    changes: dict = {"object": obj, "hand": hand, "gui": bool(getattr(args, "gui", False)),
-                     "realtime": bool(getattr(args, "gui", False))}
+    changes: dict = {
+        "object": obj,
+        "hand": hand,
+        "gui": bool(getattr(args, "gui", False)),
+        "realtime": bool(getattr(args, "gui", False)),
+    }
     if args.time_step:
         changes["time_step"] = args.time_step
     return sim_config(args.object, **changes)
@@ -90,13 +108,18 @@ def run(args: argparse.Namespace) -> int:
     save_result(args.output, res)
     m = sim_metrics([res])
     label = f"{cfg.mode} [{cfg.solver.name}]" if cfg.mode == "dextwist" else "vector"
-    print(format_sim_table([(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, "
-                                         f"object {scfg.object.kind}"))
+    print(
+        format_sim_table(
+            [(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, object {scfg.object.kind}"
+        )
+    )
     print(format_sim_table([(label, m)], columns="diagnostics"))
     for g in grips(res):
-        print(f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
-              f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "
-              f"{100 * g.tips_share:.0f}%{' LOST' if g.lost else ''}")
+        print(
+            f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
+            f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "
+            f"{100 * g.tips_share:.0f}%{' LOST' if g.lost else ''}"
+        )
     if int(res["object_frame"]) < 0:
         print("no grip activated: the object was never placed", file=sys.stderr)
     if args.plot:

@@ -34,8 +34,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", default=None, help="config name or TOML path")
     p.add_argument("--solvers", default="gn_qp", help="comma-separated solver backends (default gn_qp)")
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
-    p.add_argument("-n", "--recordings", type=int, default=9,
-                   help="number of twist recordings of the standard suite (default 9: every direction)")
+    p.add_argument(
+        "-n",
+        "--recordings",
+        type=int,
+        default=9,
+        help="number of twist recordings of the standard suite (default 9: every direction)",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
@@ -70,8 +75,10 @@ def run(args: argparse.Namespace) -> int:
     progress = not args.no_progress and sys.stderr.isatty()
     res = run_sim_methods(methods, recs, scfg, workers=args.workers, progress=progress)
     rows = [(m.label, sim_metrics(res[m.label])) for m in methods]
-    title = (f"Table II analog (PyBullet): {robot}, object {scfg.object.kind}, {len(recs)} generated twist "
-             f"recordings ({sum(len(r) for r in recs)} frames), object angle vs θ_task while the gate is on")
+    title = (
+        f"Table II analog (PyBullet): {robot}, object {scfg.object.kind}, {len(recs)} generated twist "
+        f"recordings ({sum(len(r) for r in recs)} frames), object angle vs θ_task while the gate is on"
+    )
     print(format_sim_table(rows, title))
     print()
     print(format_sim_table(rows, "physics diagnostics (same runs)", columns="diagnostics"))
@@ -89,8 +96,11 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.plot_dir)
         for m in methods:
             for i, r in enumerate(res[m.label]):
-                plot_sim(r, out / f"{_slug(m.label)}_{i:02d}.png",
-                         title=f"{m.label} · recording {i} · {recs[i].source}")
+                plot_sim(
+                    r,
+                    out / f"{_slug(m.label)}_{i:02d}.png",
+                    title=f"{m.label} · recording {i} · {recs[i].source}",
+                )
         print(f"figures -> {out}/")
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0

@@ -19,26 +19,50 @@ from dextwist.errors import InputError
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--avp", metavar="IP", default=None,
-                   help="the Vision Pro's IP address (with --loopback: the address to serve on)")
-    p.add_argument("--port", type=int, default=None,
-                   help="the app's port (default 12345; with --loopback an ephemeral port)")
+    p.add_argument(
+        "--avp",
+        metavar="IP",
+        default=None,
+        help="the Vision Pro's IP address (with --loopback: the address to serve on)",
+    )
+    p.add_argument(
+        "--port",
+        type=int,
+        default=None,
+        help="the app's port (default 12345; with --loopback an ephemeral port)",
+    )
     p.add_argument("--hand", choices=["right", "left"], default="right")
     add_pipeline_arguments(p)
     p.add_argument("--sim", action="store_true", help="drive the PyBullet simulation (dextwist.sim)")
     p.add_argument("--view", action="store_true", help="show the Meshcat viewer (its URL is printed)")
     p.add_argument("--view-rate", type=float, default=20.0, help="viewer updates per second (default 20)")
-    p.add_argument("--record", metavar="OUT.npz", default=None,
-                   help="write the received frames as a recording")
+    p.add_argument(
+        "--record", metavar="OUT.npz", default=None, help="write the received frames as a recording"
+    )
     p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
-    p.add_argument("--loopback", metavar="REC.npz", default=None,
-                   help="serve this recording over the protocol locally and teleoperate from it")
-    p.add_argument("--rate", type=float, default=None,
-                   help="with --loopback: messages per second (default: the recording's rate)")
-    p.add_argument("--every", action="store_true",
-                   help="process every frame in order (default: the newest, dropping stale frames)")
-    p.add_argument("--lost-after", type=float, default=0.5,
-                   help="seconds without a message before the stream counts as lost (default 0.5)")
+    p.add_argument(
+        "--loopback",
+        metavar="REC.npz",
+        default=None,
+        help="serve this recording over the protocol locally and teleoperate from it",
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="with --loopback: messages per second (default: the recording's rate)",
+    )
+    p.add_argument(
+        "--every",
+        action="store_true",
+        help="process every frame in order (default: the newest, dropping stale frames)",
+    )
+    p.add_argument(
+        "--lost-after",
+        type=float,
+        default=0.5,
+        help="seconds without a message before the stream counts as lost (default 0.5)",
+    )
     p.add_argument("--json", default=None, metavar="OUT.json", help="also write the timing report as JSON")
     p.add_argument("--quiet", action="store_true", help="no per-second status lines (events are still shown)")
 
@@ -61,8 +85,11 @@ def run(args: argparse.Namespace) -> int:
         rec = load_recording(args.loopback)
         server = LoopbackServer(rec, rate=args.rate, host=host, port=port or 0).start()
         port = server.port
-        print(f"loopback: serving {len(rec)} frames of {args.loopback} at {server.rate:.0f} Hz on "
-              f"{server.address}", flush=True)
+        print(
+            f"loopback: serving {len(rec)} frames of {args.loopback} at {server.rate:.0f} Hz on "
+            f"{server.address}",
+            flush=True,
+        )
     elif port is None:
         port = DEFAULT_PORT
 
@@ -85,19 +112,35 @@ def run(args: argparse.Namespace) -> int:
     recorder = FrameRecorder() if args.record else None
     if recorder is not None:
         source.on_frame = recorder
-    print(f"teleop: {rt.desc.name}, {rt.config.mode}, solver {rt.config.solver.name}; "
-          f"source {source.target} ({args.hand} hand); Ctrl-C to stop", flush=True)
+    print(
+        f"teleop: {rt.desc.name}, {rt.config.mode}, solver {rt.config.solver.name}; "
+        f"source {source.target} ({args.hand} hand); Ctrl-C to stop",
+        flush=True,
+    )
 
     def done() -> bool:
         # loopback: stop once the recording has been served and every frame handled
-        return (server is not None and server.done.is_set() and source.pending() == 0
-                and source.seconds_since_message > 0.3)
+        return (
+            server is not None
+            and server.done.is_set()
+            and source.pending() == 0
+            and source.seconds_since_message > 0.3
+        )
 
     source.start()
     try:
-        rep = run_teleop(source, rt, duration=args.duration, sim=sim, viewer=bg, builder=builder,
-                         every=args.every, should_stop=done, log=print,
-                         status_every=0.0 if args.quiet else 1.0)
+        rep = run_teleop(
+            source,
+            rt,
+            duration=args.duration,
+            sim=sim,
+            viewer=bg,
+            builder=builder,
+            every=args.every,
+            should_stop=done,
+            log=print,
+            status_every=0.0 if args.quiet else 1.0,
+        )
     finally:
         source.stop()
         if server is not None:
@@ -110,8 +153,11 @@ def run(args: argparse.Namespace) -> int:
             sim.close()
     print(rep.summary())
     if rep.frames == 0:
-        print(f"no frames were received from {source.target}"
-              + (f": {source.stats.last_error}" if source.stats.last_error else ""), file=sys.stderr)
+        print(
+            f"no frames were received from {source.target}"
+            + (f": {source.stats.last_error}" if source.stats.last_error else ""),
+            file=sys.stderr,
+        )
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rep.as_dict(), f, indent=2)

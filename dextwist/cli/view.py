@@ -22,19 +22,37 @@ from dextwist.errors import InputError, RecordingError
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", help="recording .npz (retargeted on the fly) or result .npz (stored q drawn)")
-    p.add_argument("--html", metavar="OUT.html", default=None,
-                   help="write one standalone HTML file (plays offline) instead of starting the viewer")
+    p.add_argument(
+        "--html",
+        metavar="OUT.html",
+        default=None,
+        help="write one standalone HTML file (plays offline) instead of starting the viewer",
+    )
     add_pipeline_arguments(p)
-    p.add_argument("--recording", default=None,
-                   help="with a result file: its recording, to draw the human hand as well")
-    p.add_argument("--object", choices=["auto", "virtual", "none"], default="auto",
-                   help="auto: the simulated object when the result has one; virtual: a cap held by the "
-                        "robot tripod during grips, turned by the grip's theta_robot; none")
-    p.add_argument("--human-offset", type=float, nargs=3, metavar=("X", "Y", "Z"), default=None,
-                   help="where the human hand is drawn relative to the vector origin, robot palm frame "
-                        "(m; default 0.30 m sideways, away from the robot thumb)")
-    p.add_argument("--overlay", action="store_true",
-                   help="draw the scaled human hand on the robot (the vector stage's view)")
+    p.add_argument(
+        "--recording", default=None, help="with a result file: its recording, to draw the human hand as well"
+    )
+    p.add_argument(
+        "--object",
+        choices=["auto", "virtual", "none"],
+        default="auto",
+        help="auto: the simulated object when the result has one; virtual: a cap held by the "
+        "robot tripod during grips, turned by the grip's theta_robot; none",
+    )
+    p.add_argument(
+        "--human-offset",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "Z"),
+        default=None,
+        help="where the human hand is drawn relative to the vector origin, robot palm frame "
+        "(m; default 0.30 m sideways, away from the robot thumb)",
+    )
+    p.add_argument(
+        "--overlay",
+        action="store_true",
+        help="draw the scaled human hand on the robot (the vector stage's view)",
+    )
     p.add_argument("--no-targets", action="store_true", help="do not draw the vector stage's tip targets")
     p.add_argument("--fps", type=float, default=30.0, help="HTML: animation frames per second (default 30)")
     p.add_argument("--start", type=float, default=None, help="first second to show")
@@ -42,8 +60,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=float, default=1.0, help="live: playback speed (default real time)")
     p.add_argument("--loop", action="store_true", help="live: play again and again until Ctrl-C")
     p.add_argument("--no-wait", action="store_true", help="live: start playing without waiting for a browser")
-    p.add_argument("--exit", action="store_true", help="live: quit when playback ends (default: keep the "
-                   "last frame on screen until Ctrl-C)")
+    p.add_argument(
+        "--exit",
+        action="store_true",
+        help="live: quit when playback ends (default: keep the last frame on screen until Ctrl-C)",
+    )
     p.add_argument("--zmq-url", default=None, help="live: draw into a running meshcat server")
 
 
@@ -77,10 +98,17 @@ def _sliced(rec, sl: slice):
 
     if sl == slice(0, len(rec)):
         return rec
-    return Recording(keypoints=rec.keypoints[sl], layout=rec.layout, timestamps=rec.timestamps[sl],
-                     hand=rec.hand, wrist=None if rec.wrist is None else rec.wrist[sl], frame=rec.frame,
-                     confidence=None if rec.confidence is None else rec.confidence[sl],
-                     truth={k: np.asarray(v)[sl] for k, v in rec.truth.items()}, source=rec.source)
+    return Recording(
+        keypoints=rec.keypoints[sl],
+        layout=rec.layout,
+        timestamps=rec.timestamps[sl],
+        hand=rec.hand,
+        wrist=None if rec.wrist is None else rec.wrist[sl],
+        frame=rec.frame,
+        confidence=None if rec.confidence is None else rec.confidence[sl],
+        truth={k: np.asarray(v)[sl] for k, v in rec.truth.items()},
+        source=rec.source,
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -109,8 +137,13 @@ def run(args: argparse.Namespace) -> int:
     offset = None if args.human_offset is None else np.array(args.human_offset)
     if args.overlay:
         offset = np.zeros(3)
-    scene = HandScene(hand, rec.layout if rec is not None else None, human_offset=offset,
-                      show_targets=not args.no_targets, show_object=args.object != "none")
+    scene = HandScene(
+        hand,
+        rec.layout if rec is not None else None,
+        human_offset=offset,
+        show_targets=not args.no_targets,
+        show_object=args.object != "none",
+    )
     builder = FrameBuilder(scene, args.object)
 
     if rec is not None:
@@ -140,8 +173,10 @@ def run(args: argparse.Namespace) -> int:
 
         t0 = time.perf_counter()
         out = export_html(args.html, scene, list(frames()), fps=args.fps, title=label)
-        print(f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, {sl.stop - sl.start} frames, "
-              f"{time.perf_counter() - t0:.1f} s); open it in a browser, no server needed")
+        print(
+            f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, {sl.stop - sl.start} frames, "
+            f"{time.perf_counter() - t0:.1f} s); open it in a browser, no server needed"
+        )
         return 0
 
     from dextwist.viz import LiveViewer, play_realtime

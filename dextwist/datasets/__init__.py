@@ -62,8 +62,9 @@ def detect_format(path: str | os.PathLike) -> str:
     )
 
 
-def open_recording(path: str | os.PathLike, *, hand: str | None = None, rate: float | None = None,
-                   fmt: str | None = None) -> Recording:
+def open_recording(
+    path: str | os.PathLike, *, hand: str | None = None, rate: float | None = None, fmt: str | None = None
+) -> Recording:
     """Read a recording of any supported format.
 
     Args:
@@ -75,8 +76,9 @@ def open_recording(path: str | os.PathLike, *, hand: str | None = None, rate: fl
     """
     p = Path(path)
     if not p.is_file():
-        raise RecordingError(f"recording {p} does not exist" if not p.exists()
-                             else f"recording {p} is not a file")
+        raise RecordingError(
+            f"recording {p} does not exist" if not p.exists() else f"recording {p} is not a file"
+        )
     fmt = fmt or detect_format(p)
     if fmt == "npz":
         return read_npz(p, hand)

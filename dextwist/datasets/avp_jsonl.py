@@ -114,19 +114,23 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
             try:
                 obj = json.loads(line)
             except json.JSONDecodeError as e:
-                raise RecordingError(f"{where}, line {n}: not valid JSON ({e.msg} at column {e.colno}); "
-                                     "is the file truncated?") from None
+                raise RecordingError(
+                    f"{where}, line {n}: not valid JSON ({e.msg} at column {e.colno}); is the file truncated?"
+                ) from None
             if not isinstance(obj, dict):
-                raise RecordingError(f"{where}, line {n}: expected one JSON object per line, "
-                                     f"got {type(obj).__name__}")
+                raise RecordingError(
+                    f"{where}, line {n}: expected one JSON object per line, got {type(obj).__name__}"
+                )
             try:
                 if f"{hand}_wrist" in obj or f"{hand}_fingers" in obj:
                     sample = _streamer_sample(obj, hand)
                 elif f"{hand}Hand" in obj:
                     sample = _app_sample(obj, hand)
                 else:
-                    raise ValueError(f"no {hand}_wrist/{hand}_fingers (streamer samples) nor {hand}Hand "
-                                     f"(app recording); keys: {sorted(obj)[:12]}")
+                    raise ValueError(
+                        f"no {hand}_wrist/{hand}_fingers (streamer samples) nor {hand}Hand "
+                        f"(app recording); keys: {sorted(obj)[:12]}"
+                    )
                 ts = obj.get("timestamp")
                 ts = None if ts is None else float(ts)
             except (ValueError, TypeError) as e:
@@ -139,8 +143,11 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
                 local = fingers[:, :3, 3].copy()
                 local[0] = 0.0
                 world = local @ wrist[:3, :3].T + wrist[:3, 3]
-                if (not np.all(np.isfinite(world)) or not np.all(np.isfinite(wrist))
-                        or np.ptp(local[1:], axis=0).max() < 1e-6):
+                if (
+                    not np.all(np.isfinite(world))
+                    or not np.all(np.isfinite(wrist))
+                    or np.ptp(local[1:], axis=0).max() < 1e-6
+                ):
                     wrists.append(nan_T)
                     kps.append(nan_kp)
                 else:
@@ -162,8 +169,10 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
         step = np.diff(timestamps)
         if np.any(step <= 0):
             k = int(np.flatnonzero(step <= 0)[0]) + 1
-            raise RecordingError(f"{where}, line {lines[k]}: timestamp {timestamps[k]} does not increase "
-                                 f"(previous {timestamps[k - 1]})")
+            raise RecordingError(
+                f"{where}, line {lines[k]}: timestamp {timestamps[k]} does not increase "
+                f"(previous {timestamps[k - 1]})"
+            )
     elif any(have):
         k = have.index(False)
         raise RecordingError(f"{where}, line {lines[k]}: has no timestamp while other lines have one")
@@ -172,8 +181,15 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
         if not (np.isfinite(fps) and fps > 0):
             raise RecordingError(f"{where}: frame rate must be positive, got {fps}")
         timestamps = np.arange(len(kps)) / fps
-    return Recording(keypoints=keypoints, layout="avp25", timestamps=timestamps, hand=hand,
-                     wrist=np.stack(wrists), frame="world", source=str(p))
+    return Recording(
+        keypoints=keypoints,
+        layout="avp25",
+        timestamps=timestamps,
+        hand=hand,
+        wrist=np.stack(wrists),
+        frame="world",
+        source=str(p),
+    )
 
 
 def avp_jsonl_frame_count(path: str | os.PathLike) -> int | None:

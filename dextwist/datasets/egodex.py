@@ -30,8 +30,14 @@ from dextwist.human.layouts import get_layout
 from dextwist.recording import Recording
 
 EGODEX_RATE = 30.0
-_FINGER = {"thumb": "Thumb", "index": "IndexFinger", "middle": "MiddleFinger", "ring": "RingFinger",
-           "little": "LittleFinger", "forearm": "Forearm"}
+_FINGER = {
+    "thumb": "Thumb",
+    "index": "IndexFinger",
+    "middle": "MiddleFinger",
+    "ring": "RingFinger",
+    "little": "LittleFinger",
+    "forearm": "Forearm",
+}
 HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 
 
@@ -50,7 +56,7 @@ def egodex_joint_name(avp_name: str, hand: str) -> str:
         return f"{side}Hand"
     for finger, arkit in _FINGER.items():
         if avp_name.startswith(finger):
-            return f"{side}{arkit}{avp_name[len(finger):]}"
+            return f"{side}{arkit}{avp_name[len(finger) :]}"
     raise RecordingError(f"no EgoDex joint for keypoint {avp_name!r}")  # pragma: no cover
 
 
@@ -59,8 +65,9 @@ def egodex_joint_names(hand: str = "right", layout: str = "avp25") -> list[str]:
     return [egodex_joint_name(n, hand) for n in get_layout(layout).names]
 
 
-def read_egodex(path: str | os.PathLike, hand: str = "right", *, layout: str = "auto",
-                rate: float | None = None) -> Recording:
+def read_egodex(
+    path: str | os.PathLike, hand: str = "right", *, layout: str = "auto", rate: float | None = None
+) -> Recording:
     """Read one hand of an EgoDex HDF5 file as a z-up world-frame recording.
 
     Args:
@@ -86,8 +93,9 @@ def read_egodex(path: str | os.PathLike, hand: str = "right", *, layout: str = "
     try:
         f = h5py.File(p, "r")
     except OSError as e:
-        raise RecordingError(f"{where} is not a readable HDF5 file (truncated or another format?): "
-                             f"{e}") from None
+        raise RecordingError(
+            f"{where} is not a readable HDF5 file (truncated or another format?): {e}"
+        ) from None
     try:
         with f:
             return _read(f, p, where, hand, layout, rate)
@@ -103,8 +111,10 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
     side = hand
     if f"{side}Hand" not in tr:
         present = [s for s in ("left", "right") if f"{s}Hand" in tr]
-        raise RecordingError(f"{where}: no {hand} hand: transforms/{side}Hand is missing "
-                             f"(hands in the file: {present or 'none'})")
+        raise RecordingError(
+            f"{where}: no {hand} hand: transforms/{side}Hand is missing "
+            f"(hands in the file: {present or 'none'})"
+        )
     forearm = [egodex_joint_name(n, hand) for n in ("forearmWrist", "forearmArm")]
     has_forearm = all(n in tr for n in forearm)
     if layout == "auto":
@@ -112,8 +122,9 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
     names = egodex_joint_names(hand, layout)
     missing = [n for n in names if n not in tr]
     if missing:
-        raise RecordingError(f"{where}: missing transforms for the {hand} hand ({layout}): "
-                             f"{', '.join(missing)}")
+        raise RecordingError(
+            f"{where}: missing transforms for the {hand} hand ({layout}): {', '.join(missing)}"
+        )
     poses = []
     T = None
     for n in names:
@@ -126,8 +137,9 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
         if T is None:
             T = a.shape[0]
         elif a.shape[0] != T:
-            raise RecordingError(f"{where}: transforms/{n} has {a.shape[0]} frames, "
-                                 f"transforms/{names[0]} has {T}")
+            raise RecordingError(
+                f"{where}: transforms/{n} has {a.shape[0]} frames, transforms/{names[0]} has {T}"
+            )
         poses.append(a)
     assert T is not None
     if T == 0:
@@ -166,8 +178,16 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
         if not (np.isfinite(fps) and fps > 0):
             raise RecordingError(f"{where}: frame rate must be positive, got {fps}")
         timestamps = np.arange(T) / fps
-    return Recording(keypoints=keypoints, layout=layout, timestamps=timestamps, hand=hand, wrist=wrist,
-                     frame="world", confidence=confidence, source=str(p))
+    return Recording(
+        keypoints=keypoints,
+        layout=layout,
+        timestamps=timestamps,
+        hand=hand,
+        wrist=wrist,
+        frame="world",
+        confidence=confidence,
+        source=str(p),
+    )
 
 
 def egodex_frame_count(path: str | os.PathLike, hand: str = "right") -> int | None:

@@ -19,8 +19,9 @@ def read_npz(path: str | os.PathLike, hand: str | None = None) -> Recording:
     try:
         rec = load_recording(path)
     except (zipfile.BadZipFile, KeyError) as e:
-        raise RecordingError(f"recording {path} is not a readable .npz file (truncated or another "
-                             f"format?): {e}") from None
+        raise RecordingError(
+            f"recording {path} is not a readable .npz file (truncated or another format?): {e}"
+        ) from None
     if hand is not None and hand != rec.hand:
         raise RecordingError(f"recording {path} is of the {rec.hand} hand, but the {hand} hand was asked for")
     return rec

@@ -79,8 +79,7 @@ def tripod_geometry(
     previous-axis logic of the callers must not use them); with ``strict=True`` it raises
     :class:`DegenerateTripodError` instead.
     """
-    return tripod_from_stack(np.array([p_th, p_ind, p_mid], dtype=float), jacobian=jacobian,
-                             strict=strict)
+    return tripod_from_stack(np.array([p_th, p_ind, p_mid], dtype=float), jacobian=jacobian, strict=strict)
 
 
 def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = False) -> Tripod:
@@ -94,8 +93,11 @@ def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = F
     ux, uy, uz = x1 - x0, y1 - y0, z1 - z0
     vx, vy, vz = x2 - x0, y2 - y0, z2 - z0
     wx, wy, wz = x2 - x1, y2 - y1, z2 - z1
-    d = [math.sqrt(ux * ux + uy * uy + uz * uz), math.sqrt(vx * vx + vy * vy + vz * vz),
-         math.sqrt(wx * wx + wy * wy + wz * wz)]
+    d = [
+        math.sqrt(ux * ux + uy * uy + uz * uz),
+        math.sqrt(vx * vx + vy * vy + vz * vz),
+        math.sqrt(wx * wx + wy * wy + wz * wz),
+    ]
     nx, ny, nz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
     n_norm = math.sqrt(nx * nx + ny * ny + nz * nz)
     area = 0.5 * n_norm
@@ -110,8 +112,9 @@ def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = F
             )
         if not finite:
             return Tripod(np.zeros(3), np.array([0.0, 0.0, 1.0]), np.zeros(3), np.eye(3), 0.0, 0.0, True)
-        return Tripod(np.array([cx, cy, cz]), np.array([0.0, 0.0, 1.0]), np.array(d), np.eye(3), area,
-                      d_min, True, None)
+        return Tripod(
+            np.array([cx, cy, cz]), np.array([0.0, 0.0, 1.0]), np.array(d), np.eye(3), area, d_min, True, None
+        )
     ax, ay, az = nx / n_norm, ny / n_norm, nz / n_norm
     px, py, pz = x0 - cx, y0 - cy, z0 - cz  # centroid → thumb
     k = ax * px + ay * py + az * pz
@@ -125,8 +128,20 @@ def tripod_from_stack(P: np.ndarray, *, jacobian: bool = False, strict: bool = F
     R = np.array([[ex, fx, ax], [ey, fy, ay], [ez, fz, az]])
     jac = None
     if jacobian:
-        jac = _jacobians(P, c, np.array([ux, uy, uz]), np.array([vx, vy, vz]), n_norm, a,
-                         np.array([px, py, pz]), np.array([qx, qy, qz]), q_norm, R[:, 0], R[:, 1], dd)
+        jac = _jacobians(
+            P,
+            c,
+            np.array([ux, uy, uz]),
+            np.array([vx, vy, vz]),
+            n_norm,
+            a,
+            np.array([px, py, pz]),
+            np.array([qx, qy, qz]),
+            q_norm,
+            R[:, 0],
+            R[:, 1],
+            dd,
+        )
     return Tripod(c, a, dd, R, area, d_min, False, jac)
 
 

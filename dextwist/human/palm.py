@@ -30,8 +30,9 @@ def _unit(v, what: str):
 
 
 def _pose(x, y, z, p) -> np.ndarray:
-    return np.array([[x[0], y[0], z[0], p[0]], [x[1], y[1], z[1], p[1]], [x[2], y[2], z[2], p[2]],
-                     [0.0, 0.0, 0.0, 1.0]])
+    return np.array(
+        [[x[0], y[0], z[0], p[0]], [x[1], y[1], z[1], p[1]], [x[2], y[2], z[2], p[2]], [0.0, 0.0, 0.0, 1.0]]
+    )
 
 
 def palm_frame(keypoints: np.ndarray, layout: Layout, hand: str) -> np.ndarray:

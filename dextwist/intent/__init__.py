@@ -4,5 +4,12 @@ from dextwist.intent.estimator import IntentConfig, IntentEstimator, IntentState
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, GateEvent, TripodGate
 
-__all__ = ["GateConfig", "GateEvent", "IntentConfig", "IntentEstimator", "IntentState", "OneEuroFilter",
-           "TripodGate"]
+__all__ = [
+    "GateConfig",
+    "GateEvent",
+    "IntentConfig",
+    "IntentEstimator",
+    "IntentState",
+    "OneEuroFilter",
+    "TripodGate",
+]

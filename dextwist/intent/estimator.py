@@ -169,8 +169,9 @@ class IntentEstimator:
         # tracking noise), of the raw tips for the opening test (less lag)
         rate_f = self._closure_rate(self._hist_f, t, float(tri.closure.sum()) / 3.0)
         rate = self._closure_rate(self._hist_r, t, self._closure_mean(P))
-        ev = self.gate.update(tri.max_distance, tri.min_distance if not tri.degenerate else 0.0,
-                              dt_frame, palm_scale, rate_f)
+        ev = self.gate.update(
+            tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
+        )
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -195,7 +196,11 @@ class IntentEstimator:
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
             # thresholds above the tracking noise (estimated online from raw − filtered tips)
             tol = max(c.open_tol, 2.5 * self._noise)
-            v = max(self.gate.config.v_settle, 2.5 * self._noise / 0.1) if self.gate.config.v_settle > 0 else 0
+            v = (
+                max(self.gate.config.v_settle, 2.5 * self._noise / 0.1)
+                if self.gate.config.v_settle > 0
+                else 0
+            )
             if dev > tol or (v > 0 and rate > v):
                 # opening: keep the last rigid reference, add no twist (yet)
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -243,8 +248,16 @@ class IntentEstimator:
         D = Q[[0, 0, 1]] - Q[[1, 2, 2]]
         return float(np.sqrt((D * D).sum(axis=1)).sum()) / 3.0
 
-    def _state(self, activated: bool, deactivated: bool, dtheta: float, *, valid: bool,
-               relatched: bool, P: np.ndarray | None) -> IntentState:
+    def _state(
+        self,
+        activated: bool,
+        deactivated: bool,
+        dtheta: float,
+        *,
+        valid: bool,
+        relatched: bool,
+        P: np.ndarray | None,
+    ) -> IntentState:
         active = self.gate.active
         return IntentState(
             active=active,

@@ -57,8 +57,14 @@ class TripodGate:
         self.active = False
         self._hold = 0.0
 
-    def update(self, d_max: float | None, d_min: float | None, dt: float, scale: float = 1.0,
-               closure_rate: float = 0.0) -> GateEvent:
+    def update(
+        self,
+        d_max: float | None,
+        d_min: float | None,
+        dt: float,
+        scale: float = 1.0,
+        closure_rate: float = 0.0,
+    ) -> GateEvent:
         """Advance by one frame of ``dt`` s. ``None`` distances mean a missing frame (no change).
 
         ``scale`` is the palm length (m) when thresholds are relative; ``closure_rate`` the rate of

@@ -199,9 +199,15 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
 
 
 def _vector_params(obj: Any) -> np.ndarray:
-    return np.concatenate((np.ravel(obj.target), obj.q_prev,
-                           (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))),
-                           np.ravel(obj.pinch_target), (math.sqrt(obj.pinch_weight),)))
+    return np.concatenate(
+        (
+            np.ravel(obj.target),
+            obj.q_prev,
+            (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))),
+            np.ravel(obj.pinch_target),
+            (math.sqrt(obj.pinch_weight),),
+        )
+    )
 
 
 def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
@@ -245,10 +251,18 @@ def _twist_params(obj: Any) -> np.ndarray:
     if obj.ref is None:
         raise RuntimeError("TwistObjective.latch() must be called before solving")
     ref, w = obj.ref, obj.weights
-    tail = (float(ref.sign), math.sqrt(w.w_rot), math.sqrt(w.w_conn), math.sqrt(w.w_axis),
-            math.sqrt(w.w_pos), math.sqrt(w.w_reg), float(w.squeeze))
-    return np.concatenate((obj.q_nominal, (obj.theta_target,), np.ravel(ref.R_ref), ref.a_ref, ref.e_ref,
-                           ref.c_ref, tail)).astype(float, copy=False)
+    tail = (
+        float(ref.sign),
+        math.sqrt(w.w_rot),
+        math.sqrt(w.w_conn),
+        math.sqrt(w.w_axis),
+        math.sqrt(w.w_pos),
+        math.sqrt(w.w_reg),
+        float(w.squeeze),
+    )
+    return np.concatenate(
+        (obj.q_nominal, (obj.theta_target,), np.ravel(ref.R_ref), ref.a_ref, ref.e_ref, ref.c_ref, tail)
+    ).astype(float, copy=False)
 
 
 def symbolic_form(objective: Objective) -> SymbolicResidual:
@@ -262,5 +276,6 @@ def symbolic_form(objective: Objective) -> SymbolicResidual:
             raise RuntimeError("the twist objective expects the tips in thumb, index, middle order")
         f, fj, key, n_x, n_r = _graph(objective, _twist_graph)
         return SymbolicResidual(f, fj, _twist_params(objective), key, n_x, n_r)
-    raise TypeError(f"no symbolic form for {type(objective).__name__}; "
-                    "supported: VectorObjective, TwistObjective")
+    raise TypeError(
+        f"no symbolic form for {type(objective).__name__}; supported: VectorObjective, TwistObjective"
+    )

@@ -134,28 +134,37 @@ class TwistObjective(Objective):
         R = R_T @ ref.R_ref.T
         th = float(ref.a_ref @ log3(R))
         s = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
-        r = np.concatenate([
-            [s[0] * (th - self.theta_target)],
-            s[1] * (tri.closure - w.squeeze * ref.e_ref),
-            s[2] * cross(a, ref.a_ref),
-            s[3] * (tri.centroid - ref.c_ref),
-            s[4] * delta,
-        ])
+        r = np.concatenate(
+            [
+                [s[0] * (th - self.theta_target)],
+                s[1] * (tri.closure - w.squeeze * ref.e_ref),
+                s[2] * cross(a, ref.a_ref),
+                s[3] * (tri.centroid - ref.c_ref),
+                s[4] * delta,
+            ]
+        )
         if not jacobian:
             return r, None
         jac = tri.jac
         Jq = JP[:, self.idx]  # (9, k)
         da = ref.sign * jac.da
-        a_x = np.array([[0.0, -ref.a_ref[2], ref.a_ref[1]], [ref.a_ref[2], 0.0, -ref.a_ref[0]],
-                        [-ref.a_ref[1], ref.a_ref[0], 0.0]])
+        a_x = np.array(
+            [
+                [0.0, -ref.a_ref[2], ref.a_ref[1]],
+                [ref.a_ref[2], 0.0, -ref.a_ref[0]],
+                [-ref.a_ref[1], ref.a_ref[0], 0.0],
+            ]
+        )
         dth = ref.a_ref @ Jlog3(R) @ R.T @ jac.dw  # (9,)
-        J = np.vstack([
-            s[0] * (dth @ Jq)[None, :],
-            s[1] * (jac.de @ Jq),
-            s[2] * (-a_x @ da @ Jq),
-            s[3] * (jac.dc @ Jq),
-            s[4] * np.eye(self.n_var),
-        ])
+        J = np.vstack(
+            [
+                s[0] * (dth @ Jq)[None, :],
+                s[1] * (jac.de @ Jq),
+                s[2] * (-a_x @ da @ Jq),
+                s[3] * (jac.dc @ Jq),
+                s[4] * np.eye(self.n_var),
+            ]
+        )
         return r, J
 
     def residual(self, delta: np.ndarray) -> np.ndarray:
@@ -174,13 +183,16 @@ class TwistObjective(Objective):
         R = R_T @ ref.R_ref.T
         th = log3_batch(R) @ ref.a_ref
         s = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
-        r = np.concatenate([
-            s[0] * (th - self.theta_target)[:, None],
-            s[1] * (e - w.squeeze * ref.e_ref),
-            s[2] * np.cross(a, ref.a_ref),
-            s[3] * (c - ref.c_ref),
-            s[4] * deltas,
-        ], axis=1)
+        r = np.concatenate(
+            [
+                s[0] * (th - self.theta_target)[:, None],
+                s[1] * (e - w.squeeze * ref.e_ref),
+                s[2] * np.cross(a, ref.a_ref),
+                s[3] * (c - ref.c_ref),
+                s[4] * deltas,
+            ],
+            axis=1,
+        )
         r[deg] = 1.0
         return r
 

@@ -1,10 +1,11 @@
 """Vector retargeting (design §3.8, AnyTeleop's objective) as residuals over the full q (n,).
 
 J(q) = (1/K) Σ_k L_δ(‖v_k(q) − s·v̂_k‖) + β ‖q − q_prev‖², with L_δ the smooth-L1 (Huber/δ) loss
-averaged over the K vectors exactly as dex-retargeting does (n²/(2δ) below δ, n − δ/2 above), with v_k(q) the vector from the robot's
-origin frame to fingertip k in the robot palm frame and v̂_k the human wrist→tip vector, rotated into
-the robot palm frame. The loss is written as a residual vector ρ_k = g(‖u‖) u / √K (u = v − s v̂),
-g(n) = sqrt(L_δ(n))/n, so ‖ρ_k‖² = L_δ(‖u‖)/K exactly and Gauss-Newton sees a smooth residual.
+averaged over the K vectors exactly as dex-retargeting does (n²/(2δ) below δ, n − δ/2 above), with
+v_k(q) the vector from the robot's origin frame to fingertip k in the robot palm frame and v̂_k the
+human wrist→tip vector, rotated into the robot palm frame. The loss is written as a residual
+vector ρ_k = g(‖u‖) u / √K (u = v − s v̂), g(n) = sqrt(L_δ(n))/n, so ‖ρ_k‖² = L_δ(‖u‖)/K exactly
+and Gauss-Newton sees a smooth residual.
 
 Pinch terms (DexPilot's idea, design §3.11 lever 1): when the operator pinches, the tip-to-tip
 vectors of the tripod (thumb→index, thumb→middle, index→middle) are matched too, at the human's own
@@ -40,8 +41,14 @@ class VectorObjective(Objective):
         pinch_pairs: pairs of roles whose tip-to-tip vectors the pinch terms match (empty: none).
     """
 
-    def __init__(self, hand: RobotHand, roles: Sequence[str], huber_delta: float = 0.02,
-                 beta: float = 4e-3, pinch_pairs: Sequence[tuple[str, str]] = ()) -> None:
+    def __init__(
+        self,
+        hand: RobotHand,
+        roles: Sequence[str],
+        huber_delta: float = 0.02,
+        beta: float = 4e-3,
+        pinch_pairs: Sequence[tuple[str, str]] = (),
+    ) -> None:
         self.hand = hand
         self.roles = tuple(roles)
         for a, b in pinch_pairs:
@@ -67,8 +74,13 @@ class VectorObjective(Objective):
         self._J = np.zeros((self._m, self.n_var))
         self._J[self._p3 :] = self._smooth_jac
 
-    def set_target(self, v_target_in_palm: np.ndarray, q_prev: np.ndarray,
-                   pinch_target: np.ndarray | None = None, pinch_weight: float = 0.0) -> None:
+    def set_target(
+        self,
+        v_target_in_palm: np.ndarray,
+        q_prev: np.ndarray,
+        pinch_target: np.ndarray | None = None,
+        pinch_weight: float = 0.0,
+    ) -> None:
         """Scaled human vectors (k, 3) in the robot palm frame, the previous command (n,), and the
         pinch targets (len(pinch_pairs), 3) with their weight (per m²)."""
         self.target = np.asarray(v_target_in_palm, dtype=float)

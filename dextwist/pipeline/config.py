@@ -106,9 +106,17 @@ def _build(cls: type, data: dict[str, Any], where: str) -> Any:
     if unknown:
         raise ConfigError(f"unknown key(s) {sorted(unknown)} in [{where}]; known keys: {sorted(fields)}")
     kw: dict[str, Any] = {}
-    nested = {"solver": SolverConfig, "vector": VectorConfig, "twist": TwistConfig, "intent": IntentConfig,
-              "arm": ArmConfig, "weights": TwistWeights, "gate": GateConfig, "pinch": PinchConfig,
-              "grip": GripConfig}
+    nested = {
+        "solver": SolverConfig,
+        "vector": VectorConfig,
+        "twist": TwistConfig,
+        "intent": IntentConfig,
+        "arm": ArmConfig,
+        "weights": TwistWeights,
+        "gate": GateConfig,
+        "pinch": PinchConfig,
+        "grip": GripConfig,
+    }
     for k, v in data.items():
         if k in nested and dataclasses.is_dataclass(nested[k]) and k != "options":
             kw[k] = _build(nested[k], v, f"{where}.{k}" if where else k)
@@ -121,9 +129,9 @@ def _build(cls: type, data: dict[str, Any], where: str) -> Any:
             default = fields[k].default
             if isinstance(default, bool) and not isinstance(v, bool):
                 raise ConfigError(f"{where}.{k} must be true or false, got {v!r}")
-            if isinstance(default, (int, float)) and not isinstance(default, bool):
-                if not isinstance(v, (int, float)) or isinstance(v, bool):
-                    raise ConfigError(f"{where}.{k} must be a number, got {v!r}")
+            number = isinstance(default, (int, float)) and not isinstance(default, bool)
+            if number and (not isinstance(v, (int, float)) or isinstance(v, bool)):
+                raise ConfigError(f"{where}.{k} must be a number, got {v!r}")
             kw[k] = v
     try:
         return cls(**kw)
@@ -153,7 +161,9 @@ def load_config(name_or_path: str | os.PathLike) -> RetargeterConfig:
     if p.suffix != ".toml" and not p.exists():
         cand = CONFIG_DIR / f"{name_or_path}.toml"
         if not cand.is_file():
-            raise ConfigError(f"unknown config {str(name_or_path)!r}: not a file, and bundled configs are "
-                              f"{bundled_configs()}")
+            raise ConfigError(
+                f"unknown config {str(name_or_path)!r}: not a file, and bundled configs are "
+                f"{bundled_configs()}"
+            )
         p = cand
     return config_from_dict(load_toml(p), source=str(p))

@@ -53,10 +53,15 @@ class GripConfig:
             raise ConfigError(f"grip.closure_ref must be one of {CLOSURE_REFS}, got {self.closure_ref!r}")
         if self.direction not in DIRECTIONS:
             raise ConfigError(f"grip.direction must be one of {DIRECTIONS}, got {self.direction!r}")
-        if (self.arm_deadband < 0 or self.arm_return_time < 0 or self.release_time < 0
-                or abs(self.prerotate) > np.pi / 2):
-            raise ConfigError("grip: need arm_deadband, arm_return_time, release_time ≥ 0 and "
-                              "|prerotate| ≤ π/2")
+        if (
+            self.arm_deadband < 0
+            or self.arm_return_time < 0
+            or self.release_time < 0
+            or abs(self.prerotate) > np.pi / 2
+        ):
+            raise ConfigError(
+                "grip: need arm_deadband, arm_return_time, release_time ≥ 0 and |prerotate| ≤ π/2"
+            )
 
 
 def arm_share(shortfall: float, deadband: float) -> float:

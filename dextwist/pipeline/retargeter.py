@@ -79,9 +79,12 @@ class Retargeter:
         self.hand = RobotHand.load(cfg.robot)
         self.desc = self.hand.desc
         pairs = TRIPOD_PAIRS if cfg.vector.pinch.enabled else ()
-        pairs = tuple(p for p in pairs if p[0] in self.desc.vector_fingers and p[1] in self.desc.vector_fingers)
-        self.vector_objective = VectorObjective(self.hand, self.desc.vector_fingers, cfg.vector.huber_delta,
-                                                cfg.vector.beta, pinch_pairs=pairs)
+        pairs = tuple(
+            p for p in pairs if p[0] in self.desc.vector_fingers and p[1] in self.desc.vector_fingers
+        )
+        self.vector_objective = VectorObjective(
+            self.hand, self.desc.vector_fingers, cfg.vector.huber_delta, cfg.vector.beta, pinch_pairs=pairs
+        )
         self.pinch = PinchSwitch(cfg.vector.pinch)
         self.tripod_idx = self.hand.finger_joints(TRIPOD_ROLES)
         self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
@@ -225,8 +228,14 @@ class Retargeter:
         human = self._human(frame)
         if human is None:
             intent = self.intent.update(None, frame.timestamp)
-            return self._result(intent, held=True, t0=t0, vector_cost=float("nan"), twist_cost=float("nan"),
-                                arm_cmd=self._arm_command(None))
+            return self._result(
+                intent,
+                held=True,
+                t0=t0,
+                vector_cost=float("nan"),
+                twist_cost=float("nan"),
+                arm_cmd=self._arm_command(None),
+            )
         tips_in_palm, v_target, pinch_target, T_palm_world, scale = human
         dt = frame.timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
         self._t_prev = frame.timestamp
@@ -259,8 +268,14 @@ class Retargeter:
                 q = self._fade_release(q, dt)
         q = self._safe(q)
         self._q_cmd = q
-        return self._result(intent, held=False, t0=t0, vector_cost=vector_cost, twist_cost=twist_cost,
-                            arm_cmd=self._arm_command(T_palm_world))
+        return self._result(
+            intent,
+            held=False,
+            t0=t0,
+            vector_cost=vector_cost,
+            twist_cost=twist_cost,
+            arm_cmd=self._arm_command(T_palm_world),
+        )
 
     # ---- episodes ----------------------------------------------------------------------------
     def _begin_episode(self, intent: IntentState) -> None:
@@ -330,8 +345,16 @@ class Retargeter:
             return self._q_cmd.copy()
         return self.hand.clip(q)
 
-    def _result(self, intent: IntentState, *, held: bool, t0: float, vector_cost: float,
-                twist_cost: float, arm_cmd: np.ndarray) -> RetargetResult:
+    def _result(
+        self,
+        intent: IntentState,
+        *,
+        held: bool,
+        t0: float,
+        vector_cost: float,
+        twist_cost: float,
+        arm_cmd: np.ndarray,
+    ) -> RetargetResult:
         active = intent.active and self._latched
         nan = float("nan")
         axis_dev, closure, drift = nan, nan, nan

@@ -19,8 +19,19 @@ from dextwist.errors import DexTwistError, RobotDescriptionError
 ROLES = ("thumb", "index", "middle", "ring", "little")
 TRIPOD = ("thumb", "index", "middle")
 
-_TOP_KEYS = {"name", "urdf", "hand", "palm_frame", "palm_normal", "R_operator_to_palm", "mount_frame",
-             "vector", "fingers", "description", "motor_torque"}
+_TOP_KEYS = {
+    "name",
+    "urdf",
+    "hand",
+    "palm_frame",
+    "palm_normal",
+    "R_operator_to_palm",
+    "mount_frame",
+    "vector",
+    "fingers",
+    "description",
+    "motor_torque",
+}
 _VECTOR_KEYS = {"origin_frame", "fingers", "scaling"}
 _FINGER_KEYS = {"tip", "joints"}
 
@@ -167,8 +178,11 @@ def _check_against_urdf(desc: RobotDescription) -> None:
         raise _err(src, f"urdf {desc.urdf} does not load: {e}") from None
     frames = {f.name for f in model.frames}
     joints = set(model.names[1:])
-    for key, frame in (("palm_frame", desc.palm_frame), ("mount_frame", desc.mount_frame),
-                       ("vector.origin_frame", desc.vector_origin)):
+    for key, frame in (
+        ("palm_frame", desc.palm_frame),
+        ("mount_frame", desc.mount_frame),
+        ("vector.origin_frame", desc.vector_origin),
+    ):
         if frame not in frames:
             raise _err(src, f"{key} {frame!r} is not a frame of {desc.urdf.name}")
     for role, f in desc.fingers.items():
@@ -176,8 +190,9 @@ def _check_against_urdf(desc: RobotDescription) -> None:
             raise _err(src, f"fingers.{role}.tip {f.tip!r} is not a frame of {desc.urdf.name}")
         for j in f.joints:
             if j not in joints:
-                raise _err(src, f"fingers.{role}.joints names {j!r}, which is not a joint of "
-                                f"{desc.urdf.name}")
+                raise _err(
+                    src, f"fingers.{role}.joints names {j!r}, which is not a joint of {desc.urdf.name}"
+                )
     used = [j for f in desc.fingers.values() for j in f.joints]
     dup = sorted({j for j in used if used.count(j) > 1})
     if dup:

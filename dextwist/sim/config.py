@@ -66,8 +66,9 @@ class HandSimConfig:
             raise ConfigError(f"hand.hold_base must be one of {HOLD_BASE}, got {self.hold_base!r}")
         if isinstance(self.max_torque, str):
             if self.max_torque not in ("auto", "urdf"):
-                raise ConfigError(f"hand.max_torque must be a number, 'auto' or 'urdf', "
-                                  f"got {self.max_torque!r}")
+                raise ConfigError(
+                    f"hand.max_torque must be a number, 'auto' or 'urdf', got {self.max_torque!r}"
+                )
         elif not self.max_torque > 0:
             raise ConfigError(f"hand.max_torque must be positive, got {self.max_torque}")
         if not (0 < self.position_gain <= 1 and self.velocity_gain >= 0):
@@ -164,8 +165,7 @@ class ObjectConfig:
 def object_defaults(kind: str) -> ObjectConfig:
     """The default object of a kind: the knob is short, stiffer and more damped than the cap."""
     if kind == "knob":
-        return ObjectConfig(kind="knob", height=0.012, friction_torque=0.04, damping=2e-4,
-                            mass=0.08)
+        return ObjectConfig(kind="knob", height=0.012, friction_torque=0.04, damping=2e-4, mass=0.08)
     if kind == "key":
         return ObjectConfig(kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-5)
     return ObjectConfig(kind=kind)

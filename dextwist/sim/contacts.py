@@ -100,5 +100,10 @@ class ContactAccumulator:
 
     def result(self) -> dict[str, np.ndarray | float]:
         n = max(self.n, 1)
-        return {"force": self.force / n, "tangential": self.tangential / n, "slip": self.slip.copy(),
-                "frac": self.count / n, "other": self.other / n}
+        return {
+            "force": self.force / n,
+            "tangential": self.tangential / n,
+            "slip": self.slip.copy(),
+            "frac": self.count / n,
+            "other": self.other / n,
+        }

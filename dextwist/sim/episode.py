@@ -59,9 +59,15 @@ def _config_json(cfg: SimConfig) -> str:
     return json.dumps(dataclasses.asdict(cfg), default=str)
 
 
-def run_sim(rt: Retargeter, rec: Recording, config: SimConfig | None = None, *,
-            scene: SimScene | None = None, progress: bool | None = None,
-            reset: bool = True) -> dict[str, np.ndarray]:
+def run_sim(
+    rt: Retargeter,
+    rec: Recording,
+    config: SimConfig | None = None,
+    *,
+    scene: SimScene | None = None,
+    progress: bool | None = None,
+    reset: bool = True,
+) -> dict[str, np.ndarray]:
     """Retarget ``rec`` with ``rt`` and simulate it; returns the result arrays (module docstring).
 
     Args:

@@ -66,9 +66,18 @@ def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
         i0, i1 = idx[0], idx[-1]
         before = i0 - 1 if i0 > 0 and np.isfinite(phi[i0 - 1]) else i0
         share = float(np.mean(touching[idx].sum(axis=1) >= LOST_MIN_TIPS))
-        out.append(GripStats(int(k), int(i0), int(i1), float(r["theta_task"][i1] - r["theta_task"][before]),
-                             float(r["theta_robot"][i1] - r["theta_robot"][before]),
-                             float(phi[i1] - phi[before]), share, share < 1.0 - LOST_SHARE))
+        out.append(
+            GripStats(
+                int(k),
+                int(i0),
+                int(i1),
+                float(r["theta_task"][i1] - r["theta_task"][before]),
+                float(r["theta_robot"][i1] - r["theta_robot"][before]),
+                float(phi[i1] - phi[before]),
+                share,
+                share < 1.0 - LOST_SHARE,
+            )
+        )
     return out
 
 
@@ -240,23 +249,35 @@ def _tripod_columns(r: dict[str, np.ndarray]) -> np.ndarray:
     return _TRIPOD_COLS[robot]
 
 
-MAIN_COLUMNS = [("RMSE°", "rmse_deg", "{:.1f}"), ("MAE°", "mae_deg", "{:.1f}"), ("ρ", "rho", "{:.3f}"),
-                ("grip RMSE°", "grip_rmse_deg", "{:.1f}"), ("ratio", "grip_ratio", "{:.2f}"),
-                ("rot°", "rotation_deg", "{:.0f}"), ("intent°", "intent_rotation_deg", "{:.0f}"),
-                ("grips", "grips", "{:d}"), ("lost", "lost_grips", "{:d}"),
-                ("kin RMSE°", "robot_rmse_deg", "{:.1f}"), ("closure mm", "closure_mm", "{:.1f}"),
-                ("drift mm", "drift_mm", "{:.1f}")]
+MAIN_COLUMNS = [
+    ("RMSE°", "rmse_deg", "{:.1f}"),
+    ("MAE°", "mae_deg", "{:.1f}"),
+    ("ρ", "rho", "{:.3f}"),
+    ("grip RMSE°", "grip_rmse_deg", "{:.1f}"),
+    ("ratio", "grip_ratio", "{:.2f}"),
+    ("rot°", "rotation_deg", "{:.0f}"),
+    ("intent°", "intent_rotation_deg", "{:.0f}"),
+    ("grips", "grips", "{:d}"),
+    ("lost", "lost_grips", "{:d}"),
+    ("kin RMSE°", "robot_rmse_deg", "{:.1f}"),
+    ("closure mm", "closure_mm", "{:.1f}"),
+    ("drift mm", "drift_mm", "{:.1f}"),
+]
 DIAGNOSTIC_COLUMNS = [
-    ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"), ("contact%", "contact_pct", "{:.0f}"),
-    ("force N", "force_n", "{:.1f}"), ("slip mm", "slip_mm_per_grip", "{:.1f}"),
-    ("idle°", "idle_turn_deg", "{:.1f}"), ("q err°", "q_error_deg", "{:.1f}"),
-    ("cmd orbit", "cmd_orbit_ratio", "{:.2f}"), ("gap rng mm", "cmd_gap_range_mm", "{:.1f}"),
-    ("rel jump°", "release_jump_deg", "{:.1f}"), ("net rot°", "net_rotation_deg", "{:.0f}"),
+    ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
+    ("contact%", "contact_pct", "{:.0f}"),
+    ("force N", "force_n", "{:.1f}"),
+    ("slip mm", "slip_mm_per_grip", "{:.1f}"),
+    ("idle°", "idle_turn_deg", "{:.1f}"),
+    ("q err°", "q_error_deg", "{:.1f}"),
+    ("cmd orbit", "cmd_orbit_ratio", "{:.2f}"),
+    ("gap rng mm", "cmd_gap_range_mm", "{:.1f}"),
+    ("rel jump°", "release_jump_deg", "{:.1f}"),
+    ("net rot°", "net_rotation_deg", "{:.0f}"),
 ]
 
 
-def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "",
-                     columns: str = "main") -> str:
+def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "", columns: str = "main") -> str:
     """Plain-text Table II, one row per method: the ``main`` figures or the physics ``diagnostics``."""
     cols = MAIN_COLUMNS if columns == "main" else DIAGNOSTIC_COLUMNS
     name_w = max([len("method")] + [len(n) for n, _ in rows])
@@ -282,8 +303,13 @@ def _run(task: tuple[Method, Recording, SimConfig]) -> dict[str, np.ndarray]:
     return run_sim(_cache[key], rec, cfg, progress=False)
 
 
-def run_sim_methods(methods: Sequence[Method], recordings: Sequence[Recording], config: SimConfig,
-                    workers: int = 1, progress: bool = False) -> dict[str, list[dict[str, np.ndarray]]]:
+def run_sim_methods(
+    methods: Sequence[Method],
+    recordings: Sequence[Recording],
+    config: SimConfig,
+    workers: int = 1,
+    progress: bool = False,
+) -> dict[str, list[dict[str, np.ndarray]]]:
     """Simulate every method on every recording (``workers`` > 1: a process pool)."""
     tasks = [(m, r, config) for m in methods for r in recordings]
     bar = None

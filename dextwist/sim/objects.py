@@ -69,8 +69,13 @@ def circumcentre(P: np.ndarray) -> np.ndarray:
     return a + (np.cross(n, ab) * (ac @ ac) + np.cross(ac, n) * (ab @ ab)) / (2.0 * nn)
 
 
-def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray, sphere_centres: np.ndarray,
-                    sphere_radii: np.ndarray) -> Placement:
+def place_at_tripod(
+    cfg: ObjectConfig,
+    axis: np.ndarray,
+    tip_points: np.ndarray,
+    sphere_centres: np.ndarray,
+    sphere_radii: np.ndarray,
+) -> Placement:
     """Placement of an object at a robot tripod (all in {W}).
 
     Args:
@@ -113,8 +118,13 @@ def place_at_tripod(cfg: ObjectConfig, axis: np.ndarray, tip_points: np.ndarray,
             thick = float(cfg.key_thickness)
         radius = 0.5 * thick
         width = cfg.key_width
-        tip_gaps = np.array([(t @ u - mid) - radius - rs[0], (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
-                             (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2])])
+        tip_gaps = np.array(
+            [
+                (t @ u - mid) - radius - rs[0],
+                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
+                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
+            ]
+        )
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
@@ -143,13 +153,16 @@ def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
         size = (2 * pl.radius, pl.width, pl.height)
         geom = f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>'
         I = _inertia_box(cfg.mass, *size)
-        limit = (f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" '
-                 'velocity="20"/>')
+        limit = (
+            f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        )
         jtype = "revolute"
         # the lock: a short cylinder behind the key (visual only)
-        base_vis = (f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
-                    f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
-                    f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>')
+        base_vis = (
+            f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
+            f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
+            f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>'
+        )
         colour = "0.8 0.7 0.3 1"
     else:
         geom = f'<cylinder radius="{pl.radius:.6f}" length="{pl.height:.6f}"/>'
@@ -157,14 +170,18 @@ def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
         limit = '<limit lower="-1e9" upper="1e9" effort="100" velocity="50"/>'
         jtype = "continuous"
         # the bottle / panel behind the object (visual only: only the turning part collides)
-        base_vis = (f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.03:.6f}"/><geometry><cylinder '
-                    f'radius="{pl.radius * 1.1:.6f}" length="0.06"/></geometry>'
-                    f'<material name="bottle"><color rgba="0.3 0.5 0.8 0.4"/></material></visual>')
+        base_vis = (
+            f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.03:.6f}"/><geometry><cylinder '
+            f'radius="{pl.radius * 1.1:.6f}" length="0.06"/></geometry>'
+            f'<material name="bottle"><color rgba="0.3 0.5 0.8 0.4"/></material></visual>'
+        )
         colour = "0.9 0.2 0.2 1" if cfg.kind == "cap" else "0.2 0.2 0.2 1"
     mx = 0.7 * pl.radius if cfg.kind != "key" else 0.0  # a white mark on the face, to see it turn
-    mark = (f'<visual><origin xyz="{mx:.6f} 0 {-0.5 * pl.height:.6f}"/>'
-            f'<geometry><box size="{max(pl.radius, 0.004):.6f} 0.003 0.001"/></geometry>'
-            f'<material name="mark"><color rgba="1 1 1 1"/></material></visual>')
+    mark = (
+        f'<visual><origin xyz="{mx:.6f} 0 {-0.5 * pl.height:.6f}"/>'
+        f'<geometry><box size="{max(pl.radius, 0.004):.6f} 0.003 0.001"/></geometry>'
+        f'<material name="mark"><color rgba="1 1 1 1"/></material></visual>'
+    )
     return f"""<?xml version="1.0"?>
 <robot name="{cfg.kind}">
   <link name="base">
@@ -204,15 +221,24 @@ class SimObject:
             with os.fdopen(fd, "w") as f:
                 f.write(text)
             pos, quat = matrix_to_pose(placement.T_world_object)
-            self.body = bc.loadURDF(path, pos, quat, useFixedBase=True,
-                                    flags=scene.p.URDF_USE_INERTIA_FROM_FILE)
+            self.body = bc.loadURDF(
+                path, pos, quat, useFixedBase=True, flags=scene.p.URDF_USE_INERTIA_FROM_FILE
+            )
         finally:
             os.unlink(path)
-        bc.changeDynamics(self.body, 0, linearDamping=0.0, angularDamping=0.0,
-                          lateralFriction=cfg.lateral_friction, spinningFriction=cfg.spinning_friction,
-                          rollingFriction=cfg.rolling_friction, frictionAnchor=True)
-        bc.setJointMotorControl2(self.body, 0, scene.p.VELOCITY_CONTROL, targetVelocity=0.0,
-                                 force=cfg.friction_torque)
+        bc.changeDynamics(
+            self.body,
+            0,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            lateralFriction=cfg.lateral_friction,
+            spinningFriction=cfg.spinning_friction,
+            rollingFriction=cfg.rolling_friction,
+            frictionAnchor=True,
+        )
+        bc.setJointMotorControl2(
+            self.body, 0, scene.p.VELOCITY_CONTROL, targetVelocity=0.0, force=cfg.friction_torque
+        )
         scene.objects.append(self)
 
     @property
@@ -263,9 +289,15 @@ class SimObject:
         return self.velocity() * np.cross(self.axis, np.asarray(point) - self.origin)
 
 
-def add_object(scene: SimScene, cfg: ObjectConfig, axis: np.ndarray | None = None,
-               origin: np.ndarray | None = None, radius: float | None = None,
-               placement: Placement | None = None, q: np.ndarray | None = None) -> SimObject:
+def add_object(
+    scene: SimScene,
+    cfg: ObjectConfig,
+    axis: np.ndarray | None = None,
+    origin: np.ndarray | None = None,
+    radius: float | None = None,
+    placement: Placement | None = None,
+    q: np.ndarray | None = None,
+) -> SimObject:
     """Add an object: at an explicit ``placement``; or at the hand's current tripod with the given world
     ``axis`` (default: the tripod's own normal, oriented along the palm normal); ``origin`` (a point of
     the axis, {W}) replaces the automatic centre, ``radius`` (m) the automatic size; with ``q`` (n,) the

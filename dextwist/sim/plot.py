@@ -19,8 +19,9 @@ def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1, strict=True))
 
 
-def plot_sim(result: dict[str, np.ndarray], path: str | os.PathLike, title: str | None = None,
-             forces: bool = True) -> Path:
+def plot_sim(
+    result: dict[str, np.ndarray], path: str | os.PathLike, title: str | None = None, forces: bool = True
+) -> Path:
     """Write the figure of one simulated run to ``path`` (PNG, PDF or SVG by suffix); returns the path."""
     import matplotlib
 
@@ -31,8 +32,14 @@ def plot_sim(result: dict[str, np.ndarray], path: str | os.PathLike, title: str 
     t = t - t[0]
     deg = np.degrees
     rows = 2 if forces and "contact_force" in result else 1
-    fig, axes = plt.subplots(rows, 1, figsize=(10, 5.5 if rows == 2 else 3.8), sharex=True,
-                             gridspec_kw={"height_ratios": [3, 1.3][:rows]}, squeeze=False)
+    fig, axes = plt.subplots(
+        rows,
+        1,
+        figsize=(10, 5.5 if rows == 2 else 3.8),
+        sharex=True,
+        gridspec_kw={"height_ratios": [3, 1.3][:rows]},
+        squeeze=False,
+    )
     ax = axes[0, 0]
     for i0, i1 in _intervals(result["active"]):
         for a in axes[:, 0]:
@@ -47,8 +54,10 @@ def plot_sim(result: dict[str, np.ndarray], path: str | os.PathLike, title: str 
     ax.legend(loc="upper left", fontsize=8, frameon=False)
     ax.grid(alpha=0.3)
     if title is None:
-        title = (f"{result.get('robot', '')} · {result.get('mode', '')} · {result.get('solver', '')} · "
-                 f"{result.get('object_kind', '')}")
+        title = (
+            f"{result.get('robot', '')} · {result.get('mode', '')} · {result.get('solver', '')} · "
+            f"{result.get('object_kind', '')}"
+        )
     ax.set_title(str(title), fontsize=10)
     if rows == 2:
         axf = axes[1, 0]

@@ -78,8 +78,7 @@ class SimScene:
         config: the simulation parameters.
     """
 
-    def __init__(self, robot: str | os.PathLike | RobotDescription,
-                 config: SimConfig | None = None) -> None:
+    def __init__(self, robot: str | os.PathLike | RobotDescription, config: SimConfig | None = None) -> None:
         import pybullet as p
 
         self.p = p
@@ -89,8 +88,9 @@ class SimScene:
         self.desc = desc
         self.bc = connect(cfg.gui)
         bc = self.bc
-        bc.setPhysicsEngineParameter(fixedTimeStep=cfg.time_step, numSolverIterations=cfg.solver_iterations,
-                                     numSubSteps=0)
+        bc.setPhysicsEngineParameter(
+            fixedTimeStep=cfg.time_step, numSolverIterations=cfg.solver_iterations, numSubSteps=0
+        )
         bc.setGravity(*cfg.gravity)
         if cfg.gui:
             bc.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
@@ -187,8 +187,9 @@ class SimScene:
         if mt == "auto":
             mt = self.desc.motor_torque if self.desc.motor_torque is not None else "urdf"
         if mt == "urdf":
-            self.max_torque = np.array([self._effort[nm] if self._effort[nm] > 0 else 1.0
-                                        for nm in self.hand.joint_names])
+            self.max_torque = np.array(
+                [self._effort[nm] if self._effort[nm] > 0 else 1.0 for nm in self.hand.joint_names]
+            )
         else:
             self.max_torque = np.full(self.hand.n, float(mt))
         for j in range(-1, self.n_pb):
@@ -198,9 +199,15 @@ class SimScene:
             kw = {"contactStiffness": c.contact_stiffness, "contactDamping": c.contact_damping}
         for role in self.desc.fingers:
             for j in self.finger_links[role]:
-                bc.changeDynamics(b, j, lateralFriction=c.lateral_friction,
-                                  spinningFriction=c.spinning_friction, rollingFriction=c.rolling_friction,
-                                  frictionAnchor=True, **kw)
+                bc.changeDynamics(
+                    b,
+                    j,
+                    lateralFriction=c.lateral_friction,
+                    spinningFriction=c.spinning_friction,
+                    rollingFriction=c.rolling_friction,
+                    frictionAnchor=True,
+                    **kw,
+                )
 
     # ---- state -------------------------------------------------------------------------------
     def reset(self, q: np.ndarray, T_world_mount: np.ndarray) -> None:
@@ -214,8 +221,9 @@ class SimScene:
         for k, j in enumerate(self.pb_joints):
             bc.resetJointState(b, int(j), float(q[k]), 0.0)
         if self.constraint is None:
-            self.constraint = bc.createConstraint(b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
-                                                  pos, [0, 0, 0, 1], quat)
+            self.constraint = bc.createConstraint(
+                b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos, [0, 0, 0, 1], quat
+            )
         self.T_base_target = np.array(T_world_mount, dtype=float)
         self.set_base_target(T_world_mount)
         self.q_target = q
@@ -228,8 +236,12 @@ class SimScene:
             return
         self.T_base_target = T.copy()
         pos, quat = matrix_to_pose(T @ inv_pose(self.T_root_mount) @ self.T_root_com)
-        self.bc.changeConstraint(self.constraint, jointChildPivot=pos, jointChildFrameOrientation=quat,
-                                 maxForce=self.config.hand.base_max_force)
+        self.bc.changeConstraint(
+            self.constraint,
+            jointChildPivot=pos,
+            jointChildFrameOrientation=quat,
+            maxForce=self.config.hand.base_max_force,
+        )
 
     def _safe_target(self, q: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Finite and within limits: non-finite entries take the fallback's value, then clip."""
@@ -247,16 +259,21 @@ class SimScene:
             self.on_send(q)
         c = self.config.hand
         n = self.hand.n
-        self.bc.setJointMotorControlArray(self.body, [int(j) for j in self.pb_joints],
-                                          self.p.POSITION_CONTROL, targetPositions=list(map(float, q)),
-                                          targetVelocities=[0.0] * n,
-                                          forces=list(map(float, self.max_torque)),
-                                          positionGains=[c.position_gain] * n,
-                                          velocityGains=[c.velocity_gain] * n)
+        self.bc.setJointMotorControlArray(
+            self.body,
+            [int(j) for j in self.pb_joints],
+            self.p.POSITION_CONTROL,
+            targetPositions=list(map(float, q)),
+            targetVelocities=[0.0] * n,
+            forces=list(map(float, self.max_torque)),
+            positionGains=[c.position_gain] * n,
+            velocityGains=[c.velocity_gain] * n,
+        )
         self.sent += 1
 
-    def step(self, n: int = 1, q_target: np.ndarray | None = None,
-             on_substep: Callable[[int], None] | None = None) -> None:
+    def step(
+        self, n: int = 1, q_target: np.ndarray | None = None, on_substep: Callable[[int], None] | None = None
+    ) -> None:
         """Advance ``n`` physics steps toward ``q_target`` (ramped from the previous target if the config
         says ``interpolate``); ``on_substep(k)`` runs after each step."""
         q_from = self.q_target
@@ -322,8 +339,9 @@ class SimScene:
             R.append(s.radius)
         return np.asarray(C), np.asarray(R)
 
-    def commanded_tips_world(self, q: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES
-                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def commanded_tips_world(
+        self, q: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where the fingertips of configuration q (n,) are, by the kinematic model, with the palm at its
         actual pose: tip frames (k, 3), tip-sphere centres (k, 3) in {W} (m) and sphere radii (k,)."""
         T_wp = self.T_world_palm()

@@ -57,8 +57,9 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-def points_jacobian(hand: RobotHand, q: np.ndarray, roles: Sequence[str],
-                    offsets: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def points_jacobian(
+    hand: RobotHand, q: np.ndarray, roles: Sequence[str], offsets: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Points fixed to the tip frames of ``roles`` — ``offsets`` (k, 3) in each tip frame's coordinates,
     default 0, i.e. the tip frames themselves — in the palm frame (k, 3), and their Jacobians (k, 3, n).
 
@@ -82,9 +83,17 @@ def points_jacobian(hand: RobotHand, q: np.ndarray, roles: Sequence[str],
     return P, J
 
 
-def ik_tips(hand: RobotHand, q: np.ndarray, targets: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES,
-            joints: np.ndarray | None = None, iters: int = 10, damping: float = 1e-4,
-            step_max: float = 0.1, offsets: np.ndarray | None = None) -> np.ndarray:
+def ik_tips(
+    hand: RobotHand,
+    q: np.ndarray,
+    targets: np.ndarray,
+    roles: Sequence[str] = TRIPOD_ROLES,
+    joints: np.ndarray | None = None,
+    iters: int = 10,
+    damping: float = 1e-4,
+    step_max: float = 0.1,
+    offsets: np.ndarray | None = None,
+) -> np.ndarray:
     """Damped least-squares IK of the tip frames of ``roles`` (or of points at ``offsets`` from them,
     see :func:`points_jacobian`) to ``targets`` (k, 3) in the palm frame, moving only ``joints``
     (default: the fingers of ``roles``), from q (n,), within the joint limits."""
@@ -126,9 +135,17 @@ class ScriptedTwist:
         return self.object_angle[self.phase == phase]
 
 
-def scripted_tripod_twist(scene: SimScene, angle: float, obj_cfg: ObjectConfig | None = None, *,
-                          side: float = 0.045, squeeze: float = 0.0005, open_by: float = 0.02,
-                          twist_time: float = 1.5, rate: float = 60.0) -> ScriptedTwist:
+def scripted_tripod_twist(
+    scene: SimScene,
+    angle: float,
+    obj_cfg: ObjectConfig | None = None,
+    *,
+    side: float = 0.045,
+    squeeze: float = 0.0005,
+    open_by: float = 0.02,
+    twist_time: float = 1.5,
+    rate: float = 60.0,
+) -> ScriptedTwist:
     """Grip an object with a scripted pinch, turn the tips by ``angle`` (rad, counter-clockwise about the
     object's axis, which is the tripod normal oriented along the palm normal), then open the fingers.
 

@@ -22,8 +22,14 @@ _LAZY = {
     "mano21_to_avp25": "dextwist.sources.loopback",
 }
 
-__all__ = ["DEFAULT_PORT", "AVPSource", "LoopbackServer", "SourceStats", "mano21_to_avp25",
-           "recording_to_messages"]
+__all__ = [
+    "DEFAULT_PORT",
+    "AVPSource",
+    "LoopbackServer",
+    "SourceStats",
+    "mano21_to_avp25",
+    "recording_to_messages",
+]
 
 
 def __getattr__(name: str) -> Any:

@@ -112,10 +112,21 @@ class AVPSource:
         version_code: avp-stream version code announced to the app.
     """
 
-    def __init__(self, host: str, port: int = DEFAULT_PORT, *, hand: str = "right", layout: str = "avp25",
-                 connect_timeout: float = 2.0, lost_after: float = 0.5, reconnect_after: float = 2.0,
-                 backoff_initial: float = 0.1, backoff_max: float = 2.0, queue_size: int = 100_000,
-                 version_code: int = CLIENT_VERSION_CODE) -> None:
+    def __init__(
+        self,
+        host: str,
+        port: int = DEFAULT_PORT,
+        *,
+        hand: str = "right",
+        layout: str = "avp25",
+        connect_timeout: float = 2.0,
+        lost_after: float = 0.5,
+        reconnect_after: float = 2.0,
+        backoff_initial: float = 0.1,
+        backoff_max: float = 2.0,
+        queue_size: int = 100_000,
+        version_code: int = CLIENT_VERSION_CODE,
+    ) -> None:
         if hand not in ("right", "left"):
             raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
         if layout not in ("avp25", "avp27"):

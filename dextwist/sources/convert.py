@@ -83,8 +83,9 @@ def update_to_frame(msg, *, hand: str = "right", timestamp: float, layout: str =
     """The chosen hand of a ``HandUpdate`` message as a :class:`HandFrame`."""
     if hand not in ("right", "left"):
         raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
-    return hand_to_frame(msg.right_hand if hand == "right" else msg.left_hand, hand=hand,
-                         timestamp=timestamp, layout=layout)
+    return hand_to_frame(
+        msg.right_hand if hand == "right" else msg.left_hand, hand=hand, timestamp=timestamp, layout=layout
+    )
 
 
 def fill_hand(hand_msg, keypoints_world: np.ndarray, T_wrist_to_world: np.ndarray) -> None:

@@ -132,8 +132,16 @@ class LoopbackServer:
         loop: start over at the end instead of closing the stream.
     """
 
-    def __init__(self, recording: Recording, *, rate: float | None = None, host: str = "127.0.0.1",
-                 port: int = 0, start_index: int = 0, loop: bool = False) -> None:
+    def __init__(
+        self,
+        recording: Recording,
+        *,
+        rate: float | None = None,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        start_index: int = 0,
+        loop: bool = False,
+    ) -> None:
         self.recording = recording
         self.messages = recording_to_messages(recording)
         self.rate = float(rate) if rate else recording.rate
@@ -158,8 +166,7 @@ class LoopbackServer:
     def start(self) -> LoopbackServer:
         """Start serving (returns self; :attr:`port` then holds the bound port)."""
         self._stopping.clear()
-        server = grpc.server(futures.ThreadPoolExecutor(max_workers=4),
-                             options=[("grpc.so_reuseport", 0)])
+        server = grpc.server(futures.ThreadPoolExecutor(max_workers=4), options=[("grpc.so_reuseport", 0)])
         pb_grpc.add_HandTrackingServiceServicer_to_server(_Servicer(self), server)
         port = server.add_insecure_port(f"{self.host}:{self.port}")
         if port == 0:

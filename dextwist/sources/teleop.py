@@ -46,12 +46,14 @@ class TeleopReport:
         return asdict(self)
 
     def summary(self) -> str:
-        return (f"{self.frames} frames in {self.wall_s:.1f} s: {self.rate_hz:.1f} Hz end to end; latency "
-                f"(receipt → joint command) median {self.latency_median_ms:.2f} ms, p95 "
-                f"{self.latency_p95_ms:.2f} ms, max {self.latency_max_ms:.2f} ms; retarget step median "
-                f"{self.step_median_ms:.2f} ms, p95 {self.step_p95_ms:.2f} ms; received {self.received}, "
-                f"dropped {self.dropped}, held {self.held}, stream lost {self.lost_events}×, reconnects "
-                f"{self.reconnects}")
+        return (
+            f"{self.frames} frames in {self.wall_s:.1f} s: {self.rate_hz:.1f} Hz end to end; latency "
+            f"(receipt → joint command) median {self.latency_median_ms:.2f} ms, p95 "
+            f"{self.latency_p95_ms:.2f} ms, max {self.latency_max_ms:.2f} ms; retarget step median "
+            f"{self.step_median_ms:.2f} ms, p95 {self.step_p95_ms:.2f} ms; received {self.received}, "
+            f"dropped {self.dropped}, held {self.held}, stream lost {self.lost_events}×, reconnects "
+            f"{self.reconnects}"
+        )
 
 
 class FrameRecorder:
@@ -73,9 +75,14 @@ class FrameRecorder:
         if any(f.T_wrist_to_world is not None for f in fs):
             nan = np.full((4, 4), np.nan)
             wrist = np.array([nan if f.T_wrist_to_world is None else f.T_wrist_to_world for f in fs])
-        return Recording(keypoints=np.array([f.keypoints for f in fs]), layout=L,
-                         timestamps=np.array([f.timestamp - t0 for f in fs]), hand=fs[0].hand, wrist=wrist,
-                         frame="world")
+        return Recording(
+            keypoints=np.array([f.keypoints for f in fs]),
+            layout=L,
+            timestamps=np.array([f.timestamp - t0 for f in fs]),
+            hand=fs[0].hand,
+            wrist=wrist,
+            frame="world",
+        )
 
 
 class LiveSim:
@@ -102,8 +109,11 @@ class LiveSim:
         if self._t is None:
             self.scene.reset(r.q, r.arm_cmd)
         hold = self.config.hand.hold_base
-        if (hold == "never" or (hold == "grip" and not r.intent.active)
-                or (hold == "object" and self.obj is None)):
+        if (
+            hold == "never"
+            or (hold == "grip" and not r.intent.active)
+            or (hold == "object" and self.obj is None)
+        ):
             self.scene.set_base_target(r.arm_cmd)
         ref = self.rt.twist_objective.ref
         if self.obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
@@ -140,10 +150,20 @@ class LiveSim:
         self.scene.close()
 
 
-def run_teleop(source, rt, *, duration: float | None = None, sim: LiveSim | None = None, viewer=None,
-               builder=None, every: bool = False, should_stop: Callable[[], bool] | None = None,
-               status_every: float = 1.0, log: Callable[[str], None] | None = print,
-               reset: bool = True) -> TeleopReport:
+def run_teleop(
+    source,
+    rt,
+    *,
+    duration: float | None = None,
+    sim: LiveSim | None = None,
+    viewer=None,
+    builder=None,
+    every: bool = False,
+    should_stop: Callable[[], bool] | None = None,
+    status_every: float = 1.0,
+    log: Callable[[str], None] | None = print,
+    reset: bool = True,
+) -> TeleopReport:
     """Run the loop until ``duration`` s have passed since the start, ``should_stop()`` is true or
     Ctrl-C; returns the timing report.
 
@@ -234,10 +254,12 @@ def run_teleop(source, rt, *, duration: float | None = None, sim: LiveSim | None
                 k = min(len(t_cmds), 240)
                 span = t_cmds[-1] - t_cmds[-k]
                 rate = (k - 1) / span if k > 1 and span > 0 else float("nan")
-                log(f"[teleop] {rate:6.1f} Hz, latency median {np.median(recent):.2f} ms p95 "
+                log(
+                    f"[teleop] {rate:6.1f} Hz, latency median {np.median(recent):.2f} ms p95 "
                     f"{np.percentile(recent, 95):.2f} ms, theta_task {np.degrees(r.intent.theta_task):+.1f} "
                     f"deg theta_robot {np.degrees(r.theta_robot):+.1f} deg"
-                    f"{' (grip)' if r.intent.active else ''}")
+                    f"{' (grip)' if r.intent.active else ''}"
+                )
     except KeyboardInterrupt:
         say("interrupted")
     rep.wall_s = time.perf_counter() - start

@@ -178,8 +178,14 @@ class TrackAnimation:
             tracks = []
             for prop, (jstype, times, values) in props.items():
                 if jstype == "boolean":
-                    tracks.append({"name": "." + prop, "type": "boolean", "times": _f32(times),
-                                   "values": [bool(v) for v in values]})
+                    tracks.append(
+                        {
+                            "name": "." + prop,
+                            "type": "boolean",
+                            "times": _f32(times),
+                            "values": [bool(v) for v in values],
+                        }
+                    )
                     continue
                 t = np.asarray(times, float)
                 V = np.asarray(values, float).reshape(len(times), -1)
@@ -188,10 +194,20 @@ class TrackAnimation:
                     same_prev = np.all(V[1:-1] == V[:-2], axis=1)
                     same_next = np.all(V[1:-1] == V[2:], axis=1)
                     keep[1:-1] = ~(same_prev & same_next)
-                tracks.append({"name": "." + prop, "type": jstype, "times": _f32(t[keep]),
-                               "values": _f32(V[keep].ravel())})
-            out.append({"path": MPath(("meshcat",)).append(path).lower(),
-                        "clip": {"fps": self.fps, "name": "default", "tracks": tracks}})
+                tracks.append(
+                    {
+                        "name": "." + prop,
+                        "type": jstype,
+                        "times": _f32(t[keep]),
+                        "values": _f32(V[keep].ravel()),
+                    }
+                )
+            out.append(
+                {
+                    "path": MPath(("meshcat",)).append(path).lower(),
+                    "clip": {"fps": self.fps, "name": "default", "tracks": tracks},
+                }
+            )
         return out
 
 
@@ -200,8 +216,12 @@ class _SetTrackAnimation:
         self.anim, self.play, self.repetitions = anim, play, repetitions
 
     def lower(self) -> dict:
-        return {"type": "set_animation", "animations": self.anim.lower(),
-                "options": {"play": self.play, "repetitions": self.repetitions}, "path": ""}
+        return {
+            "type": "set_animation",
+            "animations": self.anim.lower(),
+            "options": {"play": self.play, "repetitions": self.repetitions},
+            "path": "",
+        }
 
 
 class _TrackSink:
@@ -238,8 +258,15 @@ def _num(x: float) -> float | None:
     return round(float(np.degrees(x)), 2) if np.isfinite(x) else None
 
 
-def animation_html(scene: HandScene, frames: Sequence[VizFrame], *, fps: float = 30.0, title: str = "",
-                   loop: bool = True, collapse_controls: bool = True) -> str:
+def animation_html(
+    scene: HandScene,
+    frames: Sequence[VizFrame],
+    *,
+    fps: float = 30.0,
+    title: str = "",
+    loop: bool = True,
+    collapse_controls: bool = True,
+) -> str:
     """The standalone HTML of an animation of ``frames`` (subsampled to ``fps``)."""
     if not frames:
         raise ValueError("nothing to export: no frames")

@@ -59,8 +59,14 @@ class Plane(mg.Geometry):
         self.height = float(height)
 
     def lower(self, object_data):
-        return {"uuid": self.uuid, "type": "PlaneGeometry", "width": self.width, "height": self.height,
-                "widthSegments": 1, "heightSegments": 1}
+        return {
+            "uuid": self.uuid,
+            "type": "PlaneGeometry",
+            "width": self.width,
+            "height": self.height,
+            "widthSegments": 1,
+            "heightSegments": 1,
+        }
 
 
 class TextTexture(mg.Texture):
@@ -73,8 +79,13 @@ class TextTexture(mg.Texture):
         self.font_face = font_face
 
     def lower(self, object_data):
-        return {"uuid": self.uuid, "type": "_text", "text": self.text, "font_size": self.font_size,
-                "font_face": self.font_face}
+        return {
+            "uuid": self.uuid,
+            "type": "_text",
+            "text": self.text,
+            "font_size": self.font_size,
+            "font_face": self.font_face,
+        }
 
 
 def text_object(text: str, width: float = 0.12, font_size: int = 28) -> mg.Mesh:
@@ -174,12 +185,21 @@ def robot_visuals(model, urdf: str | Path, colors: dict[str, int] | None = None)
         if colors and role in colors:
             color, opacity = colors[role], 1.0
         else:
-            color = int(np.clip(rgba[0], 0, 1) * 255) << 16 | int(np.clip(rgba[1], 0, 1) * 255) << 8 | int(
-                np.clip(rgba[2], 0, 1) * 255)
+            color = (
+                int(np.clip(rgba[0], 0, 1) * 255) << 16
+                | int(np.clip(rgba[1], 0, 1) * 255) << 8
+                | int(np.clip(rgba[2], 0, 1) * 255)
+            )
             opacity = float(np.clip(rgba[3], 0.05, 1.0))
-        out.append(Visual(name=str(g.name), parent_joint=int(g.parentJoint),
-                          placement=np.asarray(g.placement.homogeneous, float).copy(),
-                          obj=mesh(shape, phong(color, opacity)), local=local))
+        out.append(
+            Visual(
+                name=str(g.name),
+                parent_joint=int(g.parentJoint),
+                placement=np.asarray(g.placement.homogeneous, float).copy(),
+                obj=mesh(shape, phong(color, opacity)),
+                local=local,
+            )
+        )
     return out
 
 
@@ -227,8 +247,14 @@ def _rgb(color: int) -> np.ndarray:
     return np.array([(color >> 16) & 255, (color >> 8) & 255, color & 255], float) / 255.0
 
 
-def skeleton_mesh(points: np.ndarray, radii: np.ndarray, bones: list[tuple[int, int]], bone_radius: float,
-                  joint_color: int, bone_color: int) -> mg.TriangularMeshGeometry | None:
+def skeleton_mesh(
+    points: np.ndarray,
+    radii: np.ndarray,
+    bones: list[tuple[int, int]],
+    bone_radius: float,
+    joint_color: int,
+    bone_color: int,
+) -> mg.TriangularMeshGeometry | None:
     """One triangle mesh of spheres at ``points`` (finite rows) and tubes along ``bones``: the human
     skeleton of the live viewer in a single object (one command per frame instead of one per part)."""
     V, F, C = [], [], []

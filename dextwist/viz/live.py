@@ -41,8 +41,9 @@ class PipelinedWindow:
         import umsgpack
 
         data = command.lower()
-        self._sock.send_multipart([b"", data["type"].encode("utf-8"), data["path"].encode("utf-8"),
-                                   umsgpack.packb(data)])
+        self._sock.send_multipart(
+            [b"", data["type"].encode("utf-8"), data["path"].encode("utf-8"), umsgpack.packb(data)]
+        )
         self._outstanding += 1
         if self._outstanding >= self._max:
             self.flush()
@@ -79,8 +80,9 @@ class LiveViewer:
         quiet: do not print the URL.
     """
 
-    def __init__(self, scene: HandScene, zmq_url: str | None = None, *, text_rate: float = 8.0,
-                 quiet: bool = False) -> None:
+    def __init__(
+        self, scene: HandScene, zmq_url: str | None = None, *, text_rate: float = 8.0, quiet: bool = False
+    ) -> None:
         import contextlib
         import io
 
@@ -134,8 +136,13 @@ class LiveViewer:
         self.close()
 
 
-def play_realtime(viewer: LiveViewer, frames: Iterable[VizFrame], *, speed: float = 1.0,
-                  should_stop: Callable[[], bool] | None = None) -> int:
+def play_realtime(
+    viewer: LiveViewer,
+    frames: Iterable[VizFrame],
+    *,
+    speed: float = 1.0,
+    should_stop: Callable[[], bool] | None = None,
+) -> int:
     """Show ``frames`` at their own timestamps (× ``speed``); a frame whose time has already passed by
     more than one frame interval is skipped for drawing (the iterator is still consumed, so frames
     computed on the fly — a retargeter stepping a recording — all get computed). Returns the number of

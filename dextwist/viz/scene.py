@@ -163,9 +163,16 @@ class HandScene:
         colors: overrides of :data:`COLORS`.
     """
 
-    def __init__(self, hand: RobotHand, layout: str | Layout | None = "avp25", *,
-                 human_offset: np.ndarray | None = None, show_targets: bool = True, show_object: bool = True,
-                 colors: dict[str, int] | None = None) -> None:
+    def __init__(
+        self,
+        hand: RobotHand,
+        layout: str | Layout | None = "avp25",
+        *,
+        human_offset: np.ndarray | None = None,
+        show_targets: bool = True,
+        show_object: bool = True,
+        colors: dict[str, int] | None = None,
+    ) -> None:
         import pinocchio as pin
 
         self._pin = pin
@@ -174,14 +181,16 @@ class HandScene:
         self.colors = {**COLORS, **(colors or {})}
         self.show_targets = show_targets
         self.show_object = show_object
-        self.visuals = vg.robot_visuals(hand.model, hand.desc.urdf,
-                                        {"link": self.colors["link"], "tip": self.colors["tip"]})
+        self.visuals = vg.robot_visuals(
+            hand.model, hand.desc.urdf, {"link": self.colors["link"], "tip": self.colors["tip"]}
+        )
         self._data = hand.model.createData()
         self.T_root_to_palm = np.linalg.inv(hand.T_palm_to_root)
         q0 = hand.neutral()
         self.vector_origin = hand.frame_positions(q0, [hand.origin_fid])[0]
-        tips0 = hand.tips_in_palm(q0, [r for r in ("thumb", "index", "middle", "ring", "little")
-                                       if r in hand.desc.fingers])
+        tips0 = hand.tips_in_palm(
+            q0, [r for r in ("thumb", "index", "middle", "ring", "little") if r in hand.desc.fingers]
+        )
         finger_dir = tips0[1:].mean(axis=0) - self.vector_origin if len(tips0) > 1 else np.array([0, 0, 1.0])
         finger_dir = finger_dir / (np.linalg.norm(finger_dir) or 1.0)
         n = hand.desc.palm_normal
@@ -232,8 +241,9 @@ class HandScene:
         vis[ROOT].set_transform(vg.translation(-center))
         vis["/Cameras/default"].set_transform(np.eye(4))
         # meshcat's camera lives in a y-up frame rotated +90° about x: world (x, y, z) = rotated (x, z, −y)
-        vis["/Cameras/default/rotated/<object>"].set_property("position", [float(cam[0]), float(cam[2]),
-                                                                            float(-cam[1])])
+        vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(cam[0]), float(cam[2]), float(-cam[1])]
+        )
         for v in self.visuals:  # one node per joint frame, the primitives fixed inside it
             node = vis[f"{ROOT}/robot/j{v.parent_joint}/{v.name}"]
             node.set_object(v.obj)
@@ -342,8 +352,9 @@ class HandScene:
                 r = float(f.object_radius)
                 sink.pose(f"{ROOT}/object", T)
                 sink.pose(f"{ROOT}/object/body", np.eye(4), np.array([r, r, 0.025]))
-                sink.pose(f"{ROOT}/object/marker", vg.translation([r, 0.0, 0.0125]),
-                          np.array([0.012, 0.012, 0.012]))
+                sink.pose(
+                    f"{ROOT}/object/marker", vg.translation([r, 0.0, 0.0125]), np.array([0.012, 0.012, 0.012])
+                )
                 sink.visible(f"{ROOT}/object", True)
             else:
                 sink.visible(f"{ROOT}/object", False)
@@ -374,8 +385,14 @@ class HandScene:
             return
         ok = np.all(np.isfinite(H), axis=1)
         if getattr(sink, "merged", False):
-            geo = vg.skeleton_mesh(H, [self._joint_radius(j) for j in range(L.n)], self.bones, BONE_RADIUS,
-                                   self.colors["human_joint"], self.colors["human_bone"])
+            geo = vg.skeleton_mesh(
+                H,
+                [self._joint_radius(j) for j in range(L.n)],
+                self.bones,
+                BONE_RADIUS,
+                self.colors["human_joint"],
+                self.colors["human_bone"],
+            )
             if geo is not None:
                 sink.obj(f"{ROOT}/human/mesh", vg.mesh(geo, self._human_material))
         else:

@@ -81,8 +81,9 @@ class FrameBuilder:
             f.object_angle = float(theta_episode)
 
     # ---- live pipeline -----------------------------------------------------------------------
-    def from_step(self, frame: HandFrame, result, rt=None, status: str = "", *,
-                  ref: TwistReference | None = None) -> VizFrame:
+    def from_step(
+        self, frame: HandFrame, result, rt=None, status: str = "", *, ref: TwistReference | None = None
+    ) -> VizFrame:
         """The state after ``Retargeter.step(frame)`` returned ``result``. The latched reference (robot
         axis, virtual object) is ``ref``, or read from ``rt.twist_objective.ref``."""
         H, targets, R_P = self.human(frame)
@@ -91,12 +92,19 @@ class FrameBuilder:
             ref = rt.twist_objective.ref
         latched = bool(it.active and ref is not None and np.isfinite(result.axis_dev))
         f = VizFrame(
-            t=frame.timestamp, q=np.asarray(result.q, float), human=H, targets=targets,
+            t=frame.timestamp,
+            q=np.asarray(result.q, float),
+            human=H,
+            targets=targets,
             human_axis=(R_P @ it.axis) if (it.axis is not None and R_P is not None) else None,
             robot_axis=ref.a_ref.copy() if latched else None,
             robot_sign=ref.sign if latched else self._robot_sign(result.q),
-            active=bool(it.active), theta_task=float(it.theta_task), theta_robot=float(result.theta_robot),
-            episode=int(it.episode), held=bool(result.held), status=status,
+            active=bool(it.active),
+            theta_task=float(it.theta_task),
+            theta_robot=float(result.theta_robot),
+            episode=int(it.episode),
+            held=bool(result.held),
+            status=status,
         )
         self._object(f, ref if latched else None, result.theta_episode)
         return f
@@ -110,15 +118,19 @@ class FrameBuilder:
         q = np.asarray(res["q"], float)
         T = len(q)
         if q.ndim != 2 or q.shape[1] != self.hand.n:
-            raise InputError(f"result q has shape {q.shape}, the robot {self.desc.name} has "
-                             f"{self.hand.n} joints")
+            raise InputError(
+                f"result q has shape {q.shape}, the robot {self.desc.name} has {self.hand.n} joints"
+            )
         if recording is not None and len(recording) != T:
             raise InputError(f"the recording has {len(recording)} frames, the result {T}")
         ts = np.asarray(res["timestamps"], float) if "timestamps" in res else np.arange(T) / 30.0
         qv = np.asarray(res["q_vector"], float) if "q_vector" in res else q
         active = np.asarray(res["active"], bool)
-        episode = np.asarray(res["episode"], int) if "episode" in res else np.cumsum(
-            np.diff(np.concatenate([[False], active]).astype(int)) > 0)
+        episode = (
+            np.asarray(res["episode"], int)
+            if "episode" in res
+            else np.cumsum(np.diff(np.concatenate([[False], active]).astype(int)) > 0)
+        )
         held = np.asarray(res["held"], bool) if "held" in res else np.zeros(T, bool)
         obj_pose = np.asarray(res["object_pose"], float) if "object_pose" in res else None
         obj_angle = np.asarray(res["object_angle"], float) if "object_angle" in res else None
@@ -140,10 +152,16 @@ class FrameBuilder:
             if recording is not None:
                 H, targets, R_P = self.human(recording[t])
             f = VizFrame(
-                t=float(ts[t]), q=q[t], human=H, targets=targets,
+                t=float(ts[t]),
+                q=q[t],
+                human=H,
+                targets=targets,
                 robot_axis=None if ref is None else ref.a_ref,
-                robot_sign=ref.sign if ref is not None else self._robot_sign(q[t]), active=bool(active[t]),
-                theta_task=float(th_task[t]), theta_robot=float(th_robot[t]), episode=int(episode[t]),
+                robot_sign=ref.sign if ref is not None else self._robot_sign(q[t]),
+                active=bool(active[t]),
+                theta_task=float(th_task[t]),
+                theta_robot=float(th_robot[t]),
+                episode=int(episode[t]),
                 held=bool(held[t]),
             )
             if recording is not None and R_P is not None and active[t]:
