@@ -96,7 +96,7 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         closure_mm=_nanmean(cat(cl)) * 1e3,
         drift_mm=_nanmean(cat(dr)) * 1e3,
         at_limit_pct=float(100.0 * np.mean(cat(lim))) if len(cat(lim)) else float("nan"),
-        intent_rmse_deg=float(deg(np.sqrt(np.mean(cat(it) ** 2)))) if it else float("nan"),
+        intent_rmse_deg=float(deg(np.sqrt(np.mean(cat(it) ** 2)))) if len(cat(it)) else float("nan"),
         active_frames=len(e_all),
         episodes=episodes,
         solve_ms_median=float(np.median(t_all)) if len(t_all) else float("nan"),

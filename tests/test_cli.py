@@ -1,0 +1,64 @@
+"""The command line, end to end (in-process through dextwist.cli.main.main)."""
+
+import numpy as np
+import pytest
+
+from dextwist import synth
+from dextwist.cli.main import main
+from dextwist.recording import RESULT_KEYS, load_result, save_recording
+
+
+@pytest.fixture(scope="module")
+def rec_path(tmp_path_factory):
+    p = tmp_path_factory.mktemp("rec") / "twist.npz"
+    save_recording(p, synth.make_twist_recording(5, n_grips=2))
+    return p
+
+
+@pytest.mark.parametrize("mode", ["vector", "dextwist"])
+def test_retarget_writes_the_result_contract(rec_path, tmp_path, mode, capsys):
+    out = tmp_path / "res.npz"
+    assert main(["retarget", str(rec_path), "--robot", "allegro_right", "--mode", mode, "--solver", "fd",
+                 "-o", str(out)]) == 0
+    res = load_result(out)
+    assert set(RESULT_KEYS) <= set(res)
+    T = len(res["active"])
+    assert res["q"].shape == (T, 16) and res["arm_cmd"].shape == (T, 4, 4)
+    assert str(res["mode"]) == mode and str(res["solver"]) == "fd"
+    assert np.all(np.isnan(res["axis_dev"][~res["active"]]))
+    assert "grips" in capsys.readouterr().out
+
+
+def test_errors_name_the_problem(tmp_path, capsys):
+    bad = tmp_path / "bad.npz"
+    np.savez(bad, keypoints=np.zeros((3, 21, 3)), timestamps=np.arange(3.0))
+    assert main(["retarget", str(bad), "-o", str(tmp_path / "o.npz")]) == 2
+    assert "missing required array 'layout'" in capsys.readouterr().err
+    assert main(["retarget", str(bad), "--solver", "magic", "-o", str(tmp_path / "o.npz")]) == 2
+    err = capsys.readouterr().err
+    assert "missing required array" in err or "unknown solver 'magic'" in err
+
+
+def test_eval_prints_table_one(capsys):
+    assert main(["eval", "-n", "2", "--workers", "1", "--solvers", "gn_qp"]) == 0
+    out = capsys.readouterr().out
+    assert "Vector retargeting" in out and "DexTwist [gn_qp]" in out and "RMSE°" in out
+    assert "false activations" in out
+
+
+def test_demo_runs(tmp_path, capsys):
+    assert main(["demo", "-o", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "DexTwist" in out and (tmp_path / "result_dextwist.npz").is_file()
+
+
+def test_synth_and_hand(tmp_path, capsys):
+    assert main(["synth", "-o", str(tmp_path), "-n", "1", "--kind", "gesture"]) == 0
+    assert len(list(tmp_path.glob("*.npz"))) == 1
+    assert main(["hand", "leap_right"]) == 0
+    assert "curl along the palm normal" in capsys.readouterr().out
+
+
+def test_bench_runs_small(capsys):
+    assert main(["bench", "-n", "1", "--solvers", "gn_qp", "--no-peer"]) == 0
+    assert "Full pipeline" in capsys.readouterr().out
