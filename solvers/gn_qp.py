@@ -45,9 +45,38 @@ class GaussNewtonQPSolver(Solver):
         self.damping = float(damping)
         self.qp_solver = qp_solver
         self._last_step: dict[str, np.ndarray] = {}
+        self._last_active: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def reset(self) -> None:
         self._last_step.clear()
+        self._last_active.clear()
+
+    @staticmethod
+    def _kkt_guess(P: np.ndarray, q: np.ndarray, lb: np.ndarray, ub: np.ndarray, at_lo: np.ndarray,
+                   at_hi: np.ndarray) -> np.ndarray | None:
+        """The box QP's solution if the guessed active set (at_lo, at_hi masks) is the right one.
+
+        With the active coordinates fixed at their bounds, the free ones solve P_FF d_F = −(q + P d)_F;
+        the guess is right exactly when d_F lies inside its bounds and the multipliers g = P d + q have
+        the KKT signs (g ≥ 0 at a lower bound, g ≤ 0 at an upper one). Otherwise None.
+        """
+        fixed = at_lo | at_hi
+        try:
+            if not fixed.any():  # no active bound: the unconstrained minimiser
+                d = np.linalg.solve(P, -q)
+                return d if (d >= lb - 1e-12).all() and (d <= ub + 1e-12).all() else None
+            d = lb * at_lo + ub * at_hi
+            F = np.flatnonzero(~fixed)
+            if len(F):
+                d[F] = np.linalg.solve(P[F][:, F], -(q[F] + P[F] @ d))
+        except np.linalg.LinAlgError:
+            return None
+        if (d < lb - 1e-12).any() or (d > ub + 1e-12).any():
+            return None
+        g = P @ d + q
+        if (g[at_lo] < -1e-9).any() or (g[at_hi] > 1e-9).any():
+            return None
+        return d
 
     def _qp(
         self,
@@ -57,15 +86,21 @@ class GaussNewtonQPSolver(Solver):
         ub: np.ndarray,
         lam: float,
         init: np.ndarray | None,
+        key: str = "",
     ) -> np.ndarray | None:
         P = JtJ + lam * np.eye(len(Jtr))
-        # The box QP's solution is the unconstrained minimiser whenever that is inside the box.
-        try:
-            d = -np.linalg.solve(P, Jtr)
-            if np.all(d >= lb) and np.all(d <= ub):
+        # The box QP's solution can be verified cheaply for a guessed active set (KKT): first the
+        # active set of this problem stream's last step, then none. The QP solver runs only when both
+        # guesses fail, and its active set becomes the next guess.
+        none = np.zeros(len(Jtr), dtype=bool)
+        guesses = [(none, none)]
+        if key in self._last_active and len(self._last_active[key][0]) == len(Jtr):
+            guesses.insert(0, self._last_active[key])
+        for at_lo, at_hi in guesses:
+            d = self._kkt_guess(P, Jtr, lb, ub, at_lo, at_hi)
+            if d is not None:
+                self._last_active[key] = (at_lo, at_hi)
                 return d
-        except np.linalg.LinAlgError:
-            pass
         kw: dict[str, Any] = {}
         if init is not None and self.qp_solver in _WARM:
             kw["initvals"] = init
@@ -73,7 +108,9 @@ class GaussNewtonQPSolver(Solver):
         sol = qpsolvers.solve_problem(prob, solver=self.qp_solver, **kw)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
             return None
-        return clip_box(np.asarray(sol.x), lb, ub)
+        d = clip_box(np.asarray(sol.x), lb, ub)
+        self._last_active[key] = (d <= lb + 1e-9, d >= ub - 1e-9)
+        return d
 
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:
         if problem.residual_jacobian is None:
@@ -92,7 +129,7 @@ class GaussNewtonQPSolver(Solver):
             Jtr = J.T @ r
             accepted = False
             for _ in range(4):
-                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key))
+                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key), problem.key)
                 if d is None:
                     lam = max(10.0 * lam, 1e-4)
                     continue
