@@ -39,11 +39,18 @@ def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
+_NO_LEVERS = {
+    "vector": {"pinch": {"enabled": False}},
+    "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}},
+}
+
+
 def standard_methods(
     config: str = "default", solvers: Sequence[str] = ("fd",), refine: Sequence[str] = ("warm",)
 ) -> list[Method]:
-    """The vector baseline, then DexTwist with each solver (and refine mode)."""
-    out = [Method("Vector retargeting", config, {"mode": "vector"})]
+    """The vector baseline (AnyTeleop's objective alone: no pinch terms), then DexTwist with each
+    solver (and refine mode) in the config's own settings."""
+    out = [Method("Vector retargeting", config, {"mode": "vector", **_NO_LEVERS})]
     for s in solvers:
         for r in refine:
             label = f"DexTwist [{s}]" if len(refine) == 1 else f"DexTwist [{s}, {r}]"
@@ -51,12 +58,6 @@ def standard_methods(
                 Method(label, config, {"mode": "dextwist", "solver": SolverConfig(s), "twist": {"refine": r}})
             )
     return out
-
-
-_NO_LEVERS = {
-    "vector": {"pinch": {"enabled": False}},
-    "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}},
-}
 
 
 def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Method]:
@@ -96,6 +97,7 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
         Method("4 arm-assisted twist", config, levers(arm=True)),
         Method("1+3", config, levers(pinch=True, pre=pre)),
         Method("1+4", config, levers(pinch=True, arm=True)),
+        Method("1+3+4 (default)", config, levers(pinch=True, pre=pre, arm=True)),
         Method("1+2+3+4", config, levers(pinch=True, closure=True, pre=pre, arm=True)),
     ]
 
