@@ -258,13 +258,11 @@ class CasadiSolver(Solver):
             if not ca.has_conic(qp_solver):
                 raise SolverError(f"CasADi has no conic (QP) plugin {qp_solver!r}")
         elif qp_interface == "qpsolvers":
-            import qpsolvers
+            from .gn_qp import GaussNewtonQPSolver  # the same loop, over the compiled evaluator
 
-            if qp_solver not in qpsolvers.available_solvers:
-                raise SolverError(
-                    f"QP solver {qp_solver!r} is not installed; available: "
-                    f"{sorted(qpsolvers.available_solvers)}"
-                )
+            self._gn_qp = GaussNewtonQPSolver(
+                max_iter=max_iter, tol=tol, damping=damping, qp_solver=qp_solver
+            )
         else:
             raise SolverError(f"qp_interface must be 'conic' or 'qpsolvers', not {qp_interface!r}")
         self.qp_interface = qp_interface
@@ -275,6 +273,8 @@ class CasadiSolver(Solver):
 
     def reset(self) -> None:
         self._last_step.clear()
+        if self.qp_interface == "qpsolvers":
+            self._gn_qp.reset()
 
     # ---- building blocks -----------------------------------------------------------------------
     @staticmethod
@@ -403,79 +403,19 @@ class CasadiSolver(Solver):
             info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled},
         )
 
-    def _qp(
-        self,
-        JtJ: np.ndarray,
-        Jtr: np.ndarray,
-        lb: np.ndarray,
-        ub: np.ndarray,
-        lam: float,
-        init: np.ndarray | None,
-    ) -> np.ndarray | None:
-        import qpsolvers
-
-        P = JtJ + lam * np.eye(len(Jtr))
-        try:  # the box QP's solution is the unconstrained minimiser whenever that is inside the box
-            d = -np.linalg.solve(P, Jtr)
-            if np.all(d >= lb) and np.all(d <= ub):
-                return d
-        except np.linalg.LinAlgError:
-            pass
-        kw: dict[str, Any] = {}
-        if init is not None and self.qp_solver in {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}:
-            kw["initvals"] = init
-        sol = qpsolvers.solve_problem(qpsolvers.Problem(P, Jtr, lb=lb, ub=ub), solver=self.qp_solver, **kw)
-        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
-            return None
-        return clip_box(np.asarray(sol.x), lb, ub)
-
     def _solve_gn_qpsolvers(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
+        """The Gauss-Newton loop of ``gn_qp`` (qpsolvers box QPs) over the compiled residual/Jacobian."""
+        import dataclasses
+
         ev = self._evaluator(sym)
         ev.p[:] = sym.params
-        step_max = np.broadcast_to(np.asarray(problem.step_max, dtype=float), x.shape)
-        r, J = ev(x)
-        cost = float(r @ r)
-        if not np.isfinite(cost):
+        r, _ = ev(x)
+        if not np.isfinite(float(r @ r)):
             return self._nonfinite(problem, x)
-        lam = self.damping
-        it = 0
-        status = "max_iter"
-        for it in range(1, self.max_iter + 1):  # noqa: B007 - the count is reported
-            lb = np.maximum(problem.lower - x, -step_max)
-            ub = np.minimum(problem.upper - x, step_max)
-            JtJ = J.T @ J
-            Jtr = J.T @ r
-            accepted = False
-            for _ in range(4):
-                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key))
-                if d is None:
-                    lam = max(10.0 * lam, 1e-4)
-                    continue
-                x_new = x + d
-                r_new, J_new = ev(x_new)
-                c_new = float(r_new @ r_new)
-                if np.isfinite(c_new) and c_new <= cost:
-                    accepted = True
-                    break
-                lam = max(10.0 * lam, 1e-4)
-            if not accepted:
-                status = "stalled"
-                break
-            decrease = cost - c_new
-            x, r, J, cost = x_new, r_new, J_new, c_new
-            self._last_step[problem.key] = d
-            lam = max(lam * 0.3, self.damping)
-            if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
-                status = "converged"
-                break
-        x = clip_box(x, problem.lower, problem.upper)
-        return SolveResult(
-            x=x,
-            cost=cost,
-            iterations=it,
-            status=status,
-            info={"mode": "gn", "qp": f"qpsolvers:{self.qp_solver}", "compiled": self.compiled},
-        )
+        res = self._gn_qp.solve(dataclasses.replace(problem, residual_jacobian=ev, x0=x))
+        res.x = clip_box(res.x, problem.lower, problem.upper)
+        res.info.update({"mode": "gn", "qp": f"qpsolvers:{self.qp_solver}", "compiled": self.compiled})
+        return res
 
     def _nlp(self, sym: Any) -> Any:
         if self.nlp_solver == "ipopt":
