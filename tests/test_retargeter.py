@@ -127,10 +127,10 @@ def test_release_fades_the_correction_instead_of_dropping_it():
     a = res["active"]
     ends = np.flatnonzero(a[:-1] & ~a[1:])
     idx = rt.tripod_idx
-    jumps = [np.abs(res["q"][t + 1, idx] - res["q"][t, idx]).max() for t in ends]
-    fade = np.abs(res["q"][ends[0] + 1, idx] - res["q_vector"][ends[0] + 1, idx]).max()
-    assert fade > 1e-3  # the correction is still partly applied right after the release
-    assert max(jumps) < np.radians(12.0)  # and the tripod joints do not jump
+    corr = res["q"][:, idx] - res["q_vector"][:, idx]  # the refinement's correction
+    jumps = [np.abs(corr[t + 1] - corr[t]).max() for t in ends]
+    assert np.abs(corr[ends[0] + 1]).max() > 1e-3  # still partly applied right after the release
+    assert max(jumps) < 0.5 * max(np.abs(corr[t]).max() for t in ends)  # and it does not vanish at once
 
 
 def test_circumcentre_is_equidistant():

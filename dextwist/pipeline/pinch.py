@@ -23,7 +23,7 @@ class PinchConfig:
     enabled: bool = True
     weight: float = 30.0
     d_engage: float = 0.065
-    d_release: float = 0.095
+    d_release: float = 0.08
     t_ramp: float = 0.15
     scaling: float = 1.0
 
