@@ -13,12 +13,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
+import scipy.sparse
 from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 from dextwist.errors import SolverError
 
 # QP solvers whose qpsolvers interface accepts an initial guess
 _WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
+# QP solvers that want the Hessian as a sparse matrix
+_SPARSE = {"osqp", "clarabel", "scs", "highs", "qpalm", "piqp"}
 
 
 class GaussNewtonQPSolver(Solver):
@@ -52,8 +55,9 @@ class GaussNewtonQPSolver(Solver):
         self._last_active.clear()
 
     @staticmethod
-    def _kkt_guess(P: np.ndarray, q: np.ndarray, lb: np.ndarray, ub: np.ndarray, at_lo: np.ndarray,
-                   at_hi: np.ndarray) -> np.ndarray | None:
+    def _kkt_guess(
+        P: np.ndarray, q: np.ndarray, lb: np.ndarray, ub: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray
+    ) -> np.ndarray | None:
         """The box QP's solution if the guessed active set (at_lo, at_hi masks) is the right one.
 
         With the active coordinates fixed at their bounds, the free ones solve P_FF d_F = −(q + P d)_F;
@@ -104,6 +108,8 @@ class GaussNewtonQPSolver(Solver):
         kw: dict[str, Any] = {}
         if init is not None and self.qp_solver in _WARM:
             kw["initvals"] = init
+        if self.qp_solver in _SPARSE:  # these take sparse matrices (a dense one is converted)
+            P = scipy.sparse.csc_matrix(P)
         prob = qpsolvers.Problem(P, Jtr, lb=lb, ub=ub)
         sol = qpsolvers.solve_problem(prob, solver=self.qp_solver, **kw)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
