@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from dextwist.evaluation import evaluate, standard_methods
-from dextwist.metrics import format_table
-from dextwist.pipeline.config import load_config
+from dextwist.evaluation import standard_methods
+from dextwist.metrics import format_table, tracking_metrics
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import load_recording, save_recording
 from dextwist.runner import run_recording, save_result
@@ -40,23 +39,22 @@ def run(args: argparse.Namespace) -> int:
         f"generated {rec_path}: {len(rec)} frames at {rec.rate:.0f} Hz, "
         f"true total twist {np.degrees(rec.truth['truth_theta'][-1]):.1f} deg over 4 grips"
     )
-    cfg = load_config(args.robot or "default")
-    if args.robot and cfg.robot != args.robot:
-        cfg = cfg.replace(robot=args.robot)
-    for mode in ("vector", "dextwist"):
-        from dextwist.evaluation import apply_changes
-        from dextwist.pipeline.config import SolverConfig
-
-        rt = Retargeter(apply_changes(cfg, {"mode": mode, "solver": SolverConfig(args.solver)}))
+    methods = standard_methods("default", (args.solver,))
+    rows = []
+    for m in methods:
+        if args.robot:
+            m.changes["robot"] = args.robot
+        rt = Retargeter(m.build())
         res = run_recording(rt, rec)
-        path = save_result(out / f"result_{mode}.npz", res)
+        path = save_result(
+            out / f"result_{'vector' if m.changes['mode'] == 'vector' else 'dextwist'}.npz", res
+        )
+        rows.append((m.label, tracking_metrics([res])))
         print(
-            f"  {mode:9s}: theta_task {np.degrees(res['theta_task'][-1]):7.1f} deg, "
+            f"  {m.label:22s}: theta_task {np.degrees(res['theta_task'][-1]):7.1f} deg, "
             f"theta_robot {np.degrees(res['theta_robot'][-1]):7.1f} deg, "
             f"median {np.median(res['solve_time']) * 1e3:.3f} ms/frame -> {path}"
         )
-    methods = standard_methods(args.robot or "default", (args.solver,))
-    rows = evaluate(methods, [rec])
     print()
-    print(format_table([(lbl, m) for lbl, m, _ in rows], f"{cfg.robot}, this recording, gate active"))
+    print(format_table(rows, f"{rt.desc.name}, this recording, while the tripod gate is active"))
     return 0
