@@ -11,6 +11,7 @@ pytest.importorskip("pybullet")
 from dextwist.errors import ConfigError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.objectives.twist import TwistObjective
+from dextwist.recording import RESULT_KEYS
 from dextwist.sim.config import ObjectConfig, SimConfig, sim_config
 from dextwist.sim.objects import Placement, SimObject, add_object
 from dextwist.sim.scene import SimScene
@@ -140,19 +141,7 @@ def test_runner_never_sends_nan_or_out_of_limit_targets():
     assert np.all(np.isfinite(S)) and np.all(lo <= S) and np.all(hi >= S)
     assert np.all(np.isfinite(res["q_target"])) and np.all(np.isfinite(res["q_actual"]))
     # the result contract of the runner, plus the simulation's arrays
-    for k in (
-        "q",
-        "joint_names",
-        "active",
-        "theta_task",
-        "theta_robot",
-        "axis_dev",
-        "solve_time",
-        "arm_cmd",
-        "robot",
-        "solver",
-        "mode",
-    ):
+    for k in RESULT_KEYS:
         assert k in res
     assert res["object_angle"].shape == (T,) and res["contact_force"].shape == (T, 3)
     assert res["contact_slip"].shape == (T, 3) and res["q_actual"].shape == (T, rt.hand.n)
