@@ -40,7 +40,12 @@ class TrackingMetrics:
         return asdict(self)
 
 
-def _nanmean(x: np.ndarray) -> float:
+def concat(xs: list[np.ndarray]) -> np.ndarray:
+    """Concatenation of per-run arrays; empty when there are none."""
+    return np.concatenate(xs) if xs else np.zeros(0)
+
+
+def nanmean(x: np.ndarray) -> float:
     x = x[np.isfinite(x)]
     return float(x.mean()) if len(x) else float("nan")
 
@@ -80,9 +85,7 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         if "episode" in r and len(r["episode"]):
             episodes += int(np.max(r["episode"]))
 
-    def cat(xs: list[np.ndarray]) -> np.ndarray:
-        return np.concatenate(xs) if xs else np.zeros(0)
-
+    cat = concat
     e_all, g_all = cat(e), cat(g)
     t_all = cat(tm) * 1e3
     deg = np.degrees
@@ -90,11 +93,11 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         rmse_deg=float(deg(np.sqrt(np.mean(e_all**2)))) if len(e_all) else float("nan"),
         mae_deg=float(deg(np.mean(np.abs(e_all)))) if len(e_all) else float("nan"),
         rho=pearson(cat(th_r), cat(th_t)),
-        axis_dev_deg=float(deg(_nanmean(cat(ax)))),
+        axis_dev_deg=float(deg(nanmean(cat(ax)))),
         grip_rmse_deg=float(deg(np.sqrt(np.mean(g_all**2)))) if len(g_all) else float("nan"),
         arm_share_pct=100.0 * arm_abs / rob_abs if rob_abs > 0 else 0.0,
-        closure_mm=_nanmean(cat(cl)) * 1e3,
-        drift_mm=_nanmean(cat(dr)) * 1e3,
+        closure_mm=nanmean(cat(cl)) * 1e3,
+        drift_mm=nanmean(cat(dr)) * 1e3,
         at_limit_pct=float(100.0 * np.mean(cat(lim))) if len(cat(lim)) else float("nan"),
         intent_rmse_deg=float(deg(np.sqrt(np.mean(cat(it) ** 2)))) if len(cat(it)) else float("nan"),
         active_frames=len(e_all),

@@ -140,17 +140,22 @@ def recording_from_arrays(data: Mapping[str, np.ndarray], source: str = "") -> R
     )
 
 
-def load_recording(path: str | os.PathLike) -> Recording:
-    """Load a recording ``.npz`` (design §5); raises :class:`RecordingError` naming the problem."""
+def read_npz(path: str | os.PathLike, what: str = "file") -> dict[str, np.ndarray]:
+    """All arrays of an ``.npz`` file; raises :class:`RecordingError` naming the file (``what`` is
+    how the message calls it: recording, result, ...)."""
     p = Path(path)
     if not p.is_file():
-        raise RecordingError(f"recording {p} does not exist")
+        raise RecordingError(f"{what} {p} does not exist")
     try:
         with np.load(p, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
+            return {k: z[k] for k in z.files}
     except (OSError, ValueError, EOFError) as e:
-        raise RecordingError(f"recording {p} is not a readable .npz file: {e}") from None
-    return recording_from_arrays(data, source=str(p))
+        raise RecordingError(f"{what} {p} is not a readable .npz file: {e}") from None
+
+
+def load_recording(path: str | os.PathLike) -> Recording:
+    """Load a recording ``.npz`` (design §5); raises :class:`RecordingError` naming the problem."""
+    return recording_from_arrays(read_npz(path, "recording"), source=str(Path(path)))
 
 
 def save_npz_atomic(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> Path:
@@ -190,12 +195,8 @@ RESULT_KEYS = (
 
 def load_result(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """Load a result ``.npz`` and check the keys of the contract."""
-    p = Path(path)
-    if not p.is_file():
-        raise RecordingError(f"result {p} does not exist")
-    with np.load(p, allow_pickle=False) as z:
-        data = {k: z[k] for k in z.files}
+    data = read_npz(path, "result")
     missing = [k for k in RESULT_KEYS if k not in data]
     if missing:
-        raise RecordingError(f"result {p} lacks {missing}")
+        raise RecordingError(f"result {Path(path)} lacks {missing}")
     return data

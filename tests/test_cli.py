@@ -18,8 +18,23 @@ def rec_path(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["vector", "dextwist"])
 def test_retarget_writes_the_result_contract(rec_path, tmp_path, mode, capsys):
     out = tmp_path / "res.npz"
-    assert main(["retarget", str(rec_path), "--robot", "allegro_right", "--mode", mode, "--solver", "fd",
-                 "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "retarget",
+                str(rec_path),
+                "--robot",
+                "allegro_right",
+                "--mode",
+                mode,
+                "--solver",
+                "fd",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     res = load_result(out)
     assert set(RESULT_KEYS) <= set(res)
     T = len(res["active"])

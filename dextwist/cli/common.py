@@ -36,10 +36,7 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
 
 def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     """The config named by --config/--robot with the command line's changes applied."""
-    from dextwist.pipeline.config import bundled_configs
-
-    name = args.config or (args.robot if args.robot in bundled_configs() else "default")
-    cfg = load_config(name)
+    cfg = load_config(method_config_name(args))
     changes: dict = {}
     if args.robot:
         changes["robot"] = args.robot

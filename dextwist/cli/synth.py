@@ -23,7 +23,13 @@ def run(args: argparse.Namespace) -> int:
     kw = {"rate": args.rate, "noise_mm": args.noise_mm}
     if args.kind == "twist":
         kw.update(dropout=args.dropout, glitch_rate=args.glitch_rate)
-    paths = synth.write_suite(args.out_dir, kind=args.kind, n=args.recordings, seed=args.seed,
-                              hands=tuple(args.hands.split(",")), **kw)
+    paths = synth.write_suite(
+        args.out_dir,
+        kind=args.kind,
+        n=args.recordings,
+        seed=args.seed,
+        hands=tuple(args.hands.split(",")),
+        **kw,
+    )
     print(f"wrote {len(paths)} {args.kind} recordings to {args.out_dir}")
     return 0

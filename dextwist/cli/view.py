@@ -18,6 +18,7 @@ import numpy as np
 
 from dextwist.cli.common import add_pipeline_arguments, config_from_args
 from dextwist.errors import InputError, RecordingError
+from dextwist.recording import read_npz
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -70,13 +71,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def _kind(path: str) -> tuple[str, dict[str, np.ndarray]]:
     p = Path(path)
-    if not p.is_file():
-        raise RecordingError(f"{p} does not exist")
-    try:
-        with np.load(p, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
-        raise RecordingError(f"{p} is not a readable .npz file: {e}") from None
+    data = read_npz(p)
     if "q" in data and "joint_names" in data:
         return "result", data
     if "keypoints" in data:

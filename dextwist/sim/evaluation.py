@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from dextwist.evaluation import Method
-from dextwist.metrics import pearson
+from dextwist.metrics import concat, nanmean, pearson
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording
 from dextwist.sim.config import SimConfig
@@ -113,15 +113,6 @@ class SimMetrics:
         return asdict(self)
 
 
-def _cat(xs: list[np.ndarray]) -> np.ndarray:
-    return np.concatenate(xs) if xs else np.zeros(0)
-
-
-def _nanmean(x: np.ndarray) -> float:
-    x = x[np.isfinite(x)]
-    return float(x.mean()) if len(x) else float("nan")
-
-
 def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     """Pool several simulated runs (as from :func:`dextwist.sim.episode.run_sim`).
 
@@ -202,7 +193,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         closure.append(np.asarray(r.get("closure_change", np.full(len(a), np.nan)))[ok])
         drift.append(np.asarray(r.get("centroid_drift", np.full(len(a), np.nan)))[ok])
     deg = np.degrees
-    eo, er, eor = _cat(e_o), _cat(e_r), _cat(e_or)
+    eo, er, eor = concat(e_o), concat(e_r), concat(e_or)
 
     def rms(x: np.ndarray) -> float:
         return float(deg(np.sqrt(np.mean(x**2)))) if len(x) else float("nan")
@@ -210,8 +201,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     return SimMetrics(
         rmse_deg=rms(eo),
         mae_deg=float(deg(np.mean(np.abs(eo)))) if len(eo) else float("nan"),
-        rho=pearson(_cat(phis), _cat(tasks)),
-        grip_rmse_deg=rms(_cat(e_g)),
+        rho=pearson(concat(phis), concat(tasks)),
+        grip_rmse_deg=rms(concat(e_g)),
         grip_ratio=g_obj / g_task if g_task > 0 else float("nan"),
         robot_rmse_deg=rms(er),
         object_vs_robot_rmse_deg=rms(eor),
@@ -221,12 +212,12 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         grips=n_grips,
         lost_grips=lost,
         contact_pct=100.0 * contact_frames / active_frames if active_frames else float("nan"),
-        force_n=_nanmean(_cat(forces)),
+        force_n=nanmean(concat(forces)),
         slip_mm_per_grip=1e3 * slip_total / n_grips if n_grips else float("nan"),
         idle_turn_deg=float(deg(np.mean(idle))) if idle else float("nan"),
-        q_error_deg=float(deg(_nanmean(_cat(qerr)))),
-        closure_mm=_nanmean(_cat(closure)) * 1e3,
-        drift_mm=_nanmean(_cat(drift)) * 1e3,
+        q_error_deg=float(deg(nanmean(concat(qerr)))),
+        closure_mm=nanmean(concat(closure)) * 1e3,
+        drift_mm=nanmean(concat(drift)) * 1e3,
         cmd_orbit_ratio=orb / orb_task if orb_task > 0 else float("nan"),
         cmd_gap_range_mm=1e3 * float(np.mean(gap_range)) if gap_range else float("nan"),
         release_jump_deg=float(deg(np.mean(jumps))) if jumps else float("nan"),
