@@ -49,8 +49,10 @@ def run_recording(
         "episode": np.zeros(T, int),
         "arm_cmd": np.empty((T, 4, 4)),
     }
-    for t, frame in enumerate(rec):
-        r = rt.step(frame)
+    inputs = rt.prepare(rec)  # the stateless human stage of every frame, vectorised
+    timestamps = rec.timestamps.tolist()
+    for t in range(T):
+        r = rt.step_prepared(inputs, t, timestamps[t])
         out["q"][t] = r.q
         out["q_vector"][t] = r.q_vector
         out["active"][t] = r.intent.active

@@ -45,6 +45,7 @@ import numpy as np
 from dextwist.errors import SolverError
 
 from .base import LeastSquaresProblem, Solver, SolveResult, clip_box  # dextwist.solvers.base
+from .casadi_graphs import STALLED, STATUS, loop_function, qp_options, trial_function
 
 try:  # optional dependency (extra "casadi")
     import casadi as ca
@@ -56,7 +57,7 @@ _NLP_SOLVERS = ("sqpmethod", "ipopt")
 
 # shared by all instances, keyed by structure key and build options:
 _JAC_CACHE: dict[tuple, tuple[Any, Any, bool]] = {}  # → (residual, Jacobian, compiled)
-_TRIAL_CACHE: dict[tuple, Any] = {}  # → trial Function
+_LOOP_CACHE: dict[tuple, Any] = {}  # → Gauss-Newton loop Function
 # nlpsol instances: (structure key, solver, options repr) → Function
 _NLP_CACHE: dict[tuple, Any] = {}
 
@@ -154,9 +155,9 @@ class _ResidualEvaluator:
         return self.r.copy(), self.Jt.T.copy()
 
 
-class _Trial:
-    """One Gauss-Newton trial as a single buffered call: (x, p, λ, lower, upper, step_max) →
-    (‖r(x)‖², ‖r(x + d)‖², d) with d the box QP step."""
+class _Loop:
+    """The whole Gauss-Newton loop as one buffered call: (x0, p, lower, upper, step_max) →
+    (x, ‖r(x)‖², iterations, status code) (see :func:`loop_function`)."""
 
     def __init__(self, fun: Any, n: int, n_p: int) -> None:
         self.x, self.p, self.lo, self.hi, self.sm = (
@@ -166,50 +167,16 @@ class _Trial:
             np.zeros(n),
             np.zeros(n),
         )
-        self.lam, self.cost, self.cost_new, self.d = np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(n)
+        self.x_opt, self.cost, self.iters, self.status = np.zeros(n), np.zeros(1), np.zeros(1), np.zeros(1)
         self.compiled = False
         self._call = _Buffered(
             fun,
-            {"x": self.x, "p": self.p, "lam": self.lam, "lo": self.lo, "hi": self.hi, "sm": self.sm},
-            {"cost": self.cost, "cost_new": self.cost_new, "d": self.d},
+            {"x": self.x, "p": self.p, "lo": self.lo, "hi": self.hi, "sm": self.sm},
+            {"x_opt": self.x_opt, "cost": self.cost, "iters": self.iters, "status": self.status},
         )
 
     def __call__(self) -> None:
-        self.d[:] = np.nan
         self._call()
-
-
-def _qp_options(plugin: str) -> dict[str, Any]:
-    opts: dict[str, Any] = {"error_on_fail": False}
-    if plugin == "qrqp":
-        opts.update({"print_iter": False, "print_header": False, "print_info": False})
-    elif plugin == "osqp":
-        opts["osqp"] = {"verbose": False}
-    elif plugin == "qpoases":
-        opts["printLevel"] = "none"
-    return opts
-
-
-def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
-    """The MX graph of one trial over residual ``fr`` (x, p) → r and Jacobian ``fj`` (x, p) → (r, J)."""
-    x, p, lam = ca.MX.sym("x", n), ca.MX.sym("p", n_p), ca.MX.sym("lam")
-    lo, hi, sm = ca.MX.sym("lo", n), ca.MX.sym("hi", n), ca.MX.sym("sm", n)
-    r, J = fj(x, p)
-    H = ca.mtimes(J.T, J) + lam * ca.MX.eye(n)
-    g = ca.mtimes(J.T, r)
-    lbd = ca.fmax(lo - x, -sm)
-    ubd = ca.fmin(hi - x, sm)
-    shapes = {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}
-    qp = ca.conic(f"box_qp_{qp_solver}_{n}", qp_solver, shapes, _qp_options(qp_solver))
-    d = ca.fmin(ca.fmax(qp(h=H, g=g, lbx=lbd, ubx=ubd)["x"], lbd), ubd)
-    r_new = fr(x + d, p)
-    return ca.Function(
-        "gn_trial",
-        [x, p, lam, lo, hi, sm],
-        [ca.dot(r, r), ca.dot(r_new, r_new), d],
-        ["x", "p", "lam", "lo", "hi", "sm"],
-        ["cost", "cost_new", "d"],
-    )
 
 
 class CasadiSolver(Solver):
@@ -266,7 +233,7 @@ class CasadiSolver(Solver):
         else:
             raise SolverError(f"qp_interface must be 'conic' or 'qpsolvers', not {qp_interface!r}")
         self.qp_interface = qp_interface
-        self._trials: dict[str, _Trial] = {}
+        self._loops: dict[str, _Loop] = {}
         self._evals: dict[str, _ResidualEvaluator] = {}
         self._last_step: dict[str, np.ndarray] = {}
         self.compiled: bool | None = None  # whether the last structure solved used compiled code
@@ -310,20 +277,22 @@ class CasadiSolver(Solver):
             _JAC_CACHE[ck] = hit = (fr, fj, compiled)
         return hit
 
-    def _trial(self, sym: Any) -> _Trial:
-        tr = self._trials.get(sym.key)
-        if tr is None:
+    def _loop(self, sym: Any) -> _Loop:
+        lp = self._loops.get(sym.key)
+        if lp is None:
             fr, fj, compiled = self._functions(sym)
             n, n_p = sym.n_x, len(sym.params)
-            tk = (sym.key, self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
-            fun = _TRIAL_CACHE.get(tk)
+            opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
+            lk = (sym.key, *opts, self.max_iter, self.tol, self.damping)
+            fun = _LOOP_CACHE.get(lk)
             if fun is None:
-                fun = _TRIAL_CACHE[tk] = trial_function(fr, fj, n, n_p, self.qp_solver)
-            tr = _Trial(fun, n, n_p)
-            tr.compiled = compiled
-            self._trials[sym.key] = tr
-        self.compiled = tr.compiled
-        return tr
+                trial = trial_function(fr, fj, n, n_p, self.qp_solver)
+                fun = _LOOP_CACHE[lk] = loop_function(trial, n, n_p, self.max_iter, self.tol, self.damping)
+            lp = _Loop(fun, n, n_p)
+            lp.compiled = compiled
+            self._loops[sym.key] = lp
+        self.compiled = lp.compiled
+        return lp
 
     def _evaluator(self, sym: Any) -> _ResidualEvaluator:
         ev = self._evals.get(sym.key)
@@ -357,48 +326,21 @@ class CasadiSolver(Solver):
         )
 
     def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
-        tr = self._trial(sym)
-        tr.p[:] = sym.params
-        tr.lo[:] = problem.lower
-        tr.hi[:] = problem.upper
-        tr.sm[:] = problem.step_max
-        tr.x[:] = x
-        lam = self.damping
-        cost = None
-        it = 0
-        status = "max_iter"
-        for it in range(1, self.max_iter + 1):  # noqa: B007 - the count is reported
-            accepted = False
-            c_new = float("nan")
-            for _ in range(4):
-                tr.lam[0] = lam
-                tr()
-                if cost is None:
-                    cost = float(tr.cost[0])
-                    if not np.isfinite(cost):
-                        return self._nonfinite(problem, x)
-                c_new = float(tr.cost_new[0])
-                if c_new <= cost:  # False for NaN (a failed QP or a non-finite residual)
-                    accepted = True
-                    break
-                lam = max(10.0 * lam, 1e-4)
-            if not accepted:
-                status = "stalled"
-                break
-            d = tr.d.copy()
-            x = x + d
-            tr.x[:] = x
-            decrease = cost - c_new
-            cost = c_new
-            lam = max(lam * 0.3, self.damping)
-            if abs(d).max() < self.tol or decrease <= self.tol * max(cost, 1e-12):
-                status = "converged"
-                break
-        x = clip_box(x, problem.lower, problem.upper)
+        lp = self._loop(sym)
+        lp.x[:] = x
+        lp.p[:] = sym.params
+        lp.lo[:] = problem.lower
+        lp.hi[:] = problem.upper
+        lp.sm[:] = problem.step_max
+        lp()
+        code = int(lp.status[0])
+        status = STATUS.get(code)
+        if status is None or status == "nonfinite":
+            return self._nonfinite(problem, x)
         return SolveResult(
-            x=x,
-            cost=float(cost),
-            iterations=it,
+            x=clip_box(lp.x_opt.copy(), problem.lower, problem.upper),
+            cost=float(lp.cost[0]),
+            iterations=int(lp.iters[0]) + (code == STALLED),
             status=status,
             info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled},
         )
@@ -434,7 +376,7 @@ class CasadiSolver(Solver):
                 "print_iteration": False,
                 "print_status": False,
                 "qpsol": qpsol,
-                "qpsol_options": _qp_options(qpsol),
+                "qpsol_options": qp_options(qpsol),
                 "max_iter": self.max_iter,
                 "tol_pr": self.tol,
                 "tol_du": self.tol,

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dextwist.errors import ConfigError
+from dextwist.geometry.elementwise import pair_distances
 from dextwist.geometry.so3 import inplane_rotation
 from dextwist.geometry.tripod import tripod_from_stack
 from dextwist.intent.filters import OneEuroFilter
@@ -146,13 +147,22 @@ class IntentEstimator:
         self._noise += 0.05 * (math.sqrt(float((D * D).sum()) / 3.0) - self._noise)
         return F
 
-    def update(self, tips_in_palm: np.ndarray | None, t: float, palm_scale: float = 1.0) -> IntentState:
+    def update(
+        self,
+        tips_in_palm: np.ndarray | None,
+        t: float,
+        palm_scale: float = 1.0,
+        *,
+        e_mean_raw: float | None = None,
+    ) -> IntentState:
         """Advance by one frame.
 
         Args:
             tips_in_palm: (3, 3) thumb, index, middle tips in {P} (m), or None when missing.
             t: timestamp (s).
             palm_scale: the hand's palm length (m), for relative gate thresholds.
+            e_mean_raw: the mean pairwise distance of ``tips_in_palm`` (m) when the caller has it
+                (:func:`~dextwist.geometry.elementwise.pair_distances`, summed and divided by 3).
         """
         c = self.config
         dt_frame = (t - self._t_prev) if self._t_prev is not None else 1.0 / c.default_rate
@@ -164,11 +174,13 @@ class IntentEstimator:
             return self._state(False, False, 0.0, valid=False, relatched=False, P=None)
         gap = self._t_last is not None and (t - self._t_last) > self.gate.config.max_gap
         self._t_last = t
+        if e_mean_raw is None or not c.open_raw:
+            e_mean_raw = self._closure_mean(P)
         tri = tripod_from_stack(P)
         # closing/opening rates over a short window: of the filtered tips for the gate (robust to
         # tracking noise), of the raw tips for the opening test (less lag)
         rate_f = self._closure_rate(self._hist_f, t, float(tri.closure.sum()) / 3.0)
-        rate = self._closure_rate(self._hist_r, t, self._closure_mean(P))
+        rate = self._closure_rate(self._hist_r, t, e_mean_raw)
         ev = self.gate.update(
             tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
         )
@@ -179,7 +191,7 @@ class IntentEstimator:
             self._a_task = a.copy()
             self._a_prev = a.copy()
             self._set_key(P - P.mean(axis=0), t)
-            self._e_grip = self._closure_mean(P)
+            self._e_grip = e_mean_raw
             self._theta_at_activation = self.theta_task
             self.episode += 1
             return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
@@ -189,7 +201,7 @@ class IntentEstimator:
         # active, continuing
         P_c = P - P.mean(axis=0)
         if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
-            dev = self._closure_mean(P) - self._e_grip
+            dev = e_mean_raw - self._e_grip
             if dev < -max(c.open_tol, 2.5 * self._noise):  # closing further: grip and reference follow
                 self._e_grip += 0.5 * dev
                 self._set_key(P_c, t)
@@ -245,8 +257,8 @@ class IntentEstimator:
     def _closure_mean(self, P: np.ndarray) -> float:
         """Mean pairwise tip distance (m) of the raw (``open_raw``: less lag) or filtered tips."""
         Q = self._P_last_raw if self.config.open_raw and self._P_last_raw is not None else P
-        D = Q[[0, 0, 1]] - Q[[1, 2, 2]]
-        return float(np.sqrt((D * D).sum(axis=1)).sum()) / 3.0
+        e = pair_distances(Q).tolist()
+        return (e[0] + e[1] + e[2]) / 3.0
 
     def _state(
         self,

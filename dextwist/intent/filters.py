@@ -10,6 +10,10 @@ import numpy as np
 class OneEuroFilter:
     """Filters an array signal (any shape) sample by sample.
 
+    The cutoff adapts per row of the last axis (per fingertip for (3, 3) tips: from that tip's speed);
+    a scalar or 1-D signal is one row. The arithmetic runs on Python floats: the signals are a few
+    numbers, where numpy's per-call overhead would dominate.
+
     Args:
         min_cutoff: cutoff (Hz) at rest; lower is smoother.
         beta: cutoff increase per unit speed (Hz per m/s for positions in metres); higher is less lag.
@@ -20,24 +24,48 @@ class OneEuroFilter:
         self.min_cutoff = float(min_cutoff)
         self.beta = float(beta)
         self.d_cutoff = float(d_cutoff)
-        self.x: np.ndarray | None = None
-        self.dx: np.ndarray | None = None
+        self._shape: tuple[int, ...] = ()
+        self._x: list[list[float]] | None = None  # state, as rows of the last axis
+        self._dx: list[list[float]] | None = None
+
+    @property
+    def x(self) -> np.ndarray | None:
+        """The filtered value (shape of the input), or None before the first sample."""
+        return None if self._x is None else np.array(self._x).reshape(self._shape)
+
+    @property
+    def dx(self) -> np.ndarray | None:
+        """The filtered rate of change (per second), or None before the first sample."""
+        return None if self._dx is None else np.array(self._dx).reshape(self._shape)
+
+    @staticmethod
+    def _rows(x: np.ndarray) -> list[list[float]]:
+        a = np.asarray(x, dtype=float)
+        return a.reshape(-1, a.shape[-1]).tolist() if a.ndim else [[float(a)]]
 
     def reset(self, x: np.ndarray | None = None) -> None:
         """Forget the past; with ``x``, restart from that value."""
-        self.x = None if x is None else np.array(x, dtype=float)
-        self.dx = None if x is None else np.zeros_like(self.x)
+        if x is None:
+            self._x = self._dx = None
+            return
+        self._shape = np.shape(x)
+        self._x = self._rows(x)
+        self._dx = [[0.0] * len(r) for r in self._x]
 
     def __call__(self, x: np.ndarray, dt: float) -> np.ndarray:
         """Filtered value of ``x`` after a step of ``dt`` seconds."""
-        if self.x is None or dt <= 0:
+        if self._x is None or dt <= 0 or np.shape(x) != self._shape:
             self.reset(x)
-            return self.x.copy()
-        dx = (x - self.x) / dt
+            return self.x
         a_d = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * self.d_cutoff * dt))
-        self.dx = a_d * dx + (1.0 - a_d) * self.dx
-        speed = np.sqrt((self.dx * self.dx).sum(axis=-1, keepdims=True)) if self.dx.ndim else abs(self.dx)
-        # α = 1 / (1 + τ/dt), τ = 1 / (2π f_c): per row, from its own speed
-        a = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * (self.min_cutoff + self.beta * speed) * dt))
-        self.x = a * x + (1.0 - a) * self.x
-        return self.x.copy()
+        k_cut = 2.0 * math.pi * dt
+        out_x, out_dx = [], []
+        for row, xf, dxf in zip(self._rows(x), self._x, self._dx):
+            dxr = [a_d * (v - f) / dt + (1.0 - a_d) * d for v, f, d in zip(row, xf, dxf)]
+            speed = math.sqrt(sum(d * d for d in dxr))
+            # α = 1 / (1 + τ/dt), τ = 1 / (2π f_c): per row, from its own speed
+            a = 1.0 / (1.0 + 1.0 / (k_cut * (self.min_cutoff + self.beta * speed)))
+            out_x.append([a * v + (1.0 - a) * f for v, f in zip(row, xf)])
+            out_dx.append(dxr)
+        self._x, self._dx = out_x, out_dx
+        return self.x

@@ -9,17 +9,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dextwist.errors import ConfigError, DegenerateTripodError, InputError
-from dextwist.geometry.tripod import TRIPOD_ROLES, cross
+from dextwist.errors import ConfigError, DegenerateTripodError
+from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.frame import HandFrame
-from dextwist.human.palm import operator_frame, palm_frame, palm_length
 from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, load_config
 from dextwist.pipeline.grip import T_rotation_about_line, arm_share, circumcentre, rotate_pair_vectors
+from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
+from dextwist.recording import Recording
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
 
@@ -86,6 +87,15 @@ class Retargeter:
             self.hand, self.desc.vector_fingers, cfg.vector.huber_delta, cfg.vector.beta, pinch_pairs=pairs
         )
         self.pinch = PinchSwitch(cfg.vector.pinch)
+        self.human_stage = HumanStage(
+            self.desc.vector_fingers,
+            tuple(zip(self.vector_objective._pi.tolist(), self.vector_objective._pj.tolist())),
+            self.desc.R_operator_to_palm,
+            self.desc.vector_scaling,
+            cfg.vector.pinch.scaling,
+            self.desc.palm_normal,
+            cfg.min_confidence,
+        )
         self.tripod_idx = self.hand.finger_joints(TRIPOD_ROLES)
         self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
         self._tripod_lo = self.hand.q_lower[self.tripod_idx] + 1e-3  # "at a joint limit" margins
@@ -140,41 +150,26 @@ class Retargeter:
         self._release: tuple[np.ndarray, float] | None = None  # fading correction after a grip
         self._axis_point = np.zeros(3)  # where the screw axis passes (palm frame), for the arm twist
 
-    # ---- stages ------------------------------------------------------------------------------
-    def _human(self, frame: HandFrame):
-        """Palm frame, tips in the palm frame and vector targets, or None if the frame is unusable."""
-        L = frame.layout
-        need = [L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle]
-        need += [L.tips[r] for r in set(TRIPOD_ROLES) | set(self.desc.vector_fingers)]
-        ok = frame.valid_mask(self.config.min_confidence)
-        if not np.all(ok[need]):
-            return None
-        kp = frame.keypoints
-        try:
-            T_P = palm_frame(kp, L, frame.hand)
-            T_O = operator_frame(kp, L, frame.hand)
-        except InputError:
-            return None
-        tips = np.array([kp[L.tips[r]] for r in TRIPOD_ROLES])
-        tips_in_palm = (tips - T_P[:3, 3]) @ T_P[:3, :3]
-        P_vec = np.array([kp[L.tips[r]] for r in self.desc.vector_fingers])
-        R_o2p = T_O[:3, :3] @ self.desc.R_operator_to_palm.T  # input frame → robot palm
-        v_target = self.desc.vector_scaling * (P_vec - kp[L.wrist]) @ R_o2p
-        obj = self.vector_objective
-        pinch_target = self.config.vector.pinch.scaling * (P_vec[obj._pj] - P_vec[obj._pi]) @ R_o2p
+    # ---- stages ----------------------------------------------------------------------------
+    def prepare(self, rec: Recording) -> HumanInputs:
+        """The human stage of a whole recording in one vectorised pass (for :meth:`step_prepared`)."""
+        return self.human_stage.convert(
+            rec.keypoints,
+            rec.layout,
+            rec.hand,
+            frame=rec.frame,
+            T_wrist_to_world=rec.wrist,
+            confidence=rec.confidence,
+        )
+
+    def _pinch_target(self, inputs: HumanInputs, k: int) -> np.ndarray:
+        """The pinch targets of frame k, turned by the grip's pre-rotation when one is in force."""
+        pinch_target = inputs.pinch_target[k]
         if self._prerotation != 0.0:
-            t_rob = tips @ R_o2p
-            n = cross(t_rob[1] - t_rob[0], t_rob[2] - t_rob[0])
-            nn = math.sqrt(n @ n)
-            if nn > 1e-9:
-                n = n / nn if n @ self.desc.palm_normal >= 0 else -n / nn
+            n = inputs.n_tripod_in_robot[k]
+            if np.isfinite(n[0]):
                 pinch_target = rotate_pair_vectors(pinch_target, n, self._prerotation)
-        T_palm_world = None
-        if frame.frame == "world":
-            T_palm_world = T_P
-        elif frame.T_wrist_to_world is not None:
-            T_palm_world = frame.T_wrist_to_world @ T_P
-        return tips_in_palm, v_target, pinch_target, T_palm_world, palm_length(kp, L)
+        return pinch_target
 
     def _vector_stage(self, v_target: np.ndarray, pinch_target: np.ndarray, pinch_weight: float) -> float:
         cfg = self.config.vector
@@ -225,9 +220,24 @@ class Retargeter:
     def step(self, frame: HandFrame) -> RetargetResult:
         """Retarget one frame (in time order)."""
         t0 = time.perf_counter()
-        human = self._human(frame)
-        if human is None:
-            intent = self.intent.update(None, frame.timestamp)
+        inputs = self.human_stage.convert(
+            frame.keypoints[None],
+            frame.layout,
+            frame.hand,
+            frame=frame.frame,
+            T_wrist_to_world=None if frame.T_wrist_to_world is None else frame.T_wrist_to_world[None],
+            confidence=None if frame.confidence is None else frame.confidence[None],
+        )
+        return self.step_prepared(inputs, 0, frame.timestamp, t0=t0)
+
+    def step_prepared(
+        self, inputs: HumanInputs, k: int, timestamp: float, *, t0: float | None = None
+    ) -> RetargetResult:
+        """Retarget frame ``k`` of inputs made by :meth:`prepare` (in time order); ``timestamp`` (s).
+        Gives exactly what :meth:`step` gives for the same frame."""
+        t0 = time.perf_counter() if t0 is None else t0
+        if not inputs.usable[k]:
+            intent = self.intent.update(None, timestamp)
             return self._result(
                 intent,
                 held=True,
@@ -236,15 +246,17 @@ class Retargeter:
                 twist_cost=float("nan"),
                 arm_cmd=self._arm_command(None),
             )
-        tips_in_palm, v_target, pinch_target, T_palm_world, scale = human
-        dt = frame.timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
-        self._t_prev = frame.timestamp
-        d_max = float(np.max(np.linalg.norm(tips_in_palm[[0, 0, 1]] - tips_in_palm[[1, 2, 2]], axis=1)))
-        w_pinch = self.pinch.update(d_max, max(dt, 1e-4))
+        tips_in_palm = inputs.tips_in_palm[k]
+        e = inputs.tip_distances[k].tolist()
+        dt = timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
+        self._t_prev = timestamp
+        w_pinch = self.pinch.update(max(e), max(dt, 1e-4))
         if not self.pinch.engaged:  # the fingers have let go: the next grip's pre-rotation applies
             self._prerotation = self._prerotation_next
-        vector_cost = self._vector_stage(v_target, pinch_target, w_pinch)
-        intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
+        vector_cost = self._vector_stage(inputs.v_target[k], self._pinch_target(inputs, k), w_pinch)
+        intent = self.intent.update(
+            tips_in_palm, timestamp, float(inputs.palm_length[k]), e_mean_raw=(e[0] + e[1] + e[2]) / 3.0
+        )
         q = self._q_vec.copy()
         self._tri = None
         twist_cost = float("nan")
@@ -274,7 +286,7 @@ class Retargeter:
             t0=t0,
             vector_cost=vector_cost,
             twist_cost=twist_cost,
-            arm_cmd=self._arm_command(T_palm_world),
+            arm_cmd=self._arm_command(inputs.T_palm_to_world[k]),
         )
 
     # ---- episodes ----------------------------------------------------------------------------

@@ -1,0 +1,62 @@
+"""Element-wise 3-vector algebra over leading batch axes (..., 3), for stages that run on one frame or on
+a whole recording with bit-for-bit the same result: only element-wise ufuncs in a fixed order (no BLAS
+matrix products, no reductions whose summation order could depend on the batch size).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MIN_LENGTH = 1e-9  # m: shorter knuckle vectors cannot orient a frame
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Σ_k a[..., k] b[..., k] over the last axis of length 3, in a fixed order."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis (..., 3)."""
+    return np.stack(
+        (
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ),
+        axis=-1,
+    )
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """v / ‖v‖ over the last axis; NaN where ‖v‖ is below :data:`MIN_LENGTH` or not finite."""
+    n = np.sqrt(dot(v, v))
+    bad = ~(n >= MIN_LENGTH)  # NaN compares False
+    n = np.where(bad, np.nan, n)
+    return v / n[..., None]
+
+
+def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A @ B for small matrices A (..., n, m) and B (..., m, k), broadcast over the leading axes, summed
+    over m in index order (so the result does not depend on the batch size)."""
+    m = A.shape[-1]
+    C = A[..., :, 0, None] * B[..., None, 0, :]
+    for j in range(1, m):
+        C = C + A[..., :, j, None] * B[..., None, j, :]
+    return C
+
+
+def pose(x: np.ndarray, y: np.ndarray, z: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(..., 4, 4) homogeneous poses with rotation columns x, y, z and origin p (each (..., 3))."""
+    T = np.zeros((*x.shape[:-1], 4, 4))
+    T[..., :3, 0], T[..., :3, 1], T[..., :3, 2], T[..., :3, 3] = x, y, z, p
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def pair_distances(P: np.ndarray) -> np.ndarray:
+    """Pairwise distances (..., 3) (m) of tips P (..., 3, 3), in the tripod's order th–ind, th–mid,
+    ind–mid."""
+    d01 = P[..., 0, :] - P[..., 1, :]
+    d02 = P[..., 0, :] - P[..., 2, :]
+    d12 = P[..., 1, :] - P[..., 2, :]
+    return np.stack((np.sqrt(dot(d01, d01)), np.sqrt(dot(d02, d02)), np.sqrt(dot(d12, d12))), axis=-1)

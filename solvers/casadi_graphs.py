@@ -1,0 +1,122 @@
+"""CasADi graphs of the ``casadi`` backend's Gauss-Newton loop (design §4): one trial, and the whole
+loop in one Function.
+
+Both are MX graphs over the (compiled) residual ``fr`` (x, p) → r and Jacobian ``fj`` (x, p) → (r, J)
+Functions and a CasADi ``conic`` box-QP plugin. The loop Function runs exactly the iteration of
+``gn_qp`` (the same step QP, damping rule, acceptance test and stopping rule) with no Python between
+trials: every trial slot is a ``Function.conditional`` that is skipped once the loop is done.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+try:  # optional dependency (extra "casadi")
+    import casadi as ca
+except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
+    ca = None
+
+RETRIES = 4  # trials per iteration before the loop stalls (λ grows ×10 after each rejected one)
+# status codes of the loop Function
+NONFINITE, CONVERGED, STALLED, MAX_ITER = 1, 2, 3, 4
+STATUS = {NONFINITE: "nonfinite", CONVERGED: "converged", STALLED: "stalled", MAX_ITER: "max_iter"}
+
+
+def qp_options(plugin: str) -> dict[str, Any]:
+    """Quiet options of a conic plugin that reports failure through its result, not an exception."""
+    opts: dict[str, Any] = {"error_on_fail": False}
+    if plugin == "qrqp":
+        opts.update({"print_iter": False, "print_header": False, "print_info": False})
+    elif plugin == "osqp":
+        opts["osqp"] = {"verbose": False}
+    elif plugin == "qpoases":
+        opts["printLevel"] = "none"
+    return opts
+
+
+def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
+    """One trial: (x, p, λ, lo, hi, sm) → (cost ‖r(x)‖², cost_new ‖r(x + d)‖², d), where d minimises
+    ½‖J d + r‖² + ½ λ‖d‖² within max(lo − x, −sm) ≤ d ≤ min(hi − x, sm)."""
+    x, p, lam = ca.MX.sym("x", n), ca.MX.sym("p", n_p), ca.MX.sym("lam")
+    lo, hi, sm = ca.MX.sym("lo", n), ca.MX.sym("hi", n), ca.MX.sym("sm", n)
+    r, J = fj(x, p)
+    H = ca.mtimes(J.T, J) + lam * ca.MX.eye(n)
+    g = ca.mtimes(J.T, r)
+    lbd = ca.fmax(lo - x, -sm)
+    ubd = ca.fmin(hi - x, sm)
+    shapes = {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}
+    qp = ca.conic(f"box_qp_{qp_solver}_{n}", qp_solver, shapes, qp_options(qp_solver))
+    d = ca.fmin(ca.fmax(qp(h=H, g=g, lbx=lbd, ubx=ubd)["x"], lbd), ubd)
+    r_new = fr(x + d, p)
+    return ca.Function(
+        "gn_trial",
+        [x, p, lam, lo, hi, sm],
+        [ca.dot(r, r), ca.dot(r_new, r_new), d],
+        ["x", "p", "lam", "lo", "hi", "sm"],
+        ["cost", "cost_new", "d"],
+    )
+
+
+def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, damping: float) -> Any:
+    """The Gauss-Newton/LM loop over ``trial`` (:func:`trial_function`): (x, p, lo, hi, sm) →
+    (x_opt, cost, iters, status).
+
+    State per slot: x, cost, λ, accepted iterations, retries in this iteration, first, done, status.
+    A trial is accepted when ‖r(x + d)‖² ≤ ‖r(x)‖² (then λ ← max(0.3 λ, damping)), else λ ←
+    max(10 λ, 1e-4) and it is retried, at most :data:`RETRIES` times (then ``stalled``). The loop is
+    ``converged`` when max|d| < tol or the decrease ≤ tol · max(cost, 1e-12), and stops at
+    ``max_iter`` accepted steps; a non-finite first cost stops it at once (``nonfinite``, x unchanged).
+    """
+    sizes = [("x", n), ("cost", 1), ("lam", 1), ("iters", 1), ("retries", 1), ("first", 1), ("done", 1)]
+    x, cost, lam, iters, retries, first, done = (ca.MX.sym(s, k) for s, k in sizes)
+    status = ca.MX.sym("status")
+    p, lo, hi, sm = ca.MX.sym("p", n_p), ca.MX.sym("lo", n), ca.MX.sym("hi", n), ca.MX.sym("sm", n)
+    out = trial(x=x, p=p, lam=lam, lo=lo, hi=hi, sm=sm)
+    c_x, c_new, d = out["cost"], out["cost_new"], out["d"]
+    cost0 = ca.if_else(first, c_x, cost)
+    nonfinite = ca.logic_and(first, ca.logic_not(c_x < ca.inf))  # NaN or inf (a cost is ≥ 0)
+    accept = c_new <= cost0  # false for NaN (a failed QP, a non-finite residual)
+    decrease = cost0 - c_new
+    iters1 = iters + accept
+    retries1 = ca.if_else(accept, 0, retries + 1)
+    small = ca.logic_or(ca.mmax(ca.fabs(d)) < tol, decrease <= tol * ca.fmax(c_new, 1e-12))
+    conv = ca.logic_and(accept, small)
+    stalled = ca.logic_and(ca.logic_not(accept), retries1 >= RETRIES)
+    maxed = ca.logic_and(ca.logic_and(accept, ca.logic_not(conv)), iters1 >= max_iter)
+    code = ca.if_else(
+        nonfinite,
+        NONFINITE,
+        ca.if_else(conv, CONVERGED, ca.if_else(stalled, STALLED, ca.if_else(maxed, MAX_ITER, 0))),
+    )
+    state = [x, cost, lam, iters, retries, first, done, status]
+    ins = [*state, p, lo, hi, sm]
+    step = ca.Function(
+        "gn_slot",
+        ins,
+        [
+            ca.if_else(accept, x + d, x),
+            ca.if_else(accept, c_new, cost0),
+            ca.if_else(accept, ca.fmax(0.3 * lam, damping), ca.fmax(10.0 * lam, 1e-4)),
+            iters1,
+            retries1,
+            ca.MX(0),
+            code > 0,
+            code,
+        ],
+    )
+    skip = ca.Function("gn_skip", ins, state)
+    slot = ca.Function.conditional("gn_slot_if_running", [step], skip)  # index 0 (not done): a trial
+
+    x0, p0, lo0, hi0, sm0 = (
+        ca.MX.sym(s, k) for s, k in [("x", n), ("p", n_p), ("lo", n), ("hi", n), ("sm", n)]
+    )
+    st = [x0, ca.MX(0), ca.MX(damping), ca.MX(0), ca.MX(0), ca.MX(1), ca.MX(0), ca.MX(0)]
+    for _ in range(RETRIES * max_iter):  # enough slots for every iteration to use all its retries
+        st = list(slot(st[6], *st, p0, lo0, hi0, sm0))
+    return ca.Function(
+        "gn_loop",
+        [x0, p0, lo0, hi0, sm0],
+        [st[0], st[1], st[3], st[7]],
+        ["x", "p", "lo", "hi", "sm"],
+        ["x_opt", "cost", "iters", "status"],
+    )
