@@ -34,14 +34,24 @@ def qp_options(plugin: str) -> dict[str, Any]:
     return opts
 
 
-def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
-    """One trial: (x, p, λ, lo, hi, sm) → (cost ‖r(x)‖², cost_new ‖r(x + d)‖², d), where d minimises
-    ½‖J d + r‖² + ½ λ‖d‖² within max(lo − x, −sm) ≤ d ≤ min(hi − x, sm)."""
+def normal_equations_function(fj: Any) -> Any:
+    """(x, p, λ) → (cost ‖r‖², H = JᵀJ + λI, g = Jᵀr) of a Jacobian Function ``fj`` (x, p) → (r, J),
+    built in the same symbol type (SX graphs are inlined, so the products can be compiled with them)."""
+    S = ca.SX if fj.is_a("SXFunction") else ca.MX
+    n, n_p = fj.size1_in(0), fj.size1_in(1)
+    x, p, lam = S.sym("x", n), S.sym("p", n_p), S.sym("lam")
+    r, J = fj(x, p)
+    outs = [ca.dot(r, r), ca.mtimes(J.T, J) + lam * S.eye(n), ca.mtimes(J.T, r)]
+    return ca.Function(f"{fj.name()}_normal", [x, p, lam], outs, ["x", "p", "lam"], ["cost", "H", "g"])
+
+
+def trial_function(fr: Any, fn: Any, n: int, n_p: int, qp_solver: str) -> Any:
+    """One trial over the residual ``fr`` (x, p) → r and the normal equations ``fn``
+    (:func:`normal_equations_function`): (x, p, λ, lo, hi, sm) → (cost ‖r(x)‖², cost_new ‖r(x + d)‖²,
+    d), where d minimises ½‖J d + r‖² + ½ λ‖d‖² within max(lo − x, −sm) ≤ d ≤ min(hi − x, sm)."""
     x, p, lam = ca.MX.sym("x", n), ca.MX.sym("p", n_p), ca.MX.sym("lam")
     lo, hi, sm = ca.MX.sym("lo", n), ca.MX.sym("hi", n), ca.MX.sym("sm", n)
-    r, J = fj(x, p)
-    H = ca.mtimes(J.T, J) + lam * ca.MX.eye(n)
-    g = ca.mtimes(J.T, r)
+    cost, H, g = fn(x, p, lam)
     lbd = ca.fmax(lo - x, -sm)
     ubd = ca.fmin(hi - x, sm)
     shapes = {"h": ca.Sparsity.dense(n, n), "a": ca.Sparsity(0, n)}
@@ -51,7 +61,7 @@ def trial_function(fr: Any, fj: Any, n: int, n_p: int, qp_solver: str) -> Any:
     return ca.Function(
         "gn_trial",
         [x, p, lam, lo, hi, sm],
-        [ca.dot(r, r), ca.dot(r_new, r_new), d],
+        [cost, ca.dot(r_new, r_new), d],
         ["x", "p", "lam", "lo", "hi", "sm"],
         ["cost", "cost_new", "d"],
     )
@@ -66,6 +76,7 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
     max(10 λ, 1e-4) and it is retried, at most :data:`RETRIES` times (then ``stalled``). The loop is
     ``converged`` when max|d| < tol or the decrease ≤ tol · max(cost, 1e-12), and stops at
     ``max_iter`` accepted steps; a non-finite first cost stops it at once (``nonfinite``, x unchanged).
+    After the loop ends, the remaining trial slots cost one skipped dispatch in all.
     """
     sizes = [("x", n), ("cost", 1), ("lam", 1), ("iters", 1), ("retries", 1), ("first", 1), ("done", 1)]
     x, cost, lam, iters, retries, first, done = (ca.MX.sym(s, k) for s, k in sizes)
@@ -105,14 +116,20 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
         ],
     )
     skip = ca.Function("gn_skip", ins, state)
-    slot = ca.Function.conditional("gn_slot_if_running", [step], skip)  # index 0 (not done): a trial
+    # run_k: a trial from a running state, then, unless that ended the loop, run_{k-1}; nested rather
+    # than chained, so that a loop that ends early skips the remaining slots in one dispatch
+    run = step
+    for k in range(2, RETRIES * max_iter + 1):  # enough trials for every iteration's retries
+        s1 = step(*ins)
+        rest = ca.Function.conditional(f"gn_rest_{k - 1}", [run], skip)(s1[6], *s1, p, lo, hi, sm)
+        run = ca.Function(f"gn_run_{k}", ins, rest)
 
     x0, p0, lo0, hi0, sm0 = (
         ca.MX.sym(s, k) for s, k in [("x", n), ("p", n_p), ("lo", n), ("hi", n), ("sm", n)]
     )
-    st = [x0, ca.MX(0), ca.MX(damping), ca.MX(0), ca.MX(0), ca.MX(1), ca.MX(0), ca.MX(0)]
-    for _ in range(RETRIES * max_iter):  # enough slots for every iteration to use all its retries
-        st = list(slot(st[6], *st, p0, lo0, hi0, sm0))
+    st = run(
+        x0, ca.MX(0), ca.MX(damping), ca.MX(0), ca.MX(0), ca.MX(1), ca.MX(0), ca.MX(0), p0, lo0, hi0, sm0
+    )
     return ca.Function(
         "gn_loop",
         [x0, p0, lo0, hi0, sm0],

@@ -45,7 +45,14 @@ import numpy as np
 from dextwist.errors import SolverError
 
 from .base import LeastSquaresProblem, Solver, SolveResult, clip_box  # dextwist.solvers.base
-from .casadi_graphs import STALLED, STATUS, loop_function, qp_options, trial_function
+from .casadi_graphs import (
+    STALLED,
+    STATUS,
+    loop_function,
+    normal_equations_function,
+    qp_options,
+    trial_function,
+)
 
 try:  # optional dependency (extra "casadi")
     import casadi as ca
@@ -56,7 +63,7 @@ MODES = ("gn", "nlpsol")
 _NLP_SOLVERS = ("sqpmethod", "ipopt")
 
 # shared by all instances, keyed by structure key and build options:
-_JAC_CACHE: dict[tuple, tuple[Any, Any, bool]] = {}  # → (residual, Jacobian, compiled)
+_JAC_CACHE: dict[tuple, tuple[Any, Any, Any, bool]] = {}  # → (r, (r, J), normal equations, compiled)
 _LOOP_CACHE: dict[tuple, Any] = {}  # → Gauss-Newton loop Function
 # nlpsol instances: (structure key, solver, options repr) → Function
 _NLP_CACHE: dict[tuple, Any] = {}
@@ -256,15 +263,17 @@ class CasadiSolver(Solver):
                 raise SolverError(f"problem.symbolic gave {type(sym).__name__}, not a SymbolicResidual")
         return sym
 
-    def _functions(self, sym: Any) -> tuple[Any, Any, bool]:
-        """Residual and Jacobian Functions (dense outputs) for this structure, compiled if possible."""
+    def _functions(self, sym: Any) -> tuple[Any, Any, Any, bool]:
+        """Residual, Jacobian and normal-equation Functions (dense outputs) for this structure,
+        compiled if possible."""
         ck = (sym.key, self.codegen, self.cflags, str(self.cache_dir))
         hit = _JAC_CACHE.get(ck)
         if hit is None:
-            fr, fj, compiled = _dense_function(sym.function), _dense_function(sym.jacobian), False
+            fr, fj = _dense_function(sym.function), _dense_function(sym.jacobian)
+            fn, compiled = _dense_function(normal_equations_function(fj)), False
             if self.codegen:
                 try:
-                    fr, fj = compile_functions([fr, fj], self.cache_dir, self.cflags)
+                    fr, fj, fn = compile_functions([fr, fj, fn], self.cache_dir, self.cflags)
                     compiled = True
                 except (SolverError, OSError, RuntimeError) as exc:
                     if self.codegen is True:
@@ -274,19 +283,19 @@ class CasadiSolver(Solver):
                         RuntimeWarning,
                         stacklevel=4,
                     )
-            _JAC_CACHE[ck] = hit = (fr, fj, compiled)
+            _JAC_CACHE[ck] = hit = (fr, fj, fn, compiled)
         return hit
 
     def _loop(self, sym: Any) -> _Loop:
         lp = self._loops.get(sym.key)
         if lp is None:
-            fr, fj, compiled = self._functions(sym)
+            fr, _, fn, compiled = self._functions(sym)
             n, n_p = sym.n_x, len(sym.params)
             opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
             lk = (sym.key, *opts, self.max_iter, self.tol, self.damping)
             fun = _LOOP_CACHE.get(lk)
             if fun is None:
-                trial = trial_function(fr, fj, n, n_p, self.qp_solver)
+                trial = trial_function(fr, fn, n, n_p, self.qp_solver)
                 fun = _LOOP_CACHE[lk] = loop_function(trial, n, n_p, self.max_iter, self.tol, self.damping)
             lp = _Loop(fun, n, n_p)
             lp.compiled = compiled
@@ -297,7 +306,7 @@ class CasadiSolver(Solver):
     def _evaluator(self, sym: Any) -> _ResidualEvaluator:
         ev = self._evals.get(sym.key)
         if ev is None:
-            _, fj, compiled = self._functions(sym)
+            _, fj, _, compiled = self._functions(sym)
             ev = _ResidualEvaluator(fj, sym.n_x, sym.n_r, len(sym.params))
             ev.compiled = compiled
             self._evals[sym.key] = ev
@@ -408,7 +417,7 @@ class CasadiSolver(Solver):
         st = nlp.stats()
         x = np.asarray(sol["x"]).ravel()
         status = "converged" if st.get("success", False) else str(st.get("return_status", "failed"))
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             x, status = x0, "nonfinite"
         x = clip_box(x, problem.lower, problem.upper)
         r = np.asarray(sym.function(x, sym.params)).ravel()

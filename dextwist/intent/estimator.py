@@ -223,7 +223,7 @@ class IntentEstimator:
         if tri.degenerate:
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         a = tri.normal if tri.normal @ self._a_prev >= 0 else -tri.normal
-        if float(a @ self._a_task) < np.cos(np.radians(c.outlier_deg)):
+        if float(a @ self._a_task) < math.cos(math.radians(c.outlier_deg)):
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         self._a_prev = a
         # the twist since the key frame, not a sum of frame-to-frame increments: tracking noise
@@ -237,7 +237,7 @@ class IntentEstimator:
             self._set_key(P_c, t)
         if c.axis_smoothing > 0:
             m = (1.0 - c.axis_smoothing) * self._a_task + c.axis_smoothing * a
-            self._a_task = m / np.linalg.norm(m)
+            self._a_task = m / math.sqrt(float(m @ m))
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
 
     def _set_key(self, P_c: np.ndarray, t: float) -> None:

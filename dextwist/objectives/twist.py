@@ -8,6 +8,7 @@ the problem well posed on the joints the task leaves free and pulls toward the n
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,7 +117,7 @@ class TwistObjective(Objective):
         tri, _ = self.tripod(q)
         if tri.degenerate or self.ref is None:
             return float("nan")
-        return float(np.arccos(np.clip(abs(tri.normal @ self.ref.a_ref), 0.0, 1.0)))
+        return math.acos(min(abs(float(tri.normal @ self.ref.a_ref)), 1.0))
 
     # ---- residuals ---------------------------------------------------------------------------
     def _parts(self, delta: np.ndarray, jacobian: bool):

@@ -26,7 +26,7 @@ class ArmCommander:
 
     def command(self, T_palm_to_headset: np.ndarray | None) -> np.ndarray:
         """(4, 4) command for this frame; ``None`` (palm unknown) holds the last command."""
-        if T_palm_to_headset is None or not np.all(np.isfinite(T_palm_to_headset)):
+        if T_palm_to_headset is None or not np.isfinite(T_palm_to_headset).all():
             return self.last.copy()
         c = self.config
         if self._p0 is None:

@@ -186,7 +186,7 @@ class Retargeter:
             key=self._key + "vector",
         )
         res = self.vector_solver.solve(prob)
-        if np.all(np.isfinite(res.x)):
+        if np.isfinite(res.x).all():
             self._q_vec_raw = self.hand.clip(res.x)
         a = cfg.low_pass_alpha
         self._q_vec = self._q_vec_raw if a >= 1.0 else a * self._q_vec_raw + (1 - a) * self._q_vec
@@ -203,7 +203,7 @@ class Retargeter:
         prob = LeastSquaresProblem(
             residual=obj.residual,
             residual_jacobian=obj.residual_jacobian,
-            x0=np.clip(x0, lower, upper),
+            x0=np.minimum(np.maximum(x0, lower), upper),
             lower=lower,
             upper=upper,
             step_max=cfg.step_max,
@@ -212,8 +212,8 @@ class Retargeter:
             residual_batch=obj.residual_batch,
         )
         res = self.twist_solver.solve(prob)
-        delta = res.x if np.all(np.isfinite(res.x)) else np.zeros_like(base)
-        self._delta = np.clip(delta, lower, upper)
+        delta = res.x if np.isfinite(res.x).all() else np.zeros_like(base)
+        self._delta = np.minimum(np.maximum(delta, lower), upper)
         return self.hand.clip(obj.q_of(self._delta)), res.cost
 
     # ---- the step ----------------------------------------------------------------------------
@@ -353,7 +353,7 @@ class Retargeter:
 
     def _safe(self, q: np.ndarray) -> np.ndarray:
         """Never a NaN, never outside the limits: fall back to the last command."""
-        if not np.all(np.isfinite(q)):
+        if not np.isfinite(q).all():
             return self._q_cmd.copy()
         return self.hand.clip(q)
 
@@ -375,8 +375,9 @@ class Retargeter:
             ref = self.twist_objective.ref
             if not tri.degenerate:
                 axis_dev = math.acos(min(1.0, abs(float(tri.normal @ ref.a_ref))))
-                closure = float(np.max(np.abs(tri.closure - self._e_act)))
-                drift = float(np.linalg.norm(tri.centroid - self._c_act))
+                closure = float(np.abs(tri.closure - self._e_act).max())
+                dc = tri.centroid - self._c_act
+                drift = math.sqrt(float(dc @ dc))
         qt = self._q_cmd[self.tripod_idx]
         at_limit = bool((qt <= self._tripod_lo).any() or (qt >= self._tripod_hi).any())
         return RetargetResult(

@@ -83,7 +83,7 @@ class RobotHand:
 
     def clip(self, q: np.ndarray) -> np.ndarray:
         """q clipped to the joint limits."""
-        return np.clip(q, self.q_lower, self.q_upper)
+        return np.minimum(np.maximum(q, self.q_lower), self.q_upper)
 
     # ---- kinematics --------------------------------------------------------------------------
     def frame_positions(self, q: np.ndarray, fids: Sequence[int]) -> np.ndarray:
