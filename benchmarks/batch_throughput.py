@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import dataclasses
 import io
 import os
 import pstats
@@ -78,7 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--recordings", type=int, default=8)
     ap.add_argument("--grips", type=int, default=4, help="grips per generated recording (~70 frames each)")
     ap.add_argument("--workers", type=int, default=default_workers(), help="the 'all cores' worker count")
-    ap.add_argument("--solver", default="gn_qp")
+    ap.add_argument("--solver", default="casadi", help="backend of the twist refinement")
+    ap.add_argument(
+        "--vector-solver", default=None, help="backend of the vector stage (default: the same as --solver)"
+    )
     ap.add_argument("--config", default="allegro_right")
     ap.add_argument("--backends", default="serial,pool,ray")
     ap.add_argument("--profile", action="store_true", help="cProfile one recording and print the top entries")
@@ -92,14 +96,21 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     cfg = load_config(args.config)
-    cfg = cfg.replace(solver=SolverConfig(args.solver, dict(cfg.solver.options)))
+    vector_solver = args.vector_solver or args.solver
+    cfg = cfg.replace(
+        solver=SolverConfig(args.solver, dict(cfg.solver.options)),
+        vector=dataclasses.replace(
+            cfg.vector, solver=SolverConfig(vector_solver, dict(cfg.vector.solver.options))
+        ),
+    )
     backends = [b.strip() for b in args.backends.split(",") if b.strip()]
     rows = []
     with tempfile.TemporaryDirectory(prefix="dextwist-bench-") as tmp:
         tmp = Path(tmp)
         paths, frames = make_inputs(tmp / "in", args.recordings, args.grips)
         print(
-            f"{len(paths)} generated recordings, {frames} frames; solver {args.solver}; "
+            f"{len(paths)} generated recordings, {frames} frames; solvers: vector stage {vector_solver}, "
+            f"twist {args.solver}; "
             f"{os.cpu_count()} CPUs visible, {default_workers()} usable; python {sys.version.split()[0]}; "
             f"load average {os.getloadavg()[0]:.2f} at the start"
         )

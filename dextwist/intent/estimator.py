@@ -93,6 +93,13 @@ class IntentState:
     tips_in_palm: np.ndarray | None
 
 
+def _centred(P: np.ndarray) -> np.ndarray:
+    """The tips P (3, 3) minus their centroid."""
+    (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = P.tolist()
+    cx, cy, cz = (x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, (z0 + z1 + z2) / 3.0
+    return np.array([[x0 - cx, y0 - cy, z0 - cz], [x1 - cx, y1 - cy, z1 - cz], [x2 - cx, y2 - cy, z2 - cz]])
+
+
 class IntentEstimator:
     """Stateful per-stream estimator; call :meth:`update` once per frame in time order."""
 
@@ -116,6 +123,7 @@ class IntentEstimator:
         self._t_last: float | None = None  # time of the last valid frame
         self._t_prev: float | None = None  # time of the previous frame (valid or not)
         self._P_last_raw: np.ndarray | None = None
+        self._rows_last_raw: list[list[float]] | None = None
         self._e_grip: float | None = None
         # (t, mean tip distance) of recent valid frames, filtered and raw tips
         self._hist_f: list[tuple[float, float]] = []
@@ -126,26 +134,34 @@ class IntentEstimator:
 
     # ------------------------------------------------------------------------------------------
     def _accept(self, P: np.ndarray | None, dt_valid: float) -> np.ndarray | None:
-        """Reject missing/glitched tips; return the filtered tips or None."""
+        """Reject missing/glitched tips; return the filtered tips or None. (Python floats: the
+        tips are nine numbers, where numpy's per-call overhead would dominate.)"""
         c = self.config
-        if P is None or not math.isfinite(P.sum()):
+        if P is None:
             return None
-        if self._P_last_raw is not None:
-            D = P - self._P_last_raw
-            jump = math.sqrt(float((D * D).sum(axis=1).max()))
+        rows = P.tolist()
+        if not math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])):
+            return None
+        if self._rows_last_raw is not None:
+            jump = math.sqrt(
+                max(
+                    (a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2
+                    for (a0, a1, a2), (b0, b1, b2) in zip(rows, self._rows_last_raw)
+                )
+            )
             if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
                 self._glitches += 1
                 return None
             if jump > max(0.02, c.glitch_speed * dt_valid):
                 self._filter.reset()  # a sustained jump is real: restart the filter there
         self._glitches = 0
-        self._P_last_raw = P
+        self._P_last_raw, self._rows_last_raw = P, rows
         if not c.filter:
             return P.copy()
-        F = self._filter(P, dt_valid)
-        D = P - F
-        self._noise += 0.05 * (math.sqrt(float((D * D).sum()) / 3.0) - self._noise)
-        return F
+        F = self._filter.step_rows(rows, dt_valid)
+        sq = sum((v - f) ** 2 for row, frow in zip(rows, F) for v, f in zip(row, frow))
+        self._noise += 0.05 * (math.sqrt(sq / 3.0) - self._noise)
+        return np.array(F)
 
     def update(
         self,
@@ -179,7 +195,8 @@ class IntentEstimator:
         tri = tripod_from_stack(P)
         # closing/opening rates over a short window: of the filtered tips for the gate (robust to
         # tracking noise), of the raw tips for the opening test (less lag)
-        rate_f = self._closure_rate(self._hist_f, t, float(tri.closure.sum()) / 3.0)
+        e_f = tri.closure.tolist()
+        rate_f = self._closure_rate(self._hist_f, t, (e_f[0] + e_f[1] + e_f[2]) / 3.0)
         rate = self._closure_rate(self._hist_r, t, e_mean_raw)
         ev = self.gate.update(
             tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
@@ -190,7 +207,7 @@ class IntentEstimator:
             a = tri.normal if tri.normal @ Z_PALM >= 0 else -tri.normal
             self._a_task = a.copy()
             self._a_prev = a.copy()
-            self._set_key(P - P.mean(axis=0), t)
+            self._set_key(_centred(P), t)
             self._e_grip = e_mean_raw
             self._theta_at_activation = self.theta_task
             self.episode += 1
@@ -199,7 +216,7 @@ class IntentEstimator:
             self._a_task = None
             return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
         # active, continuing
-        P_c = P - P.mean(axis=0)
+        P_c = _centred(P)
         if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
             dev = e_mean_raw - self._e_grip
             if dev < -max(c.open_tol, 2.5 * self._noise):  # closing further: grip and reference follow

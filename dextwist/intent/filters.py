@@ -57,15 +57,40 @@ class OneEuroFilter:
         if self._x is None or dt <= 0 or np.shape(x) != self._shape:
             self.reset(x)
             return self.x
+        self.step_rows(self._rows(x), dt)
+        return self.x
+
+    def step_rows(self, rows: list[list[float]], dt: float) -> list[list[float]]:
+        """The same step on a signal given as rows of floats (the rows of the last axis, as
+        :meth:`reset` saw them); returns the filtered rows (the filter's own state: do not modify)."""
+        if self._x is None or dt <= 0 or len(rows) != len(self._x):
+            self.reset(np.array(rows))
+            return self._x
         a_d = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * self.d_cutoff * dt))
         k_cut = 2.0 * math.pi * dt
         out_x, out_dx = [], []
-        for row, xf, dxf in zip(self._rows(x), self._x, self._dx):
-            dxr = [a_d * (v - f) / dt + (1.0 - a_d) * d for v, f, d in zip(row, xf, dxf)]
+        b_d = 1.0 - a_d
+        for row, xf, dxf in zip(rows, self._x, self._dx):
+            if len(row) == 3:  # a point: unrolled (the pipeline's case)
+                (v0, v1, v2), (f0, f1, f2), (d0, d1, d2) = row, xf, dxf
+                e0, e1, e2 = (
+                    a_d * (v0 - f0) / dt + b_d * d0,
+                    a_d * (v1 - f1) / dt + b_d * d1,
+                    a_d * (v2 - f2) / dt + b_d * d2,
+                )
+                a = 1.0 / (
+                    1.0
+                    + 1.0 / (k_cut * (self.min_cutoff + self.beta * math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)))
+                )
+                b = 1.0 - a
+                out_x.append([a * v0 + b * f0, a * v1 + b * f1, a * v2 + b * f2])
+                out_dx.append([e0, e1, e2])
+                continue
+            dxr = [a_d * (v - f) / dt + b_d * d for v, f, d in zip(row, xf, dxf)]
             speed = math.sqrt(sum(d * d for d in dxr))
             # α = 1 / (1 + τ/dt), τ = 1 / (2π f_c): per row, from its own speed
             a = 1.0 / (1.0 + 1.0 / (k_cut * (self.min_cutoff + self.beta * speed)))
             out_x.append([a * v + (1.0 - a) * f for v, f in zip(row, xf)])
             out_dx.append(dxr)
         self._x, self._dx = out_x, out_dx
-        return self.x
+        return out_x

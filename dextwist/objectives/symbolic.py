@@ -90,12 +90,13 @@ def clear_cache() -> None:
 
 def _graph(obj: Any, build: Any) -> tuple[Any, Any, str, int, int]:
     """The cached graphs of ``obj``'s structure (hand, tip frames, refined joints)."""
-    src = (obj.hand, obj._fids, getattr(obj, "idx", None))
     hit = _BY_OBJECT.get(obj)
-    if hit is not None and all(a is b for a, b in zip(hit[0], src, strict=True)):
-        return hit[1]
+    if hit is not None:
+        src = hit[0]
+        if src[0] is obj.hand and src[1] is obj._fids and src[2] is getattr(obj, "idx", None):
+            return hit[1]
     out = build(obj)
-    _BY_OBJECT[obj] = (src, out)
+    _BY_OBJECT[obj] = ((obj.hand, obj._fids, getattr(obj, "idx", None)), out)
     return out
 
 

@@ -18,6 +18,10 @@ class ArmCommander:
 
     def __init__(self, config: ArmConfig) -> None:
         self.config = config
+        eye = np.eye(4)
+        # identity transforms (the defaults) are skipped: the command is the same, bit for bit
+        self._base = None if np.array_equal(config.T_headset_to_base, eye) else config.T_headset_to_base
+        self._mount = None if np.array_equal(config.T_palm_to_mount, eye) else config.T_palm_to_mount
         self.reset()
 
     def reset(self) -> None:
@@ -32,6 +36,11 @@ class ArmCommander:
         if self._p0 is None:
             self._p0 = T_palm_to_headset[:3, 3].copy()
         T = T_palm_to_headset.copy()
-        T[:3, 3] = self._p0 + c.translation_scale * (T[:3, 3] - self._p0)
-        self.last = c.T_headset_to_base @ T @ c.T_palm_to_mount
-        return self.last.copy()
+        if c.translation_scale != 1.0:
+            T[:3, 3] = self._p0 + c.translation_scale * (T[:3, 3] - self._p0)
+        if self._base is not None:
+            T = self._base @ T
+        if self._mount is not None:
+            T = T @ self._mount
+        self.last = T
+        return T.copy()
