@@ -67,6 +67,7 @@ _JAC_CACHE: dict[tuple, tuple[Any, Any, Any, bool]] = {}  # → (r, (r, J), norm
 _LOOP_CACHE: dict[tuple, Any] = {}  # → Gauss-Newton loop Function
 # nlpsol instances: (structure key, solver, options repr) → Function
 _NLP_CACHE: dict[tuple, Any] = {}
+_SYMBOLIC_TYPES: set[type] = set()  # types of symbolic forms that have every attribute needed
 
 
 def default_cache_dir() -> Path:
@@ -258,9 +259,12 @@ class CasadiSolver(Solver):
             raise SolverError("the casadi solver needs a problem with a symbolic form (problem.symbolic)")
         if callable(sym):
             sym = sym()
-        for attr in ("function", "jacobian", "params", "key"):
-            if not hasattr(sym, attr):
-                raise SolverError(f"problem.symbolic gave {type(sym).__name__}, not a SymbolicResidual")
+        if type(sym) not in _SYMBOLIC_TYPES:  # checked once per type
+            for attr in ("function", "jacobian", "params", "key"):
+                if not hasattr(sym, attr):
+                    raise SolverError(f"problem.symbolic gave {type(sym).__name__}, not a SymbolicResidual")
+            if not isinstance(sym, type):
+                _SYMBOLIC_TYPES.add(type(sym))
         return sym
 
     def _functions(self, sym: Any) -> tuple[Any, Any, Any, bool]:
@@ -316,13 +320,13 @@ class CasadiSolver(Solver):
     # ---- solve ---------------------------------------------------------------------------------
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:
         sym = self._symbolic(problem)
+        if self.mode == "gn" and self.qp_interface == "conic":
+            return self._solve_gn_fused(problem, sym)
         x0 = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
         if sym.n_x != len(x0):
             raise SolverError(f"the symbolic form has {sym.n_x} variables, the problem {len(x0)}")
         if self.mode == "nlpsol":
             return self._solve_nlp(problem, sym, x0)
-        if self.qp_interface == "conic":
-            return self._solve_gn_fused(problem, sym, x0)
         return self._solve_gn_qpsolvers(problem, sym, x0)
 
     def _nonfinite(self, problem: LeastSquaresProblem, x: np.ndarray) -> SolveResult:
@@ -334,24 +338,29 @@ class CasadiSolver(Solver):
             info={"mode": self.mode, "compiled": self.compiled},
         )
 
-    def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
-        lp = self._loop(sym)
-        lp.x[:] = x
+    def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any) -> SolveResult:
+        """The whole loop in one call of the loop Function (the hot path: few numpy calls)."""
+        lp = self._loops.get(sym.key) or self._loop(sym)
+        x0 = np.asarray(problem.x0, dtype=float)
+        if x0.shape != lp.x.shape:
+            raise SolverError(f"the symbolic form has {sym.n_x} variables, the problem {x0.size}")
+        np.minimum(np.maximum(x0, problem.lower, out=lp.x), problem.upper, out=lp.x)
         lp.p[:] = sym.params
         lp.lo[:] = problem.lower
         lp.hi[:] = problem.upper
         lp.sm[:] = problem.step_max
         lp()
+        self.compiled = lp.compiled
         code = int(lp.status[0])
         status = STATUS.get(code)
         if status is None or status == "nonfinite":
-            return self._nonfinite(problem, x)
+            return self._nonfinite(problem, lp.x.copy())
         return SolveResult(
-            x=clip_box(lp.x_opt.copy(), problem.lower, problem.upper),
+            x=np.minimum(np.maximum(lp.x_opt, problem.lower), problem.upper),
             cost=float(lp.cost[0]),
             iterations=int(lp.iters[0]) + (code == STALLED),
             status=status,
-            info={"mode": "gn", "qp": self.qp_solver, "compiled": self.compiled},
+            info={"mode": "gn", "qp": self.qp_solver, "compiled": lp.compiled},
         )
 
     def _solve_gn_qpsolvers(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:
