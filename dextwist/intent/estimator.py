@@ -143,10 +143,13 @@ class IntentEstimator:
         if not math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])):
             return None
         if self._rows_last_raw is not None:
+            (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = rows
+            (b0, b1, b2), (b3, b4, b5), (b6, b7, b8) = self._rows_last_raw
             jump = math.sqrt(
                 max(
-                    (a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2
-                    for (a0, a1, a2), (b0, b1, b2) in zip(rows, self._rows_last_raw)
+                    (a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2,
+                    (a3 - b3) ** 2 + (a4 - b4) ** 2 + (a5 - b5) ** 2,
+                    (a6 - b6) ** 2 + (a7 - b7) ** 2 + (a8 - b8) ** 2,
                 )
             )
             if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
@@ -159,7 +162,10 @@ class IntentEstimator:
         if not c.filter:
             return P.copy()
         F = self._filter.step_rows(rows, dt_valid)
-        sq = sum((v - f) ** 2 for row, frow in zip(rows, F) for v, f in zip(row, frow))
+        (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = rows
+        (f0, f1, f2), (f3, f4, f5), (f6, f7, f8) = F
+        sq = (a0 - f0) ** 2 + (a1 - f1) ** 2 + (a2 - f2) ** 2 + (a3 - f3) ** 2 + (a4 - f4) ** 2
+        sq += (a5 - f5) ** 2 + (a6 - f6) ** 2 + (a7 - f7) ** 2 + (a8 - f8) ** 2
         self._noise += 0.05 * (math.sqrt(sq / 3.0) - self._noise)
         return np.array(F)
 
