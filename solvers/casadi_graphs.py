@@ -18,8 +18,14 @@ except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
 
 RETRIES = 4  # trials per iteration before the loop stalls (λ grows ×10 after each rejected one)
 # status codes of the loop Function
-NONFINITE, CONVERGED, STALLED, MAX_ITER = 1, 2, 3, 4
-STATUS = {NONFINITE: "nonfinite", CONVERGED: "converged", STALLED: "stalled", MAX_ITER: "max_iter"}
+NONFINITE, CONVERGED, STALLED, MAX_ITER, AT_MINIMUM = 1, 2, 3, 4, 5
+STATUS = {
+    NONFINITE: "nonfinite",
+    CONVERGED: "converged",
+    STALLED: "stalled",
+    MAX_ITER: "max_iter",
+    AT_MINIMUM: "converged",  # a rejected step below tol: x is kept
+}
 
 
 def qp_options(plugin: str) -> dict[str, Any]:
@@ -73,7 +79,8 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
 
     State per slot: x, cost, λ, accepted iterations, retries in this iteration, first, done, status.
     A trial is accepted when ‖r(x + d)‖² ≤ ‖r(x)‖² (then λ ← max(0.3 λ, damping)), else λ ←
-    max(10 λ, 1e-4) and it is retried, at most :data:`RETRIES` times (then ``stalled``). The loop is
+    max(10 λ, 1e-4) and it is retried, at most :data:`RETRIES` times (then ``stalled``; a rejected
+    step with max|d| < tol ends it as ``converged`` at once, x unchanged). The loop is
     ``converged`` when max|d| < tol or the decrease ≤ tol · max(cost, 1e-12), and stops at
     ``max_iter`` accepted steps; a non-finite first cost stops it at once (``nonfinite``, x unchanged).
     After the loop ends, the remaining trial slots cost one skipped dispatch in all.
@@ -92,12 +99,17 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
     retries1 = ca.if_else(accept, 0, retries + 1)
     small = ca.logic_or(ca.mmax(ca.fabs(d)) < tol, decrease <= tol * ca.fmax(c_new, 1e-12))
     conv = ca.logic_and(accept, small)
-    stalled = ca.logic_and(ca.logic_not(accept), retries1 >= RETRIES)
+    tiny = ca.logic_and(ca.logic_not(accept), ca.mmax(ca.fabs(d)) < tol)  # no decrease, at the minimum
+    stalled = ca.logic_and(ca.logic_and(ca.logic_not(accept), ca.logic_not(tiny)), retries1 >= RETRIES)
     maxed = ca.logic_and(ca.logic_and(accept, ca.logic_not(conv)), iters1 >= max_iter)
     code = ca.if_else(
         nonfinite,
         NONFINITE,
-        ca.if_else(conv, CONVERGED, ca.if_else(stalled, STALLED, ca.if_else(maxed, MAX_ITER, 0))),
+        ca.if_else(
+            conv,
+            CONVERGED,
+            ca.if_else(tiny, AT_MINIMUM, ca.if_else(stalled, STALLED, ca.if_else(maxed, MAX_ITER, 0))),
+        ),
     )
     state = [x, cost, lam, iters, retries, first, done, status]
     ins = [*state, p, lo, hi, sm]

@@ -46,6 +46,7 @@ from dextwist.errors import SolverError
 
 from .base import LeastSquaresProblem, Solver, SolveResult, clip_box  # dextwist.solvers.base
 from .casadi_graphs import (
+    AT_MINIMUM,
     STALLED,
     STATUS,
     loop_function,
@@ -358,7 +359,7 @@ class CasadiSolver(Solver):
         return SolveResult(
             x=np.minimum(np.maximum(lp.x_opt, problem.lower), problem.upper),
             cost=float(lp.cost[0]),
-            iterations=int(lp.iters[0]) + (code == STALLED),
+            iterations=int(lp.iters[0]) + (code in (STALLED, AT_MINIMUM)),
             status=status,
             info={"mode": "gn", "qp": self.qp_solver, "compiled": lp.compiled},
         )

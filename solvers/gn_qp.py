@@ -133,7 +133,7 @@ class GaussNewtonQPSolver(Solver):
             ub = np.minimum(problem.upper - x, step_max)
             JtJ = J.T @ J
             Jtr = J.T @ r
-            accepted = False
+            accepted = tiny = False
             for _ in range(4):
                 d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key), problem.key)
                 if d is None:
@@ -145,9 +145,12 @@ class GaussNewtonQPSolver(Solver):
                 if np.isfinite(c_new) and c_new <= cost:
                     accepted = True
                     break
+                if np.max(np.abs(d)) < self.tol:  # a step this small and no decrease: at the minimum
+                    tiny = True
+                    break
                 lam = max(10.0 * lam, 1e-4)
             if not accepted:
-                status = "stalled"
+                status = "converged" if tiny else "stalled"
                 break
             decrease = cost - c_new
             x, r, J, cost = x_new, r_new, J_new, c_new
