@@ -77,6 +77,7 @@ def run_recording(
     out["timestamps"] = rec.timestamps.copy()
     out["robot"] = np.array(rt.desc.name)
     out["solver"] = np.array(rt.config.solver.name)
+    out["vector_solver"] = np.array(rt.config.vector.solver.name)
     out["mode"] = np.array(rt.config.mode)
     out["refine"] = np.array(rt.config.twist.refine)
     for k, v in rec.truth.items():

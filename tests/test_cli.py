@@ -44,6 +44,20 @@ def test_retarget_writes_the_result_contract(rec_path, tmp_path, mode, capsys):
     assert "grips" in capsys.readouterr().out
 
 
+def test_vector_solver_option_changes_the_vector_stage_backend(rec_path, tmp_path):
+    pytest.importorskip("casadi")
+    q = {}
+    for backend in ("gn_qp", "casadi"):
+        out = tmp_path / f"{backend}.npz"
+        args = ["retarget", str(rec_path), "--mode", "vector", "--vector-solver", backend, "-o", str(out)]
+        assert main(args) == 0
+        res = load_result(out)
+        assert str(res["vector_solver"]) == backend
+        q[backend] = res["q"]
+    # the same problems, the same Gauss-Newton loop: the same commands up to round-off
+    np.testing.assert_allclose(q["casadi"], q["gn_qp"], atol=1e-8)
+
+
 def test_errors_name_the_problem(tmp_path, capsys):
     bad = tmp_path / "bad.npz"
     np.savez(bad, keypoints=np.zeros((3, 21, 3)), timestamps=np.arange(3.0))

@@ -23,6 +23,11 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
         default=None,
         help="solver backend for the twist refinement (see `dextwist bench` for the registered ones)",
     )
+    p.add_argument(
+        "--vector-solver",
+        default=None,
+        help="solver backend for the vector stage (default: the config's, gn_qp; casadi is the fastest)",
+    )
     p.add_argument("--qp-solver", default=None, help="QP solver for gn_qp (daqp, osqp, proxqp, ...)")
     p.add_argument(
         "--refine",
@@ -47,6 +52,9 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
         if args.qp_solver:
             opts["qp_solver"] = args.qp_solver
         changes["solver"] = SolverConfig(args.solver or cfg.solver.name, opts)
+    if getattr(args, "vector_solver", None):
+        opts = dict(cfg.vector.solver.options)
+        changes["vector"] = {"solver": SolverConfig(args.vector_solver, opts)}
     if args.refine:
         changes["twist"] = {"refine": args.refine}
     return apply_changes(cfg, changes)
