@@ -9,11 +9,12 @@ whether it is converted alone (`Retargeter.step`, live) or inside its recording 
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-from dextwist.geometry.elementwise import cross, dot, matmul, pair_distances
+from dextwist.geometry.elementwise import MIN_LENGTH, cross, dot, matmul, pair_distances
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.layouts import Layout
 from dextwist.human.palm import operator_frames, palm_frames, palm_lengths
@@ -99,7 +100,17 @@ class HumanStage:
             T_wrist_to_world: optional (T, 4, 4) wrist poses (for the arm command of wrist-frame input).
             confidence: optional (T, J) keypoint confidences.
         """
-        kp = np.asarray(keypoints, float)
+        with np.errstate(all="ignore"):  # missing or absurd keypoints give NaN rows, marked unusable
+            return self._convert(
+                kp=np.asarray(keypoints, float),
+                layout=layout,
+                hand=hand,
+                frame=frame,
+                T_wrist_to_world=T_wrist_to_world,
+                confidence=confidence,
+            )
+
+    def _convert(self, kp, layout, hand, frame, T_wrist_to_world, confidence) -> HumanInputs:
         need = self._needed(layout)
         ok = np.isfinite(kp[:, need]).all(axis=(1, 2))
         if confidence is not None:
@@ -136,3 +147,129 @@ class HumanStage:
             T_palm_to_world=T_world,
             palm_length=palm_lengths(kp, layout),
         )
+
+    def convert_one(
+        self,
+        keypoints: np.ndarray,
+        layout: Layout,
+        hand: str,
+        *,
+        frame: str = "world",
+        T_wrist_to_world: np.ndarray | None = None,
+        confidence: np.ndarray | None = None,
+    ) -> HumanInputs:
+        """:meth:`convert` of one frame (keypoints (J, 3), wrist pose (4, 4), confidence (J,)) as inputs
+        with T = 1, on Python floats (numpy's per-call overhead would dominate a single frame).
+
+        Every operation is the one :meth:`convert` makes, in the same order, so the result is bit for
+        bit the same (``tests/test_human_stage.py`` checks it): a live stream and its recording give
+        the same commands.
+        """
+        kp = np.asarray(keypoints, float)
+        need = self._needed(layout)
+        ok = bool(np.isfinite(kp[need]).all())
+        if confidence is not None:
+            ok = ok and bool((np.asarray(confidence, float)[need] >= self.min_confidence).all())
+        K = kp.tolist()
+        p_w = K[layout.wrist]
+        # palm frame
+        x = _unit(_sub(K[layout.index_knuckle], p_w))
+        v = _sub(K[layout.little_knuckle], p_w)
+        z = _unit(_cross(x, v) if hand == "right" else _cross(v, x))
+        R_P = _columns(x, _cross(z, x), z)
+        # operator frame
+        u_i, u_m = _sub(K[layout.index_knuckle], p_w), _sub(K[layout.middle_knuckle], p_w)
+        xo = _unit(_cross(u_i, u_m) if hand == "right" else _cross(u_m, u_i))
+        k = _dot(xo, u_m)
+        zo = _unit((u_m[0] - k * xo[0], u_m[1] - k * xo[1], u_m[2] - k * xo[2]))
+        R_O = _columns(xo, _cross(zo, xo), zo)
+        finite = all(math.isfinite(c) for c in (*x, *z, *xo, *zo))
+        ok = ok and finite
+        tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
+        tips_in_palm = [_vecmat(_sub(t, p_w), R_P) for t in tips]
+        R_o2p = [_vecmat(row, self._M.tolist()) for row in R_O]
+        P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
+        s, sp = self.vector_scaling, self.pinch_scaling
+        v_target = [_scale(s, _vecmat(_sub(p, K[layout.wrist]), R_o2p)) for p in P_vec]
+        pinch = [
+            _scale(sp, _vecmat(_sub(P_vec[j], P_vec[i]), R_o2p))
+            for i, j in zip(self._pi.tolist(), self._pj.tolist())
+        ]
+        t_rob = [_vecmat(t, R_o2p) for t in tips]
+        n = _cross(_sub(t_rob[1], t_rob[0]), _sub(t_rob[2], t_rob[0]))
+        nn = math.sqrt(_dot(n, n))
+        if not nn > 1e-9:
+            nn = math.nan
+        f = (1.0 if _dot(n, self.palm_normal.tolist()) >= 0 else -1.0) / nn
+        T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
+        if frame == "world":
+            T_world = T_P
+        elif T_wrist_to_world is not None:
+            T_world = np.array(_matmul(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
+        else:
+            T_world = np.full((4, 4), np.nan)
+        d = _sub(K[layout.middle_knuckle], K[layout.wrist])
+        P = tips_in_palm
+        dists = [math.sqrt(_dot(e, e)) for e in (_sub(P[0], P[1]), _sub(P[0], P[2]), _sub(P[1], P[2]))]
+        return HumanInputs(
+            usable=np.array([ok]),
+            tips_in_palm=np.array([tips_in_palm]),
+            tip_distances=np.array([dists]),
+            n_tripod_in_robot=np.array([[n[0] * f, n[1] * f, n[2] * f]]),
+            v_target=np.array([v_target]).reshape(1, len(P_vec), 3),
+            pinch_target=np.array([pinch]).reshape(1, len(pinch), 3),
+            T_palm_to_world=T_world[None],
+            palm_length=np.array([math.sqrt(_dot(d, d))]),
+        )
+
+
+# ---- the single-frame arithmetic of convert_one: the same operations as dextwist.geometry.elementwise
+def _sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _unit(v):
+    n = math.sqrt(_dot(v, v))
+    if not n >= MIN_LENGTH:  # NaN compares False
+        n = math.nan
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _scale(s: float, v):
+    return (s * v[0], s * v[1], s * v[2])
+
+
+def _columns(x, y, z):
+    """Rows of the 3×3 matrix with columns x, y, z."""
+    return [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]]
+
+
+def _vecmat(u, R):
+    """u @ R (row vector times 3×3, rows of R), summed in index order."""
+    return tuple(u[0] * R[0][j] + u[1] * R[1][j] + u[2] * R[2][j] for j in range(3))
+
+
+def _matmul(A, B):
+    """A @ B for square nested lists, summed in index order."""
+    n = len(B)
+    out = []
+    for row in A:
+        out.append([sum_in_order(row[k] * B[k][j] for k in range(n)) for j in range(len(B[0]))])
+    return out
+
+
+def sum_in_order(terms) -> float:
+    """Σ terms, left to right (as :func:`dextwist.geometry.elementwise.matmul` sums)."""
+    it = iter(terms)
+    acc = next(it)
+    for t in it:
+        acc = acc + t
+    return acc

@@ -220,13 +220,13 @@ class Retargeter:
     def step(self, frame: HandFrame) -> RetargetResult:
         """Retarget one frame (in time order)."""
         t0 = time.perf_counter()
-        inputs = self.human_stage.convert(
-            frame.keypoints[None],
+        inputs = self.human_stage.convert_one(
+            frame.keypoints,
             frame.layout,
             frame.hand,
             frame=frame.frame,
-            T_wrist_to_world=None if frame.T_wrist_to_world is None else frame.T_wrist_to_world[None],
-            confidence=None if frame.confidence is None else frame.confidence[None],
+            T_wrist_to_world=frame.T_wrist_to_world,
+            confidence=frame.confidence,
         )
         return self.step_prepared(inputs, 0, frame.timestamp, t0=t0)
 
