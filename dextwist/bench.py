@@ -132,21 +132,25 @@ def bench_vector(
     times: dict[str, list[float]] = {k: [] for k in rts}
     losses: dict[str, list[float]] = {k: [] for k in rts}
     peer_t, peer_l = [], []
+    # the human stage (palm frames, target vectors) is made once for the recording, outside the clock
+    # (the peer, too, is handed ready target vectors): what is timed is each method's vector stage
+    inputs = {k: rt.prepare(rec) for k, rt in rts.items()}
     for rt in rts.values():
         rt.reset()
-    for frame in rec:
-        human = any_rt._human(frame)
+    ts = rec.timestamps.tolist()
+    for t in range(len(rec)):
+        usable, target = bool(inputs[next(iter(rts))].usable[t]), inputs[next(iter(rts))].v_target[t]
         for k, rt in rts.items():
             t0 = time.perf_counter()
-            out = rt.step(frame)
+            out = rt.step_prepared(inputs[k], t, ts[t])
             times[k].append(time.perf_counter() - t0)
-            if human is not None:
-                loss_obj.target = human[1]
+            if usable:
+                loss_obj.target = target
                 losses[k].append(loss_obj.vector_loss(out.q_vector))
-        if peer_rt is not None and human is not None:
-            q, dt = peer_rt.retarget(human[1])
+        if peer_rt is not None and usable:
+            q, dt = peer_rt.retarget(target)
             peer_t.append(dt)
-            loss_obj.target = human[1]
+            loss_obj.target = target
             peer_l.append(loss_obj.vector_loss(q))
     rows = [
         VectorRow(
