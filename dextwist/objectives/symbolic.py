@@ -168,12 +168,13 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
     hand = obj.hand
     fids = tuple(int(f) for f in obj._fids)
     pairs = tuple(zip(obj._pi.tolist(), obj._pj.tolist()))
-    skey = ("vector", _robot_key(hand), fids, pairs)
+    tri = tuple(int(i) for i in obj._tri) if obj.has_grip_rows else ()
+    skey = ("vector", _robot_key(hand), fids, pairs, tri)
     if skey in _CACHE:
         return _CACHE[skey]
     n, k, m = hand.n, len(fids) - 1, len(pairs)
     q = ca.SX.sym("q", n)
-    p = ca.SX.sym("p", 3 * k + n + 3 + 3 * m + 1)
+    p = ca.SX.sym("p", 3 * k + n + 3 + 3 * m + 1 + (15 if tri else 0))
     target = p[: 3 * k]
     q_prev = p[3 * k : 3 * k + n]
     delta = p[3 * k + n]
@@ -193,6 +194,18 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
     sqrt_wp = p[base + 3 * m]
     for t, (i, j) in enumerate(pairs):
         blocks.append(sqrt_wp * (P[j] - P[i] - p[base + 3 * t : base + 3 * t + 3]))
+    if tri:
+        # re-grasp rows: place √w_c (I − a aᵀ)(c − ĉ); clear √w_r max(0, ρ_c − ‖(I − a aᵀ)(p_i − o)‖)
+        g = base + 3 * m + 1
+        a_c, c_t, sw_c = p[g : g + 3], p[g + 3 : g + 6], p[g + 6]
+        a_r, o_r, rho, sw_r = p[g + 7 : g + 10], p[g + 10 : g + 13], p[g + 13], p[g + 14]
+        c = (P[tri[0]] + P[tri[1]] + P[tri[2]]) / 3.0
+        u = c - c_t
+        blocks.append(sw_c * (u - a_c * _dot(a_c, u)))
+        for i in tri:
+            v = P[i] - o_r
+            v = v - a_r * _dot(a_r, v)
+            blocks.append(sw_r * ca.fmax(0.0, rho - ca.sqrt(ca.fmax(_dot(v, v), 1e-24))))
     r = ca.vertcat(*blocks, sqrt_beta * (q - q_prev))
     _CACHE[skey] = out = _finish("vector", q, p, r, skey)
     return out
@@ -206,6 +219,22 @@ def _vector_params(obj: Any) -> np.ndarray:
             (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))),
             np.ravel(obj.pinch_target),
             (math.sqrt(obj.pinch_weight),),
+            _grip_params(obj),
+        )
+    )
+
+
+def _grip_params(obj: Any) -> np.ndarray:
+    if not obj.has_grip_rows:
+        return np.zeros(0)
+    return np.concatenate(
+        (
+            obj.place_axis,
+            obj.place_target,
+            (math.sqrt(obj.place_weight),),
+            obj.clear_axis,
+            obj.clear_point,
+            (obj.clear_radius, math.sqrt(obj.clear_weight)),
         )
     )
 

@@ -12,6 +12,14 @@ vectors of the tripod (thumb→index, thumb→middle, index→middle) are matche
 size (the object is the same object), weighted by ``pinch_weight`` (0 when not pinching):
 √w_p (p_j(q) − p_i(q) − û_ij) for each pair. The rows are always present (weight 0 when off), so the
 residual's shape does not change.
+
+Re-grasp terms (with the pinch terms, when the tripod's three fingers are all vector fingers; weight 0
+when off, see :class:`dextwist.pipeline.grip.GripConfig`), all in the robot palm frame:
+- place: √w_c (I − a aᵀ)(c(q) − ĉ), the tripod centroid c(q) against a target ĉ, across the axis a only
+  (the re-grasp closes about the axis where the last grip left the object);
+- clear: √w_r max(0, ρ_c − ‖(I − a aᵀ)(p_i(q) − o)‖) per tripod tip i, a one-sided pull of each tip out
+  of the cylinder of radius ρ_c about the line through o along a (the released tips keep off the
+  object).
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.objectives.base import Objective
 from dextwist.robot.model import RobotHand
 
@@ -70,9 +79,67 @@ class VectorObjective(Objective):
         self._sb = math.sqrt(self.beta)
         self._k3 = 3 * len(self.roles)
         self._p3 = self._k3 + 3 * len(self.pinch_pairs)  # end of the pinch rows
-        self._m = self._p3 + self.n_var
+        tri_ok = bool(self.pinch_pairs) and all(r in self.roles for r in TRIPOD_ROLES)
+        self._tri = np.array([self.roles.index(r) for r in TRIPOD_ROLES] if tri_ok else [], dtype=int)
+        self._g3 = self._p3 + (6 if tri_ok else 0)  # end of the re-grasp rows (3 place, 3 clear)
+        self.place_axis = np.array([0.0, 0.0, 1.0])
+        self.place_target = np.zeros(3)
+        self.place_weight = 0.0
+        self.clear_axis = np.array([0.0, 0.0, 1.0])
+        self.clear_point = np.zeros(3)
+        self.clear_radius = 0.0
+        self.clear_weight = 0.0
+        self._m = self._g3 + self.n_var
         self._J = np.zeros((self._m, self.n_var))
-        self._J[self._p3 :] = self._smooth_jac
+        self._J[self._g3 :] = self._smooth_jac
+
+    @property
+    def has_grip_rows(self) -> bool:
+        """The re-grasp rows (place, clear) are part of the residual."""
+        return self._g3 > self._p3
+
+    def set_grip_terms(
+        self,
+        place: tuple[np.ndarray, np.ndarray, float] | None = None,
+        clear: tuple[np.ndarray, np.ndarray, float, float] | None = None,
+    ) -> None:
+        """Re-grasp terms (robot palm frame): ``place`` = (unit axis, centroid target (m), weight per m²),
+        ``clear`` = (unit axis, point on it (m), radius (m), weight per m²); None switches a term off."""
+        if place is None:
+            self.place_weight = 0.0
+        else:
+            self.place_axis, self.place_target = np.asarray(place[0], float), np.asarray(place[1], float)
+            self.place_weight = float(place[2])
+        if clear is None:
+            self.clear_weight = 0.0
+        else:
+            self.clear_axis, self.clear_point = np.asarray(clear[0], float), np.asarray(clear[1], float)
+            self.clear_radius, self.clear_weight = float(clear[2]), float(clear[3])
+
+    def _grip_rows(self, P: np.ndarray, JP: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """The 6 re-grasp residuals (and their Jacobian rows (6, n) when JP (k+1, 3, n) is given)."""
+        r = np.zeros(6)
+        J = None if JP is None else np.zeros((6, self.n_var))
+        Pt = P[self._tri]
+        if self.place_weight > 0.0:
+            a = self.place_axis
+            Pr = np.eye(3) - np.outer(a, a)
+            sw = math.sqrt(self.place_weight)
+            r[:3] = sw * Pr @ (Pt.mean(axis=0) - self.place_target)
+            if J is not None:
+                J[:3] = sw * Pr @ JP[self._tri].mean(axis=0)
+        if self.clear_weight > 0.0:
+            a = self.clear_axis
+            Pr = np.eye(3) - np.outer(a, a)
+            sw = math.sqrt(self.clear_weight)
+            for i in range(3):
+                v = Pr @ (Pt[i] - self.clear_point)
+                d = math.sqrt(float(v @ v))
+                if d < self.clear_radius:
+                    r[3 + i] = sw * (self.clear_radius - d)
+                    if J is not None and d > 1e-9:
+                        J[3 + i] = -sw * (v / d) @ Pr @ JP[self._tri[i]]
+        return r, J
 
     def set_target(
         self,
@@ -122,7 +189,9 @@ class VectorObjective(Objective):
         if self.pinch_pairs:
             sp = math.sqrt(self.pinch_weight)
             r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
-        r[self._p3 :] = self._sb * (q - self.q_prev)
+        if self.has_grip_rows:
+            r[self._p3 : self._g3] = self._grip_rows(P, None)[0]
+        r[self._g3 :] = self._sb * (q - self.q_prev)
         return r
 
     def residual_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +211,9 @@ class VectorObjective(Objective):
             sp = math.sqrt(self.pinch_weight)
             r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
             J[self._k3 : self._p3] = (sp * (JP[self._pj] - JP[self._pi])).reshape(-1, self.n_var)
-        r[self._p3 :] = self._sb * (q - self.q_prev)
+        if self.has_grip_rows:
+            r[self._p3 : self._g3], J[self._p3 : self._g3] = self._grip_rows(P, JP)
+        r[self._g3 :] = self._sb * (q - self.q_prev)
         return r, J.copy()
 
     def vector_loss(self, q: np.ndarray) -> float:

@@ -6,7 +6,9 @@
   turning direction (that of the previous grip), so the robot tripod starts where its turning range
   is centred on the turn to come;
 - arm-assisted twist: what the tripod cannot turn (beyond a dead band) is turned by the arm, about the
-  screw axis through the tripod centroid, while the fingers hold their grip.
+  screw axis through the tripod centroid, while the fingers hold their grip;
+- re-grasp: the last grip's screw axis is remembered (robot palm frame, moved with the arm command);
+  released tips keep clear of it and the next pinch closes about it (:class:`GripMemory`).
 """
 
 from __future__ import annotations
@@ -38,6 +40,24 @@ class GripConfig:
         arm_return_time: after a grip the arm's extra rotation returns to zero over this time.
         release_time: after a grip the refinement's correction of the tripod joints fades out over
             this time instead of vanishing in one frame (which would flick the object back).
+        place_weight: re-grasp place (per m²; 0 = off): while the operator pinches, the vector stage
+            closes the tripod about the screw axis of the last grip (latched at its activation, robot
+            palm frame, carried through the arm command's motion since), so a re-grasp meets the
+            object where it was left instead of pushing it round.
+        clear_margin: release clearance (m; 0 = off): after a grip, while the operator is not pinching,
+            the tripod tips keep at least this far outside the last grip's circle of tips (the
+            cylinder about its screw axis), so released fingers do not drag the object back.
+        clear_weight: weight of that clearance (per m²).
+        memory_time: the last grip's axis is forgotten this long (s) after the grip ended.
+        retreat: release retreat (m; 0 = off). When a grip ends, the tripod tips move from where the
+            grip left them radially away from the grip's screw axis by this distance (and
+            ``retreat_lift`` toward the palm, along −a_ref), over ``retreat_time``, and stay there (the
+            vector stage's pose is not followed) while the operator's hand is open; as the operator
+            closes again (the human tripod's largest tip distance from ``vector.pinch.d_release`` down
+            to ``d_engage``) the tripod joints blend back into the vector stage's pose. It replaces the
+            ``release_time`` fade.
+        retreat_lift: the retreat's part along the screw axis, toward the palm (m).
+        retreat_time: the retreat's duration (s).
     """
 
     closure_ref: str = "robot"
@@ -47,6 +67,13 @@ class GripConfig:
     arm_deadband: float = 0.02
     arm_return_time: float = 0.4
     release_time: float = 0.3
+    place_weight: float = 0.0
+    clear_margin: float = 0.0
+    clear_weight: float = 300.0
+    memory_time: float = 2.0
+    retreat: float = 0.0
+    retreat_lift: float = 0.0
+    retreat_time: float = 0.15
 
     def __post_init__(self) -> None:
         if self.closure_ref not in CLOSURE_REFS:
@@ -62,6 +89,12 @@ class GripConfig:
             raise ConfigError(
                 "grip: need arm_deadband, arm_return_time, release_time ≥ 0 and |prerotate| ≤ π/2"
             )
+        for k in ("place_weight", "clear_margin", "clear_weight", "memory_time", "retreat_lift", "retreat_time"):
+            if not getattr(self, k) >= 0:
+                raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
+        for k in ("clear_margin", "retreat", "retreat_lift"):
+            if not 0.0 <= getattr(self, k) <= 0.05:
+                raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")
 
 
 def arm_share(shortfall: float, deadband: float) -> float:
@@ -96,3 +129,38 @@ def rotate_pair_vectors(u: np.ndarray, axis: np.ndarray, angle: float) -> np.nda
     if angle == 0.0:
         return u
     return u @ rotation_about(axis, angle).T
+
+
+@dataclass
+class GripMemory:
+    """The last grip's screw axis: where the object was left.
+
+    Attributes:
+        axis: (3,) unit screw axis a_ref in the robot palm frame at the grip's activation.
+        point: (3,) a point of the axis (the tripod's circumcentre, m) in that palm frame.
+        radius: mean distance (m) of the tripod tips from the axis at activation.
+        T_base_palm: (4, 4) the commanded palm pose in the robot base frame at activation.
+        t_end: timestamp (s) at which the grip ended (inf while it lasts).
+    """
+
+    axis: np.ndarray
+    point: np.ndarray
+    radius: float
+    T_base_palm: np.ndarray
+    t_end: float = float("inf")
+
+    def in_palm(self, T_base_palm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Axis and point (robot palm frame) for the palm now at ``T_base_palm`` (4, 4): the object is
+        assumed to stay where it was in the robot base frame."""
+        T = np.linalg.inv(T_base_palm) @ self.T_base_palm
+        return T[:3, :3] @ self.axis, T[:3, :3] @ self.point + T[:3, 3]
+
+
+def centroid_offset(pair_vectors: np.ndarray) -> np.ndarray:
+    """Centroid minus circumcentre (3,) of the tripod whose thumb→index and thumb→middle vectors are
+    the first two rows of ``pair_vectors`` (m); zeros for a degenerate triangle."""
+    P = np.array([np.zeros(3), pair_vectors[0], pair_vectors[1]])
+    w = np.cross(P[1], P[2])
+    if float(w @ w) < 1e-14:
+        return np.zeros(3)
+    return P.mean(axis=0) - circumcentre(P)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from dextwist.errors import ConfigError
 
 TRIPOD_PAIRS: tuple[tuple[str, str], ...] = (("thumb", "index"), ("thumb", "middle"), ("index", "middle"))
@@ -18,7 +20,13 @@ TRIPOD_PAIRS: tuple[tuple[str, str], ...] = (("thumb", "index"), ("thumb", "midd
 
 @dataclass(frozen=True)
 class PinchConfig:
-    """Pinch terms: weight (per m²), hysteresis distances (m), ramp time (s), size scaling."""
+    """Pinch terms: weight (per m²), hysteresis distances (m), ramp time (s), size scaling.
+
+    ``tip_offset`` (m) sizes the pinch for the robot's fingertips: the human's tip keypoints sit on the
+    object's rim, the robot's tip frames at the centres of its fingertip pads (spheres), so the robot's
+    tripod is the human's (times ``scaling``) enlarged about its circumcentre until its circumradius is
+    larger by this offset (0 = the human's size).
+    """
 
     enabled: bool = True
     weight: float = 30.0
@@ -26,12 +34,35 @@ class PinchConfig:
     d_release: float = 0.08
     t_ramp: float = 0.15
     scaling: float = 1.0
+    tip_offset: float = 0.0
 
     def __post_init__(self) -> None:
         if not 0 < self.d_engage < self.d_release:
             raise ConfigError("pinch needs 0 < d_engage < d_release")
         if self.weight < 0 or self.t_ramp < 0 or self.scaling <= 0:
             raise ConfigError("pinch weight and t_ramp must be ≥ 0 and scaling > 0")
+        if not 0.0 <= self.tip_offset <= 0.05:
+            raise ConfigError(f"pinch.tip_offset must be in [0, 0.05] m, got {self.tip_offset}")
+
+    def size_factor(self, tips: np.ndarray) -> float:
+        """Factor from the human tripod's tip-to-tip vectors to the robot's pinch targets.
+
+        Args:
+            tips: (3, 3) the human thumb, index and middle tips (m, any frame).
+        Returns:
+            ``scaling`` × (1 + ``tip_offset`` / ρ), ρ the human tripod's circumradius (m); just
+            ``scaling`` for a degenerate (collinear) tripod.
+        """
+        if self.tip_offset == 0.0:
+            return self.scaling
+        a, b, c = np.asarray(tips, float)
+        u, v = b - a, c - a
+        w = np.cross(u, v)
+        ww = float(w @ w)
+        if ww < 1e-14:
+            return self.scaling
+        rho = float(np.linalg.norm((np.cross(w, u) * (v @ v) + np.cross(v, w) * (u @ u)) / (2.0 * ww)))
+        return self.scaling * (1.0 + self.tip_offset / max(rho, 1e-3))
 
 
 class PinchSwitch:

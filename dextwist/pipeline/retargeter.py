@@ -18,7 +18,14 @@ from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, load_config
-from dextwist.pipeline.grip import T_rotation_about_line, arm_share, circumcentre, rotate_pair_vectors
+from dextwist.pipeline.grip import (
+    GripMemory,
+    T_rotation_about_line,
+    arm_share,
+    centroid_offset,
+    circumcentre,
+    rotate_pair_vectors,
+)
 from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
@@ -139,6 +146,12 @@ class Retargeter:
         self._tri = None  # the robot tripod of this frame's command, when active
         self._release: tuple[np.ndarray, float] | None = None  # fading correction after a grip
         self._axis_point = np.zeros(3)  # where the screw axis passes (palm frame), for the arm twist
+        self._grip_mem: GripMemory | None = None  # the last grip's axis (re-grasp place, clearance)
+        self._w_place = 0.0  # ramped weights of the re-grasp terms (per m²)
+        self._w_clear = 0.0
+        self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose in the robot base frame
+        # release retreat: tripod joints where the grip left them, where they retreat to, time elapsed
+        self._retreat: tuple[np.ndarray, np.ndarray, float] | None = None
 
     # ---- stages ------------------------------------------------------------------------------
     def _human(self, frame: HandFrame):
@@ -161,7 +174,8 @@ class Retargeter:
         R_o2p = T_O[:3, :3] @ self.desc.R_operator_to_palm.T  # input frame → robot palm
         v_target = self.desc.vector_scaling * (P_vec - kp[L.wrist]) @ R_o2p
         obj = self.vector_objective
-        pinch_target = self.config.vector.pinch.scaling * (P_vec[obj._pj] - P_vec[obj._pi]) @ R_o2p
+        k_pinch = self.config.vector.pinch.size_factor(tips)
+        pinch_target = k_pinch * (P_vec[obj._pj] - P_vec[obj._pi]) @ R_o2p
         if self._prerotation != 0.0:
             t_rob = tips @ R_o2p
             n = cross(t_rob[1] - t_rob[0], t_rob[2] - t_rob[0])
@@ -243,6 +257,7 @@ class Retargeter:
         w_pinch = self.pinch.update(d_max, max(dt, 1e-4))
         if not self.pinch.engaged:  # the fingers have let go: the next grip's pre-rotation applies
             self._prerotation = self._prerotation_next
+        self._grip_terms(pinch_target, w_pinch, max(dt, 1e-4), frame.timestamp)
         vector_cost = self._vector_stage(v_target, pinch_target, w_pinch)
         intent = self.intent.update(tips_in_palm, frame.timestamp, scale)
         q = self._q_vec.copy()
@@ -264,18 +279,55 @@ class Retargeter:
         else:
             if self._arm_offset is not None and not self.pinch.engaged:
                 self._return_arm(dt)  # only once the fingers have let go of the object
-            if self._release is not None:
+            if self._retreat is not None:
+                q = self._retreat_pose(q, dt)
+            elif self._release is not None:
                 q = self._fade_release(q, dt)
         q = self._safe(q)
         self._q_cmd = q
+        arm_cmd = self._arm_command(T_palm_world)
+        self._T_base_palm = arm_cmd @ self._T_mount_palm
         return self._result(
             intent,
             held=False,
             t0=t0,
             vector_cost=vector_cost,
             twist_cost=twist_cost,
-            arm_cmd=self._arm_command(T_palm_world),
+            arm_cmd=arm_cmd,
         )
+
+    def _grip_terms(self, pinch_target: np.ndarray, w_pinch: float, dt: float, t: float) -> None:
+        """Set the vector stage's re-grasp terms from the last grip's memory (GripConfig): the place
+        term while the operator pinches, the clearance after a grip while they do not; both ramp with
+        the pinch weight (and at most at ``weight / pinch.t_ramp`` per second)."""
+        g = self.config.twist.grip
+        obj = self.vector_objective
+        mem = self._grip_mem
+        if mem is not None and t - mem.t_end > g.memory_time:
+            mem = self._grip_mem = None
+        if not obj.has_grip_rows:
+            return
+        pc = self.config.vector.pinch
+        frac = min(1.0, w_pinch / pc.weight) if pc.weight > 0 else float(self.pinch.engaged)
+        place_goal = g.place_weight * frac if mem is not None else 0.0
+        released = mem is not None and not self._latched and np.isfinite(mem.t_end)
+        clear_goal = g.clear_weight * (1.0 - frac) if released and g.clear_margin > 0 else 0.0
+        t_ramp = max(pc.t_ramp, 1e-3)
+
+        def ramp(w: float, goal: float, full: float) -> float:
+            step = full * dt / t_ramp
+            return w + max(-step, min(step, goal - w))
+
+        self._w_place = ramp(self._w_place, place_goal, g.place_weight)
+        self._w_clear = ramp(self._w_clear, clear_goal, g.clear_weight)
+        if mem is None:
+            self._w_place = self._w_clear = 0.0
+            obj.set_grip_terms(None, None)
+            return
+        a, o = mem.in_palm(self._T_base_palm)
+        place = (a, o + centroid_offset(pinch_target), self._w_place) if self._w_place > 0 else None
+        clear = (a, o, mem.radius + g.clear_margin, self._w_clear) if self._w_clear > 0 else None
+        obj.set_grip_terms(place, clear)
 
     # ---- episodes ----------------------------------------------------------------------------
     def _begin_episode(self, intent: IntentState) -> None:
@@ -288,17 +340,25 @@ class Retargeter:
         self._delta = np.zeros(len(self.tripod_idx))
         self._e_act, self._c_act = ref.e_ref.copy(), ref.c_ref.copy()
         self._release = None
+        self._retreat = None
         tips = self.hand.tips_in_palm(self._q_vec, TRIPOD_ROLES)
         self._axis_point = circumcentre(tips)
+        a = ref.a_ref
+        radial = (tips - self._axis_point) - np.outer((tips - self._axis_point) @ a, a)
+        radius = float(np.mean(np.linalg.norm(radial, axis=1)))
+        self._grip_mem = GripMemory(a.copy(), self._axis_point.copy(), radius, self._T_base_palm.copy())
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
             e_h = np.linalg.norm(P[[0, 0, 1]] - P[[1, 2, 2]], axis=1)
-            ref.e_ref = self.config.vector.pinch.scaling * e_h
+            ref.e_ref = self.config.vector.pinch.size_factor(P) * e_h
 
     def _end_episode(self, dt: float) -> None:
-        if self.config.mode == "dextwist" and self.config.twist.grip.release_time > 0:
-            self._release = (self._delta.copy(), self.config.twist.grip.release_time)
+        g = self.config.twist.grip
+        if self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
+            self._retreat = self._retreat_target(self._q_cmd)
+        elif self.config.mode == "dextwist" and g.release_time > 0:
+            self._release = (self._delta.copy(), g.release_time)
         theta_ep = self._theta_episode + self._theta_arm_ep
         self._theta_carried += theta_ep
         self._theta_arm_carried += self._theta_arm_ep
@@ -309,6 +369,48 @@ class Retargeter:
         self._theta_episode = 0.0
         self._theta_arm_ep = 0.0
         self._latched = False
+        if self._grip_mem is not None:
+            self._grip_mem.t_end = self._t_prev if self._t_prev is not None else 0.0
+
+    def _retreat_target(self, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Tripod joints (k,) at the grip's end and of the retreat: tips (palm frame) moved radially
+        away from the grip's screw axis by ``retreat`` and along −a by ``retreat_lift`` (m), by a few
+        damped Gauss-Newton steps on the tip positions."""
+        g = self.config.twist.grip
+        idx = self.tripod_idx
+        a, o = self._grip_mem.in_palm(self._T_base_palm)
+        tips = self.hand.tips_in_palm(q_end, TRIPOD_ROLES)
+        radial = (tips - o) - np.outer((tips - o) @ a, a)
+        u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-9)[:, None]
+        goal = tips + g.retreat * u - g.retreat_lift * a
+        q = q_end.copy()
+        for _ in range(8):
+            P, J = self.hand.tips_jacobian(q, TRIPOD_ROLES)
+            e = (goal - P).reshape(-1)
+            Jt = J.reshape(-1, self.hand.n)[:, idx]
+            step = np.linalg.solve(Jt.T @ Jt + 1e-4 * np.eye(len(idx)), Jt.T @ e)
+            q[idx] += np.clip(step, -0.2, 0.2)
+            q = self.hand.clip(q)
+        return q_end[idx].copy(), q[idx].copy(), 0.0
+
+    def _retreat_pose(self, q: np.ndarray, dt: float) -> np.ndarray:
+        """After a grip: the tripod joints move to the retreat over ``retreat_time``, then blend into the
+        vector stage's pose ``q`` over as long again."""
+        q_end, q_ret, t = self._retreat
+        t += dt
+        self._retreat = (q_end, q_ret, t)
+        T = self.config.twist.grip.retreat_time
+        s = min(1.0, t / T) if T > 0 else 1.0
+        q_hold = q_end + s * (q_ret - q_end)
+        # then, over as long again, into the vector stage's pose (which the clearance keeps off the
+        # object while the operator's hand is open)
+        b = min(1.0, max(0.0, t / T - 1.0)) if T > 0 else 1.0
+        if b >= 1.0:
+            self._retreat = None
+            return q
+        q = q.copy()
+        q[self.tripod_idx] = (1.0 - b) * q_hold + b * q[self.tripod_idx]
+        return self.hand.clip(q)
 
     def _fade_release(self, q: np.ndarray, dt: float) -> np.ndarray:
         """After a grip, the last correction of the tripod joints fades out linearly."""
