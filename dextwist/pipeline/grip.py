@@ -89,7 +89,9 @@ class GripConfig:
             raise ConfigError(
                 "grip: need arm_deadband, arm_return_time, release_time ≥ 0 and |prerotate| ≤ π/2"
             )
-        for k in ("place_weight", "clear_margin", "clear_weight", "memory_time", "retreat_lift", "retreat_time"):
+        nonneg = ("place_weight", "clear_margin", "clear_weight", "memory_time", "retreat_lift")
+        nonneg += ("retreat_time",)
+        for k in nonneg:
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
         for k in ("clear_margin", "retreat", "retreat_lift"):
