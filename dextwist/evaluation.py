@@ -41,7 +41,16 @@ def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
 
 _NO_LEVERS = {
     "vector": {"pinch": {"enabled": False}},
-    "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot"}},
+    "twist": {
+        "grip": {
+            "arm_assist": False,
+            "prerotate": 0.0,
+            "closure_ref": "robot",
+            "place_weight": 0.0,
+            "clear_margin": 0.0,
+            "retreat": 0.0,
+        }
+    },
 }
 
 
@@ -64,18 +73,19 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
     """Table I rows for each lever of design §3.11 on and off (issue: turn far more without sliding).
 
     Rows: the vector baseline; the paper's DexTwist (fd, restart, no levers); DexTwist with no
-    lever (the chosen solver, warm start); each lever alone; levers 1+4 and all four.
+    lever (the chosen solver, warm start); each lever alone; combinations, with and without the
+    re-grasp levers (grip memory, release clearance and retreat: :class:`GripConfig`).
     """
     sol = SolverConfig(solver)
 
-    def levers(pinch=False, closure=False, pre=0.0, arm=False) -> dict[str, Any]:
+    def levers(pinch=False, closure=False, pre=0.0, arm=False, regrasp=False) -> dict[str, Any]:
+        grip = {"arm_assist": arm, "prerotate": pre, "closure_ref": "human" if closure else "robot"}
+        if not regrasp:
+            grip.update(place_weight=0.0, clear_margin=0.0, retreat=0.0)
         return {
             "solver": sol,
             "vector": {"pinch": {"enabled": pinch}},
-            "twist": {
-                "refine": "warm",
-                "grip": {"arm_assist": arm, "prerotate": pre, "closure_ref": "human" if closure else "robot"},
-            },
+            "twist": {"refine": "warm", "grip": grip},
         }
 
     pre = float(np.radians(20.0))
@@ -97,7 +107,8 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
         Method("4 arm-assisted twist", config, levers(arm=True)),
         Method("1+3", config, levers(pinch=True, pre=pre)),
         Method("1+4", config, levers(pinch=True, arm=True)),
-        Method("1+3+4 (default)", config, levers(pinch=True, pre=pre, arm=True)),
+        Method("1+3+4", config, levers(pinch=True, pre=pre, arm=True)),
+        Method("1+3+4 + re-grasp (default)", config, levers(pinch=True, pre=pre, arm=True, regrasp=True)),
         Method("1+2+3+4", config, levers(pinch=True, closure=True, pre=pre, arm=True)),
     ]
 

@@ -121,8 +121,9 @@ def test_a_hand_from_outside_the_package_runs_the_pipeline(tmp_path):
 
 def test_release_fades_the_correction_instead_of_dropping_it():
     from dextwist import synth
+    from dextwist.evaluation import apply_changes
 
-    rt = _rt("gn_qp")
+    rt = dextwist.Retargeter(apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"retreat": 0.0}}}))
     res = run_recording(rt, synth.make_twist_recording(2, n_grips=2))
     a = res["active"]
     ends = np.flatnonzero(a[:-1] & ~a[1:])
@@ -141,3 +142,67 @@ def test_circumcentre_is_equidistant():
     d = np.linalg.norm(P - c, axis=1)
     assert np.allclose(d, d[0])
     assert abs((c - P[0]) @ np.cross(P[1] - P[0], P[2] - P[0])) < 1e-12  # in the plane
+
+
+def _grip_axis_distance(rt, q, mem):
+    """Distance (m) of each commanded tripod tip from the remembered grip axis (robot palm frame)."""
+    from dextwist.geometry.tripod import TRIPOD_ROLES
+
+    a, o = mem.in_palm(rt._T_base_palm)
+    v = rt.hand.tips_in_palm(q, TRIPOD_ROLES) - o
+    return np.linalg.norm(v - np.outer(v @ a, a), axis=1)
+
+
+def test_release_retreat_moves_the_tips_away_from_the_grip_axis():
+    from dextwist import synth
+    from dextwist.evaluation import apply_changes
+
+    rec = synth.make_twist_recording(2, n_grips=2)
+    frames = list(rec)
+    for retreat in (0.02, 0.0):
+        cfg = apply_changes(
+            _rt("gn_qp").config,
+            {"twist": {"grip": {"retreat": retreat, "clear_margin": 0.0, "place_weight": 0.0}}},
+        )
+        rt = dextwist.Retargeter(cfg)
+        rs = [rt.step(f) for f in frames]
+        active = np.array([r.intent.active for r in rs])
+        end = int(np.flatnonzero(active[:-1] & ~active[1:])[0])  # the first grip's last frame
+        n = round(cfg.twist.grip.retreat_time * rec.rate)
+        rt2 = dextwist.Retargeter(cfg)  # replay up to the retreat's end, to read the grip memory
+        for f in frames[: end + 1 + n]:
+            r = rt2.step(f)
+        mem = rt2._grip_mem
+        rise = _grip_axis_distance(rt2, r.q, mem) - _grip_axis_distance(rt2, rs[end].q, mem)
+        if retreat > 0:
+            # every tip has moved out of the grip's circle by about the retreat (the IK reaches it)
+            assert np.all(rise > 0.6 * retreat), rise
+        else:
+            assert not np.all(rise > 0.6 * 0.02)
+
+
+def test_regrasp_place_closes_about_the_last_grip_axis():
+    """With the place term, the vector stage's tripod at the second grip's activation is closer to the
+    first grip's axis than without it."""
+    from dextwist import synth
+    from dextwist.evaluation import apply_changes
+    from dextwist.geometry.tripod import TRIPOD_ROLES
+    from dextwist.pipeline.grip import circumcentre
+
+    rec = synth.make_twist_recording(5, n_grips=3, direction="negative")
+    frames = list(rec)
+    offsets = {}
+    for w in (30.0, 0.0):
+        cfg = apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"place_weight": w}}})
+        rt = dextwist.Retargeter(cfg)
+        errs = []
+        for k in range(len(rec)):
+            mem_before = rt._grip_mem
+            r = rt.step(frames[k])
+            if r.intent.activated and mem_before is not None:
+                a, o = mem_before.in_palm(rt._T_base_palm)
+                c = circumcentre(rt.hand.tips_in_palm(r.q_vector, TRIPOD_ROLES))
+                v = c - o
+                errs.append(float(np.linalg.norm(v - (v @ a) * a)))
+        offsets[w] = np.mean(errs)
+    assert offsets[30.0] < 0.7 * offsets[0.0], offsets

@@ -195,6 +195,16 @@ def test_vector_residual_and_jacobian(hands, name, pinch):
         if pinch:
             obj.pinch_target = rng.normal(0, 0.03, (3, 3))
             obj.pinch_weight = float(rng.uniform(0, 50))
+            if obj.has_grip_rows and trial % 4 != 3:
+                # re-grasp rows: place and clearance (a radius that puts some tips inside)
+                tips = obj.vectors(obj.q_prev)[obj._tri] + hand.frame_positions(obj.q_prev, [hand.origin_fid])
+                a = rng.normal(size=3)
+                a /= np.linalg.norm(a)
+                o = tips.mean(axis=0) + rng.normal(0, 0.01, 3)
+                rho = float(np.linalg.norm(np.cross(tips - o, a), axis=1).mean())
+                obj.set_grip_terms((a, o + rng.normal(0, 0.01, 3), 30.0), (a, o, rho, 300.0))
+            elif obj.has_grip_rows:
+                obj.set_grip_terms(None, None)
         sym = obj.symbolic()
         assert isinstance(sym, SymbolicResidual)
         for _ in range(3):

@@ -67,11 +67,11 @@ class GripConfig:
     arm_deadband: float = 0.02
     arm_return_time: float = 0.4
     release_time: float = 0.3
-    place_weight: float = 0.0
-    clear_margin: float = 0.0
+    place_weight: float = 30.0
+    clear_margin: float = 0.01
     clear_weight: float = 300.0
     memory_time: float = 2.0
-    retreat: float = 0.0
+    retreat: float = 0.02
     retreat_lift: float = 0.0
     retreat_time: float = 0.15
 
@@ -143,6 +143,7 @@ class GripMemory:
         radius: mean distance (m) of the tripod tips from the axis at activation.
         T_base_palm: (4, 4) the commanded palm pose in the robot base frame at activation.
         t_end: timestamp (s) at which the grip ended (inf while it lasts).
+        radius_max: the largest of those distances (m).
     """
 
     axis: np.ndarray
@@ -150,6 +151,7 @@ class GripMemory:
     radius: float
     T_base_palm: np.ndarray
     t_end: float = float("inf")
+    radius_max: float = 0.0
 
     def in_palm(self, T_base_palm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Axis and point (robot palm frame) for the palm now at ``T_base_palm`` (4, 4): the object is

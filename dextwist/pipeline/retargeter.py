@@ -345,8 +345,9 @@ class Retargeter:
         self._axis_point = circumcentre(tips)
         a = ref.a_ref
         radial = (tips - self._axis_point) - np.outer((tips - self._axis_point) @ a, a)
-        radius = float(np.mean(np.linalg.norm(radial, axis=1)))
-        self._grip_mem = GripMemory(a.copy(), self._axis_point.copy(), radius, self._T_base_palm.copy())
+        rho = np.linalg.norm(radial, axis=1)
+        o, T = self._axis_point.copy(), self._T_base_palm.copy()
+        self._grip_mem = GripMemory(a.copy(), o, float(np.mean(rho)), T, radius_max=float(np.max(rho)))
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
@@ -381,8 +382,14 @@ class Retargeter:
         a, o = self._grip_mem.in_palm(self._T_base_palm)
         tips = self.hand.tips_in_palm(q_end, TRIPOD_ROLES)
         radial = (tips - o) - np.outer((tips - o) @ a, a)
-        u = radial / np.maximum(np.linalg.norm(radial, axis=1), 1e-9)[:, None]
-        goal = tips + g.retreat * u - g.retreat_lift * a
+        rho = np.linalg.norm(radial, axis=1)
+        u = radial / np.maximum(rho, 1e-9)[:, None]
+        # out to the grip's circle first (a tip pressed into the object), then by the retreat
+        goal = (
+            tips
+            + (np.maximum(rho, self._grip_mem.radius_max) - rho + g.retreat)[:, None] * u
+            - g.retreat_lift * a
+        )
         q = q_end.copy()
         for _ in range(8):
             P, J = self.hand.tips_jacobian(q, TRIPOD_ROLES)
