@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import dextwist
+
 pytest.importorskip("pybullet")
 
 from dextwist.errors import ConfigError
@@ -249,3 +251,19 @@ def test_every_bundled_hand_loads_and_follows_its_base_target(robot):
         P_cmd, C_cmd, _ = scene.commanded_tips_world(scene.q_actual())
         assert np.allclose(P_cmd, scene.tip_frames_world(), atol=2e-3)
         assert np.allclose(C_cmd, scene.tip_spheres_world()[0], atol=2e-3)
+
+
+def test_release_retreat_lets_go_of_the_cap_between_grips():
+    """With the re-grasp levers (default), the tripod tips have let go of the simulated cap 0.33 s after
+    each grip ends (recording 5 of the Table II suite)."""
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips
+    from dextwist.synth import standard_suite
+
+    rec = standard_suite("twist", n=9, seed=0)[5]
+    r = run_sim(Retargeter(dextwist.load_config("default")), rec, SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) == 4
+    pressed = [float(r["contact_force"][g.last + 10].sum()) for g in gs[:-1]]
+    assert max(pressed) < 0.5, pressed
