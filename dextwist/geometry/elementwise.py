@@ -60,3 +60,15 @@ def pair_distances(P: np.ndarray) -> np.ndarray:
     d02 = P[..., 0, :] - P[..., 2, :]
     d12 = P[..., 1, :] - P[..., 2, :]
     return np.stack((np.sqrt(dot(d01, d01)), np.sqrt(dot(d02, d02)), np.sqrt(dot(d12, d12))), axis=-1)
+
+
+def circumradius(P: np.ndarray) -> np.ndarray:
+    """Circumradius (...,) (m) of the triangles of points P (..., 3, 3); NaN for collinear points
+    (|u × v|² < 1e-14 m⁴)."""
+    u = P[..., 1, :] - P[..., 0, :]
+    v = P[..., 2, :] - P[..., 0, :]
+    w = cross(u, v)
+    ww = dot(w, w)
+    num = cross(w, u) * dot(v, v)[..., None] + cross(v, w) * dot(u, u)[..., None]
+    ww = np.where(ww < 1e-14, np.nan, ww)
+    return np.sqrt(dot(num, num)) / (2.0 * ww)

@@ -18,6 +18,7 @@ from dextwist.geometry.elementwise import MIN_LENGTH, cross, dot, matmul, pair_d
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.layouts import Layout
 from dextwist.human.palm import operator_frames, palm_frames, palm_lengths
+from dextwist.pipeline.pinch import PinchConfig
 
 
 class HumanInputs(NamedTuple):
@@ -52,7 +53,8 @@ class HumanStage:
         vector_fingers: the robot's vector-stage fingers (roles), in the objective's order.
         pinch_pairs: (i, j) indices into ``vector_fingers`` of the pinch terms.
         R_operator_to_palm: (3, 3) the robot's fixed rotation from the operator frame to its palm.
-        vector_scaling, pinch_scaling: human → robot length factors of the vector and pinch targets.
+        vector_scaling: human → robot length factor of the vector targets.
+        pinch: the pinch terms' configuration (its size factor scales the pinch targets).
         palm_normal: (3,) the robot palm normal (robot palm frame).
         min_confidence: keypoints with a lower confidence count as missing.
     """
@@ -63,7 +65,7 @@ class HumanStage:
         pinch_pairs: tuple[tuple[int, int], ...],
         R_operator_to_palm: np.ndarray,
         vector_scaling: float,
-        pinch_scaling: float,
+        pinch: PinchConfig,
         palm_normal: np.ndarray,
         min_confidence: float,
     ) -> None:
@@ -72,7 +74,7 @@ class HumanStage:
         self._pj = np.array([j for _, j in pinch_pairs], dtype=int)
         self._M = np.asarray(R_operator_to_palm, float).T.copy()
         self.vector_scaling = float(vector_scaling)
-        self.pinch_scaling = float(pinch_scaling)
+        self.pinch = pinch
         self.palm_normal = np.asarray(palm_normal, float)
         self.min_confidence = float(min_confidence)
 
@@ -124,7 +126,8 @@ class HumanStage:
         R_o2p = matmul(T_O[:, :3, :3], self._M)  # input frame → robot palm axes
         P_vec = kp[:, [layout.tips[r] for r in self.vector_fingers]]
         v_target = self.vector_scaling * matmul(P_vec - kp[:, layout.wrist, None, :], R_o2p)
-        pinch_target = self.pinch_scaling * matmul(P_vec[:, self._pj] - P_vec[:, self._pi], R_o2p)
+        k_pinch = self.pinch.size_factors(tips)[:, None, None]
+        pinch_target = k_pinch * matmul(P_vec[:, self._pj] - P_vec[:, self._pi], R_o2p)
         t_rob = matmul(tips, R_o2p)
         n = cross(t_rob[:, 1] - t_rob[:, 0], t_rob[:, 2] - t_rob[:, 0])
         nn = np.sqrt(dot(n, n))
@@ -189,7 +192,7 @@ class HumanStage:
         tips_in_palm = [_vecmat(_sub(t, p_w), R_P) for t in tips]
         R_o2p = [_vecmat(row, self._M.tolist()) for row in R_O]
         P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
-        s, sp = self.vector_scaling, self.pinch_scaling
+        s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
         v_target = [_scale(s, _vecmat(_sub(p, K[layout.wrist]), R_o2p)) for p in P_vec]
         pinch = [
             _scale(sp, _vecmat(_sub(P_vec[j], P_vec[i]), R_o2p))
@@ -241,6 +244,25 @@ def _unit(v):
     if not n >= MIN_LENGTH:  # NaN compares False
         n = math.nan
     return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _size_factor(pinch: PinchConfig, tips) -> float:
+    """:meth:`PinchConfig.size_factors` of one tripod (rows of floats), the same operations as
+    :func:`dextwist.geometry.elementwise.circumradius`."""
+    if pinch.tip_offset == 0.0:
+        return pinch.scaling
+    u, v = _sub(tips[1], tips[0]), _sub(tips[2], tips[0])
+    w = _cross(u, v)
+    ww = _dot(w, w)
+    a, b = _cross(w, u), _cross(v, w)
+    vv, uu = _dot(v, v), _dot(u, u)
+    num = (a[0] * vv + b[0] * uu, a[1] * vv + b[1] * uu, a[2] * vv + b[2] * uu)
+    if ww < 1e-14:
+        ww = math.nan
+    rho = math.sqrt(_dot(num, num)) / (2.0 * ww)
+    if math.isnan(rho):
+        return pinch.scaling
+    return pinch.scaling * (1.0 + pinch.tip_offset / max(rho, 1e-3))
 
 
 def _scale(s: float, v):
