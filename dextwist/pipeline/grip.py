@@ -19,6 +19,7 @@ import numpy as np
 
 from dextwist.arm_math import rotation_about
 from dextwist.errors import ConfigError
+from dextwist.geometry.tripod import cross
 
 CLOSURE_REFS = ("robot", "human")
 DIRECTIONS = ("previous", "none")
@@ -113,8 +114,8 @@ def circumcentre(P: np.ndarray) -> np.ndarray:
     held by the three tips passes (the centroid only coincides with it for an equilateral grip)."""
     a, b, c = P
     u, v = b - a, c - a
-    w = np.cross(u, v)
-    return a + (np.cross(w, u) * (v @ v) + np.cross(v, w) * (u @ u)) / (2.0 * (w @ w))
+    w = cross(u, v)
+    return a + (cross(w, u) * (v @ v) + cross(v, w) * (u @ u)) / (2.0 * (w @ w))
 
 
 def T_rotation_about_line(axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:
@@ -144,6 +145,8 @@ class GripMemory:
         T_base_palm: (4, 4) the commanded palm pose in the robot base frame at activation.
         t_end: timestamp (s) at which the grip ended (inf while it lasts).
         radius_max: the largest of those distances (m).
+
+    ``axis``, ``point`` and ``T_base_palm`` are read once (the axis is kept in the base frame).
     """
 
     axis: np.ndarray
@@ -153,18 +156,30 @@ class GripMemory:
     t_end: float = float("inf")
     radius_max: float = 0.0
 
+    def __post_init__(self) -> None:
+        R, p = self.T_base_palm[:3, :3], self.T_base_palm[:3, 3]
+        self._axis_base = R @ self.axis  # the axis and its point in the robot base frame
+        self._point_base = R @ self.point + p
+
     def in_palm(self, T_base_palm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Axis and point (robot palm frame) for the palm now at ``T_base_palm`` (4, 4): the object is
-        assumed to stay where it was in the robot base frame."""
-        T = np.linalg.inv(T_base_palm) @ self.T_base_palm
-        return T[:3, :3] @ self.axis, T[:3, :3] @ self.point + T[:3, 3]
+        """Axis and point (robot palm frame) for the palm now at ``T_base_palm`` (4, 4, rigid): the
+        object is assumed to stay where it was in the robot base frame."""
+        R = T_base_palm[:3, :3]
+        return self._axis_base @ R, (self._point_base - T_base_palm[:3, 3]) @ R
 
 
 def centroid_offset(pair_vectors: np.ndarray) -> np.ndarray:
     """Centroid minus circumcentre (3,) of the tripod whose thumb→index and thumb→middle vectors are
-    the first two rows of ``pair_vectors`` (m); zeros for a degenerate triangle."""
-    P = np.array([np.zeros(3), pair_vectors[0], pair_vectors[1]])
-    w = np.cross(P[1], P[2])
-    if float(w @ w) < 1e-14:
+    the first two rows of ``pair_vectors`` (m); zeros for a degenerate triangle. (Python floats: it
+    runs every frame on two 3-vectors.)"""
+    (ux, uy, uz), (vx, vy, vz) = pair_vectors[0].tolist(), pair_vectors[1].tolist()
+    wx, wy, wz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+    ww = wx * wx + wy * wy + wz * wz
+    if ww < 1e-14:
         return np.zeros(3)
-    return P.mean(axis=0) - circumcentre(P)
+    uu, vv, k = ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz, 1.0 / (2.0 * ww)
+    # circumcentre of (0, u, v): (w × u |v|² + v × w |u|²) / (2 |w|²)
+    cx = ((wy * uz - wz * uy) * vv + (vy * wz - vz * wy) * uu) * k
+    cy = ((wz * ux - wx * uz) * vv + (vz * wx - vx * wz) * uu) * k
+    cz = ((wx * uy - wy * ux) * vv + (vx * wy - vy * wx) * uu) * k
+    return np.array([(ux + vx) / 3.0 - cx, (uy + vy) / 3.0 - cy, (uz + vz) / 3.0 - cz])
