@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+_symbolic_form: Any = None
+
 
 class Objective(ABC):
     """A residual objective over a variable vector x (n,)."""
@@ -35,6 +37,9 @@ class Objective(ABC):
 
         Called lazily by backends that need it (``needs_symbolic``); needs CasADi.
         """
-        from dextwist.objectives.symbolic import symbolic_form
+        global _symbolic_form
+        if _symbolic_form is None:  # imported on first use (CasADi is optional), then kept
+            from dextwist.objectives.symbolic import symbolic_form
 
-        return symbolic_form(self)
+            _symbolic_form = symbolic_form
+        return _symbolic_form(self)

@@ -213,31 +213,30 @@ def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
 
 
 def _vector_params(obj: Any) -> np.ndarray:
-    return np.concatenate(
-        (
-            np.ravel(obj.target),
-            obj.q_prev,
-            (obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))),
-            np.ravel(obj.pinch_target),
-            (math.sqrt(obj.pinch_weight),),
-            _grip_params(obj),
-        )
-    )
-
-
-def _grip_params(obj: Any) -> np.ndarray:
-    if not obj.has_grip_rows:
-        return np.zeros(0)
-    return np.concatenate(
-        (
+    """p of the vector graph: targets, q_prev, (δ, √β, block factor), pinch targets, √w_pinch, then the
+    re-grasp terms when the objective has them. Filled into one array (this runs every frame)."""
+    target, q_prev, pinch = obj.target, obj.q_prev, obj.pinch_target
+    k, n, m = target.size, q_prev.size, pinch.size
+    grip = obj.has_grip_rows
+    p = np.empty(k + n + 4 + m + (15 if grip else 0))
+    p[:k] = target.ravel()
+    p[k : k + n] = q_prev
+    o = k + n
+    p[o], p[o + 1], p[o + 2] = obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))
+    o += 3
+    p[o : o + m] = pinch.ravel()
+    o += m
+    p[o] = math.sqrt(obj.pinch_weight)
+    if grip:
+        o += 1
+        p[o : o + 3], p[o + 3 : o + 6], p[o + 6] = (
             obj.place_axis,
             obj.place_target,
-            (math.sqrt(obj.place_weight),),
-            obj.clear_axis,
-            obj.clear_point,
-            (obj.clear_radius, math.sqrt(obj.clear_weight)),
+            math.sqrt(obj.place_weight),
         )
-    )
+        p[o + 7 : o + 10], p[o + 10 : o + 13] = obj.clear_axis, obj.clear_point
+        p[o + 13], p[o + 14] = obj.clear_radius, math.sqrt(obj.clear_weight)
+    return p
 
 
 def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
@@ -278,10 +277,18 @@ def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
 
 
 def _twist_params(obj: Any) -> np.ndarray:
+    """p of the twist graph: q_nominal, θ_target, R_ref (row-major), a_ref, e_ref, c_ref, the normal's
+    sign, the square roots of the weights and the squeeze. Filled into one array (every frame)."""
     if obj.ref is None:
         raise RuntimeError("TwistObjective.latch() must be called before solving")
     ref, w = obj.ref, obj.weights
-    tail = (
+    n = obj.q_nominal.size
+    p = np.empty(n + _TWIST_NP)
+    p[:n] = obj.q_nominal
+    p[n] = obj.theta_target
+    p[n + 1 : n + 10] = ref.R_ref.ravel()
+    p[n + 10 : n + 13], p[n + 13 : n + 16], p[n + 16 : n + 19] = ref.a_ref, ref.e_ref, ref.c_ref
+    p[n + 19 :] = (
         float(ref.sign),
         math.sqrt(w.w_rot),
         math.sqrt(w.w_conn),
@@ -290,9 +297,7 @@ def _twist_params(obj: Any) -> np.ndarray:
         math.sqrt(w.w_reg),
         float(w.squeeze),
     )
-    return np.concatenate(
-        (obj.q_nominal, (obj.theta_target,), np.ravel(ref.R_ref), ref.a_ref, ref.e_ref, ref.c_ref, tail)
-    ).astype(float, copy=False)
+    return p
 
 
 def symbolic_form(objective: Objective) -> SymbolicResidual:
