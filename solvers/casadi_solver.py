@@ -65,7 +65,7 @@ _NLP_SOLVERS = ("sqpmethod", "ipopt")
 
 # shared by all instances, keyed by structure key and build options:
 _JAC_CACHE: dict[tuple, tuple[Any, Any, Any, bool]] = {}  # → (r, (r, J), normal equations, compiled)
-_LOOP_CACHE: dict[tuple, Any] = {}  # → Gauss-Newton loop Function
+_LOOP_CACHE: dict[tuple, tuple[Any, Any]] = {}  # → (Gauss-Newton loop Function, how it is compiled)
 # nlpsol instances: (structure key, solver, options repr) → Function
 _NLP_CACHE: dict[tuple, Any] = {}
 _SYMBOLIC_TYPES: set[type] = set()  # types of symbolic forms that have every attribute needed
@@ -89,9 +89,15 @@ def _dense_function(fun: Any) -> Any:
     return ca.Function(fun.name(), ins, outs, fun.name_in(), fun.name_out())
 
 
-def compile_functions(funs: Sequence[Any], cache_dir: Path, cflags: Sequence[str] = ("-O1",)) -> list[Any]:
+def compile_functions(
+    funs: Sequence[Any],
+    cache_dir: Path,
+    cflags: Sequence[str] = ("-O1",),
+    link: Sequence[str] = (),
+) -> list[Any]:
     """``funs`` generated as C into one shared library, cached under a hash of the code; loaded back
-    with ``casadi.external`` (same names, same signatures)."""
+    with ``casadi.external`` (same names, same signatures). ``link``: extra compiler arguments
+    (include folders, static libraries) for generated code that calls a solver library."""
     cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
     if not cc:
         raise SolverError("no C compiler found (set $CC) for casadi code generation")
@@ -100,7 +106,7 @@ def compile_functions(funs: Sequence[Any], cache_dir: Path, cflags: Sequence[str
     for f in funs:
         cg.add(f)
     src = cg.dump()
-    digest = hashlib.sha256("\0".join([src, ca.__version__, cc, *cflags]).encode()).hexdigest()[:20]
+    digest = hashlib.sha256("\0".join([src, ca.__version__, cc, *cflags, *link]).encode()).hexdigest()[:20]
     cache_dir.mkdir(parents=True, exist_ok=True)
     lib = cache_dir / f"{name}_{digest}.so"
     if not lib.exists():
@@ -108,12 +114,26 @@ def compile_functions(funs: Sequence[Any], cache_dir: Path, cflags: Sequence[str
             c_file = Path(tmp) / f"{name}.c"
             c_file.write_text(src)
             out = Path(tmp) / "lib.so"
-            cmd = [cc, *cflags, "-fPIC", "-shared", str(c_file), "-o", str(out), "-lm"]
+            cmd = [cc, *cflags, "-fPIC", "-shared", str(c_file), "-o", str(out), *link, "-lm"]
             proc = subprocess.run(cmd, capture_output=True, text=True)
             if proc.returncode != 0:
                 raise SolverError(f"compiling {name} failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
             os.replace(out, lib)  # atomic: concurrent processes see a whole library or none
     return [ca.external(f.name(), str(lib)) for f in funs]
+
+
+def qp_link_arguments(plugin: str) -> list[str] | None:
+    """Compiler arguments to build generated code that calls the conic plugin ``plugin`` (its headers
+    and static library as shipped inside the casadi package), or None when that is not possible:
+    ``qrqp`` is CasADi's own (nothing to link), ``daqp`` needs ``include/daqp`` and ``libdaqpstat.a``."""
+    root = Path(ca.__file__).parent
+    if plugin == "qrqp":
+        return []
+    if plugin == "daqp":
+        inc, lib = root / "include", root / "libdaqpstat.a"
+        if (inc / "daqp" / "daqp.h").exists() and lib.exists():
+            return ["-I", str(inc), "-I", str(inc / "daqp"), str(lib)]
+    return None
 
 
 class _Buffered:
@@ -177,7 +197,7 @@ class _Loop:
             np.zeros(n),
         )
         self.x_opt, self.cost, self.iters, self.status = np.zeros(n), np.zeros(1), np.zeros(1), np.zeros(1)
-        self.compiled = False
+        self.compiled = self.whole = False
         self._call = _Buffered(
             fun,
             {"x": self.x, "p": self.p, "lo": self.lo, "hi": self.hi, "sm": self.sm},
@@ -246,6 +266,7 @@ class CasadiSolver(Solver):
         self._evals: dict[str, _ResidualEvaluator] = {}
         self._last_step: dict[str, np.ndarray] = {}
         self.compiled: bool | None = None  # whether the last structure solved used compiled code
+        self.loop_compiled: bool | None = None  # ... for the whole loop, QP solver included
 
     def reset(self) -> None:
         self._last_step.clear()
@@ -294,19 +315,42 @@ class CasadiSolver(Solver):
     def _loop(self, sym: Any) -> _Loop:
         lp = self._loops.get(sym.key)
         if lp is None:
-            fr, _, fn, compiled = self._functions(sym)
-            n, n_p = sym.n_x, len(sym.params)
-            opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
-            lk = (sym.key, *opts, self.max_iter, self.tol, self.damping)
-            fun = _LOOP_CACHE.get(lk)
-            if fun is None:
-                trial = trial_function(fr, fn, n, n_p, self.qp_solver)
-                fun = _LOOP_CACHE[lk] = loop_function(trial, n, n_p, self.max_iter, self.tol, self.damping)
-            lp = _Loop(fun, n, n_p)
-            lp.compiled = compiled
+            fun, compiled = self._loop_function(sym)
+            lp = _Loop(fun, sym.n_x, len(sym.params))
+            lp.compiled, lp.whole = bool(compiled), compiled == "loop"
             self._loops[sym.key] = lp
-        self.compiled = lp.compiled
+        self.compiled, self.loop_compiled = lp.compiled, lp.whole
         return lp
+
+    def _loop_function(self, sym: Any) -> tuple[Any, Any]:
+        """The loop Function of this structure and whether it runs compiled ("loop": all of it, the QP
+        solver included; True: its residual and normal equations; False: the SX virtual machine)."""
+        n, n_p = sym.n_x, len(sym.params)
+        opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
+        lk = (sym.key, *opts, self.max_iter, self.tol, self.damping)
+        hit = _LOOP_CACHE.get(lk)
+        if hit is not None:
+            return hit
+        link = qp_link_arguments(self.qp_solver) if self.codegen else None
+        if link is not None:  # the whole loop as C: no virtual machine between its nodes
+            fr, fj = _dense_function(sym.function), _dense_function(sym.jacobian)
+            fn = _dense_function(normal_equations_function(fj))
+            fun = loop_function(trial_function(fr, fn, n, n_p, self.qp_solver), n, n_p, *self._loop_opts)
+            try:
+                (fun,) = compile_functions([fun], self.cache_dir, self.cflags, link)
+                _LOOP_CACHE[lk] = hit = (fun, "loop")
+                return hit
+            except (SolverError, OSError, RuntimeError) as exc:
+                if self.codegen is True:
+                    raise SolverError(f"casadi code generation of the loop failed: {exc}") from exc
+        fr, _, fn, compiled = self._functions(sym)
+        fun = loop_function(trial_function(fr, fn, n, n_p, self.qp_solver), n, n_p, *self._loop_opts)
+        _LOOP_CACHE[lk] = hit = (fun, compiled)
+        return hit
+
+    @property
+    def _loop_opts(self) -> tuple[int, float, float]:
+        return self.max_iter, self.tol, self.damping
 
     def _evaluator(self, sym: Any) -> _ResidualEvaluator:
         ev = self._evals.get(sym.key)
@@ -351,7 +395,7 @@ class CasadiSolver(Solver):
         lp.hi[:] = problem.upper
         lp.sm[:] = problem.step_max
         lp()
-        self.compiled = lp.compiled
+        self.compiled, self.loop_compiled = lp.compiled, lp.whole
         code = int(lp.status[0])
         status = STATUS.get(code)
         if status is None or status == "nonfinite":
@@ -361,7 +405,7 @@ class CasadiSolver(Solver):
             cost=float(lp.cost[0]),
             iterations=int(lp.iters[0]) + (code in (STALLED, AT_MINIMUM)),
             status=status,
-            info={"mode": "gn", "qp": self.qp_solver, "compiled": lp.compiled},
+            info={"mode": "gn", "qp": self.qp_solver, "compiled": lp.compiled, "loop_compiled": lp.whole},
         )
 
     def _solve_gn_qpsolvers(self, problem: LeastSquaresProblem, sym: Any, x: np.ndarray) -> SolveResult:

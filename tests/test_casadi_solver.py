@@ -13,6 +13,7 @@ import pytest
 
 ca = pytest.importorskip("casadi")
 
+import dextwist.solvers.casadi_solver as mod  # noqa: E402
 from dextwist.solvers import LeastSquaresProblem, available, get_solver_class, make_solver  # noqa: E402
 
 from dextwist.errors import DegenerateTripodError, SolverError  # noqa: E402
@@ -123,8 +124,6 @@ def test_bad_options():
 
 
 def test_missing_casadi_is_a_solver_error(monkeypatch):
-    import dextwist.solvers.casadi_solver as mod
-
     monkeypatch.setattr(mod, "ca", None)
     with pytest.raises(SolverError, match="pip install"):
         mod.CasadiSolver()
@@ -292,15 +291,35 @@ def test_codegen_cached_on_disk(setups, tmp_path):
     compiled = make_solver("casadi", codegen=True, cache_dir=tmp_path)
     a = compiled.solve(pr)
     assert a.info["compiled"] is True
+    # with CasADi's daqp headers and static library at hand, the whole loop (the QP included) is C
+    assert a.info["loop_compiled"] is (mod.qp_link_arguments("daqp") is not None)
     libs = list(tmp_path.glob("*.so"))
     assert len(libs) == 1
     mtime = libs[0].stat().st_mtime_ns
     b = make_solver("casadi", codegen=False).solve(pr)
     np.testing.assert_allclose(a.x, b.x, atol=1e-12)
-    assert b.info["compiled"] is False
+    assert b.info["compiled"] is False and b.info["loop_compiled"] is False
     again = make_solver("casadi", codegen=True, cache_dir=tmp_path).solve(pr)  # new instance: same library
     np.testing.assert_allclose(again.x, a.x, atol=0)
     assert [p.stat().st_mtime_ns for p in tmp_path.glob("*.so")] == [mtime]
+
+
+def test_compiled_loop_equals_the_virtual_machine(setups, tmp_path):
+    """The whole loop as generated C (QP solver linked in) against the same loop in CasADi's virtual
+    machine over compiled pieces, and against gn_qp, on both problem types of both hands."""
+    if mod.qp_link_arguments("daqp") is None:
+        pytest.skip("this casadi build ships no daqp headers/static library")
+    for name in ("allegro_right", "leap_right"):
+        hand, vec, tw = setups[name]
+        rng = np.random.default_rng(27)
+        whole = make_solver("casadi", cache_dir=tmp_path)
+        for pr in (vector_problem(hand, vec, rng, box=0.05), twist_problem(hand, tw, rng)):
+            a = whole.solve(pr)
+            assert a.info["loop_compiled"] is True
+            b = make_solver("casadi", codegen=False).solve(pr)
+            np.testing.assert_allclose(a.x, b.x, atol=1e-12)
+            assert (a.iterations, a.status) == (b.iterations, b.status)
+            np.testing.assert_allclose(a.x, make_solver("gn_qp").solve(pr).x, atol=1e-8)
 
 
 def test_in_the_retargeter_stream(setups):
