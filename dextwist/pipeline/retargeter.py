@@ -156,6 +156,7 @@ class Retargeter:
         self._tri = None  # the robot tripod of this frame's command, when active
         self._release: tuple[np.ndarray, float] | None = None  # fading correction after a grip
         self._axis_point = np.zeros(3)  # where the screw axis passes (palm frame), for the arm twist
+        self._arm_line: tuple[np.ndarray, ...] | None = None  # (axis, point), that line in the mount frame
         self._grip_mem: GripMemory | None = None  # the last grip's axis (re-grasp place, clearance)
         self._w_place = 0.0  # ramped weights of the re-grasp terms (per m²)
         self._w_clear = 0.0
@@ -410,6 +411,8 @@ class Retargeter:
             step = np.linalg.solve(Jt.T @ Jt + 1e-4 * np.eye(len(idx)), Jt.T @ e)
             q[idx] += np.clip(step, -0.2, 0.2)
             q = self.hand.clip(q)
+            if np.abs(step).max() < 1e-6:  # converged (or held at a joint limit)
+                break
         return q_end[idx].copy(), q[idx].copy(), 0.0
 
     def _retreat_pose(self, q: np.ndarray, dt: float) -> np.ndarray:
@@ -457,8 +460,12 @@ class Retargeter:
         if self._arm_offset is None or self._arm_offset[2] == 0.0:
             return T
         axis, point, angle = self._arm_offset
-        T_rot = T_rotation_about_line(axis, point, angle)
-        return T @ self._T_mount_palm @ T_rot @ self._T_palm_mount
+        if self._arm_line is None or self._arm_line[0] is not axis or self._arm_line[1] is not point:
+            # the line in the mount frame (T_mount_palm is rigid: the rotation about the line, seen
+            # from the mount, is the rotation about the moved line); cached while axis and point hold
+            R, p = self._T_mount_palm[:3, :3], self._T_mount_palm[:3, 3]
+            self._arm_line = (axis, point, R @ axis, R @ point + p)
+        return T @ T_rotation_about_line(self._arm_line[2], self._arm_line[3], angle)
 
     def _safe(self, q: np.ndarray) -> np.ndarray:
         """Never a NaN, never outside the limits: fall back to the last command."""
