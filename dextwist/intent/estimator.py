@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -63,8 +64,7 @@ class IntentConfig:
             raise ConfigError("intent: need dtheta_max > 0, 0 ≤ axis_smoothing ≤ 1, 0 < outlier_deg < 90")
 
 
-@dataclass(frozen=True)
-class IntentState:
+class IntentState(NamedTuple):
     """The estimator's output for one frame.
 
     Attributes:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,8 +32,7 @@ from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
 
 
-@dataclass(frozen=True)
-class RetargetResult:
+class RetargetResult(NamedTuple):
     """Output of one :meth:`Retargeter.step`.
 
     Attributes:
