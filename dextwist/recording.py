@@ -158,14 +158,17 @@ def load_recording(path: str | os.PathLike) -> Recording:
     return recording_from_arrays(read_npz(path, "recording"), source=str(Path(path)))
 
 
-def save_npz_atomic(path: str | os.PathLike, arrays: Mapping[str, np.ndarray]) -> Path:
-    """Write ``arrays`` to ``path`` (.npz) through a temporary file and a rename: never half-written."""
+def save_npz_atomic(
+    path: str | os.PathLike, arrays: Mapping[str, np.ndarray], *, compress: bool = True
+) -> Path:
+    """Write ``arrays`` to ``path`` (.npz, zip-deflated unless ``compress=False``) through a temporary
+    file and a rename: never half-written."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp.npz", dir=p.parent)
     os.close(fd)
     try:
-        np.savez_compressed(tmp, **arrays)
+        (np.savez_compressed if compress else np.savez)(tmp, **arrays)
         os.replace(tmp, p)
     finally:
         if os.path.exists(tmp):

@@ -85,6 +85,6 @@ def run_recording(
     return out
 
 
-def save_result(path: str | os.PathLike, result: dict[str, np.ndarray]) -> Path:
-    """Write a result ``.npz`` atomically."""
-    return save_npz_atomic(path, result)
+def save_result(path: str | os.PathLike, result: dict[str, np.ndarray], *, compress: bool = True) -> Path:
+    """Write a result ``.npz`` atomically (deflated unless ``compress=False``)."""
+    return save_npz_atomic(path, result, compress=compress)

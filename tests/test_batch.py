@@ -80,6 +80,21 @@ def test_serial_results_follow_the_contract(serial, inputs):
     assert (out / SUMMARY_NAME).is_file()
 
 
+def test_results_stored_by_default_deflated_on_request(serial, inputs, config, tmp_path):
+    import zipfile
+
+    def kinds(path: Path) -> set[int]:
+        with zipfile.ZipFile(path) as z:
+            return {i.compress_type for i in z.infolist()}
+
+    assert kinds(serial[0] / "rec0.npz") == {zipfile.ZIP_STORED}
+    run_batch(inputs[:1], tmp_path, config, backend="serial", progress=False, compress=True)
+    assert kinds(tmp_path / "rec0.npz") == {zipfile.ZIP_DEFLATED}
+    a, b = load_result(tmp_path / "rec0.npz"), load_result(serial[0] / "rec0.npz")
+    assert results_identical(a, b) == []
+    assert (tmp_path / "rec0.npz").stat().st_size < (serial[0] / "rec0.npz").stat().st_size
+
+
 def test_pool_is_identical_to_serial(serial, inputs, config, tmp_path):
     summary = run_batch(inputs, tmp_path, config, backend="pool", workers=2, progress=False, chunk_frames=20)
     assert [o.status for o in summary.outcomes] == ["ok"] * 4, summary.table()

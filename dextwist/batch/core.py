@@ -237,6 +237,7 @@ def run_batch(
     rate: float | None = None,
     progress: bool = True,
     write_summary: bool = True,
+    compress: bool = False,
 ) -> BatchSummary:
     """Retarget every recording in ``inputs`` into ``outdir`` (one result ``.npz`` each).
 
@@ -248,6 +249,8 @@ def run_batch(
         workers: pool processes, or local Ray CPUs (default: every core).
         ray_address: ``local`` or the address of a Ray cluster.
         resume: skip inputs whose result is already written (same config).
+        compress: deflate the result files (about 30 % smaller, but the driver's zlib then costs
+            about 2.5× the write time, CPU taken from the workers on a busy machine).
         retries: how often a task whose worker died is run again before it is reported failed.
         chunk_frames: progress granularity: workers report every this many frames (0: per recording;
             Ray reports per recording). Recordings are never split (see docs/batch.md).
@@ -311,7 +314,7 @@ def run_batch(
         for out in stream:
             if out.status == "ok" and out.result is not None:
                 try:
-                    save_result(out.output, out.result)
+                    save_result(out.output, out.result, compress=compress)
                 except OSError as e:
                     out.status, out.error = "failed", f"cannot write {out.output}: {e}"
                 out.result = None
