@@ -1,7 +1,7 @@
 """Batch throughput: frames per second of `dextwist batch` backends on generated recordings.
 
-    python benchmarks/batch_throughput.py [--recordings 8] [--grips 4] [--workers N] [--solver gn_qp]
-                                          [--backends serial,pool,ray] [--profile]
+    python benchmarks/batch_throughput.py [--recordings 48] [--grips 8] [--workers N] [--solver casadi]
+                                          [--vector-solver NAME] [--backends serial,pool,ray] [--profile]
 
 For each backend it times a whole batch (wall clock, from submitting the first task to the last result
 written; the best of ``--repeat`` runs) with 1 worker and with N workers (default: every core), and
@@ -10,6 +10,10 @@ prints frames/s, frames/s per worker, the speedup from 1 to N workers and the sc
 retargeter); Ray is started (and its workers warmed) before the clock, since a cluster is started
 once for many batches (its start-up is printed separately). ``--profile`` runs one recording under
 cProfile in this process and prints the top entries.
+
+The default batch (48 recordings of 8 grips, about 29 000 frames, 10 s of work per core) is long
+enough that a pool's start-up (about a second: spawning, imports, building the retargeter) is a small
+part of it, as it is for a dataset; with a few short recordings the speedup mostly measures start-up.
 """
 
 from __future__ import annotations
@@ -76,8 +80,8 @@ def profile_one(path: Path, cfg, top: int) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--recordings", type=int, default=8)
-    ap.add_argument("--grips", type=int, default=4, help="grips per generated recording (~70 frames each)")
+    ap.add_argument("--recordings", type=int, default=48)
+    ap.add_argument("--grips", type=int, default=8, help="grips per generated recording (~70 frames each)")
     ap.add_argument("--workers", type=int, default=default_workers(), help="the 'all cores' worker count")
     ap.add_argument("--solver", default="casadi", help="backend of the twist refinement")
     ap.add_argument(
@@ -90,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--repeat",
         type=int,
-        default=2,
+        default=1,
         help="time each case this many times, keep the best (the machine may be shared)",
     )
     args = ap.parse_args(argv)

@@ -23,7 +23,8 @@ solves minimise ‖r(x)‖² subject to lower ≤ x ≤ upper. Two modes:
 
 Options: mode ("gn"), max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp"), qp_interface
 ("conic" or "qpsolvers"; default conic when CasADi has the plugin), codegen ("auto"), cache_dir,
-cflags (("-O1",)), nlp_solver ("sqpmethod"), nlp_options (dict merged into the nlpsol options).
+cflags (("-O1",)), nlp_solver ("sqpmethod"), nlp_options (dict merged into the nlpsol options),
+compile_loop (True: generate the whole loop as C when the QP plugin can be linked in).
 The first solve of a structure builds the graphs (~0.1 s) and, once per machine, compiles them
 (~1–2 s); later processes load the cached library. Measured per-call times: docs/solvers_casadi.md.
 """
@@ -227,6 +228,7 @@ class CasadiSolver(Solver):
         cflags: Sequence[str] = ("-O1",),
         nlp_solver: str = "sqpmethod",
         nlp_options: dict[str, Any] | None = None,
+        compile_loop: bool = True,
         **options: Any,
     ) -> None:
         super().__init__(**options)
@@ -248,6 +250,7 @@ class CasadiSolver(Solver):
         self.cflags = tuple(cflags)
         self.nlp_solver = nlp_solver
         self.nlp_options = dict(nlp_options or {})
+        self.compile_loop = bool(compile_loop)
         if qp_interface is None:
             qp_interface = "conic" if ca.has_conic(qp_solver) else "qpsolvers"
         if qp_interface == "conic":
@@ -326,12 +329,12 @@ class CasadiSolver(Solver):
         """The loop Function of this structure and whether it runs compiled ("loop": all of it, the QP
         solver included; True: its residual and normal equations; False: the SX virtual machine)."""
         n, n_p = sym.n_x, len(sym.params)
-        opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver)
+        opts = (self.codegen, self.cflags, str(self.cache_dir), self.qp_solver, self.compile_loop)
         lk = (sym.key, *opts, self.max_iter, self.tol, self.damping)
         hit = _LOOP_CACHE.get(lk)
         if hit is not None:
             return hit
-        link = qp_link_arguments(self.qp_solver) if self.codegen else None
+        link = qp_link_arguments(self.qp_solver) if self.codegen and self.compile_loop else None
         if link is not None:  # the whole loop as C: no virtual machine between its nodes
             fr, fj = _dense_function(sym.function), _dense_function(sym.jacobian)
             fn = _dense_function(normal_equations_function(fj))

@@ -358,7 +358,10 @@ def benchmark(robot: str = "allegro_right", n: int = 30) -> None:
         probs["twist"].append(twist_problem(hand, tw, rng, theta=0.4))
     variants = {
         "gn_qp (numpy/Pinocchio Jacobians, qpsolvers daqp)": make_solver("gn_qp", max_iter=3),
-        "casadi gn, compiled, conic daqp (default)": make_solver("casadi", max_iter=3),
+        "casadi gn, the whole loop compiled, daqp linked in (default)": make_solver("casadi", max_iter=3),
+        "casadi gn, loop in the VM over compiled pieces, conic daqp": make_solver(
+            "casadi", max_iter=3, compile_loop=False
+        ),
         "casadi gn, SX virtual machine, conic daqp": make_solver("casadi", max_iter=3, codegen=False),
         "casadi gn, compiled, qpsolvers daqp": make_solver("casadi", max_iter=3, qp_interface="qpsolvers"),
         "casadi gn, compiled, conic qrqp": make_solver("casadi", max_iter=3, qp_solver="qrqp"),
