@@ -8,6 +8,10 @@ import numpy as np
 import pinocchio as pin
 
 
+def _floats(a):
+    return a.tolist() if isinstance(a, np.ndarray) else a
+
+
 def log3(R: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) rad of a rotation matrix (3, 3)."""
     return np.asarray(pin.log3(np.ascontiguousarray(R)))
@@ -23,13 +27,13 @@ def project_twist(R_new: np.ndarray, R_old: np.ndarray, axis: np.ndarray) -> flo
     return float(axis @ log3(R_new @ R_old.T))
 
 
-def inplane_rotation(P_old: np.ndarray, P_new: np.ndarray, axis: np.ndarray) -> float:
+def inplane_rotation(P_old, P_new, axis) -> float:
     """Least-squares rotation angle (rad) about unit ``axis`` taking the centred points P_old (k, 3)
     to the centred points P_new (k, 3): the 2-D Procrustes angle in the plane normal to the axis,
-    atan2(Σ a·(p × q), Σ p⊥·q⊥). Points must already be centred."""
-    ax, ay, az = axis.tolist()
+    atan2(Σ a·(p × q), Σ p⊥·q⊥). Points must already be centred. Arrays or nested sequences."""
+    ax, ay, az = _floats(axis)
     s = c = 0.0
-    for (px, py, pz), (qx, qy, qz) in zip(P_old.tolist(), P_new.tolist()):
+    for (px, py, pz), (qx, qy, qz) in zip(_floats(P_old), _floats(P_new)):
         s += ax * (py * qz - pz * qy) + ay * (pz * qx - px * qz) + az * (px * qy - py * qx)
         c += px * qx + py * qy + pz * qz - (ax * px + ay * py + az * pz) * (ax * qx + ay * qy + az * qz)
     return math.atan2(s, c)

@@ -19,8 +19,6 @@ from dextwist.geometry.tripod import tripod_from_stack
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, TripodGate
 
-Z_PALM = np.array([0.0, 0.0, 1.0])
-
 
 @dataclass(frozen=True)
 class IntentConfig:
@@ -93,11 +91,11 @@ class IntentState(NamedTuple):
     tips_in_palm: np.ndarray | None
 
 
-def _centred(P: np.ndarray) -> np.ndarray:
-    """The tips P (3, 3) minus their centroid."""
+def _centred(P: np.ndarray) -> list[list[float]]:
+    """The tips P (3, 3) minus their centroid, as rows of floats."""
     (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = P.tolist()
     cx, cy, cz = (x0 + x1 + x2) / 3.0, (y0 + y1 + y2) / 3.0, (z0 + z1 + z2) / 3.0
-    return np.array([[x0 - cx, y0 - cy, z0 - cz], [x1 - cx, y1 - cy, z1 - cz], [x2 - cx, y2 - cy, z2 - cz]])
+    return [[x0 - cx, y0 - cy, z0 - cz], [x1 - cx, y1 - cy, z1 - cz], [x2 - cx, y2 - cy, z2 - cz]]
 
 
 class IntentEstimator:
@@ -116,9 +114,10 @@ class IntentEstimator:
         self.theta_task = 0.0
         self._theta_at_activation = 0.0
         self.episode = 0
-        self._a_task: np.ndarray | None = None
-        self._a_prev: np.ndarray | None = None
-        self._P_key: np.ndarray | None = None  # centred tips of the key frame
+        # the axes (unit 3-tuples) and the key frame's centred tips (rows) are kept as Python floats
+        self._a_task: tuple[float, float, float] | None = None
+        self._a_prev: tuple[float, float, float] | None = None
+        self._P_key: list[list[float]] | None = None  # centred tips of the key frame
         self._theta_key = 0.0  # θ_task at the key frame
         self._t_last: float | None = None  # time of the last valid frame
         self._t_prev: float | None = None  # time of the previous frame (valid or not)
@@ -210,9 +209,9 @@ class IntentEstimator:
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
-            a = tri.normal if tri.normal @ Z_PALM >= 0 else -tri.normal
-            self._a_task = a.copy()
-            self._a_prev = a.copy()
+            nx, ny, nz = tri.normal.tolist()
+            a = (nx, ny, nz) if nz >= 0 else (-nx, -ny, -nz)  # on the palm side (+z of {P})
+            self._a_task = self._a_prev = a
             self._set_key(_centred(P), t)
             self._e_grip = e_mean_raw
             self._theta_at_activation = self.theta_task
@@ -245,8 +244,11 @@ class IntentEstimator:
             return self._state(False, False, 0.0, valid=True, relatched=True, P=P)
         if tri.degenerate:
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
-        a = tri.normal if tri.normal @ self._a_prev >= 0 else -tri.normal
-        if float(a @ self._a_task) < math.cos(math.radians(c.outlier_deg)):
+        nx, ny, nz = tri.normal.tolist()
+        px, py, pz = self._a_prev
+        a = (nx, ny, nz) if nx * px + ny * py + nz * pz >= 0 else (-nx, -ny, -nz)
+        tx, ty, tz = self._a_task
+        if a[0] * tx + a[1] * ty + a[2] * tz < math.cos(math.radians(c.outlier_deg)):
             return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
         self._a_prev = a
         # the twist since the key frame, not a sum of frame-to-frame increments: tracking noise
@@ -259,11 +261,13 @@ class IntentEstimator:
         if abs(phi) > c.key_angle:
             self._set_key(P_c, t)
         if c.axis_smoothing > 0:
-            m = (1.0 - c.axis_smoothing) * self._a_task + c.axis_smoothing * a
-            self._a_task = m / math.sqrt(float(m @ m))
+            w0, w1 = 1.0 - c.axis_smoothing, c.axis_smoothing
+            mx, my, mz = w0 * tx + w1 * a[0], w0 * ty + w1 * a[1], w0 * tz + w1 * a[2]
+            mn = math.sqrt(mx * mx + my * my + mz * mz)
+            self._a_task = (mx / mn, my / mn, mz / mn)
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
 
-    def _set_key(self, P_c: np.ndarray, t: float) -> None:
+    def _set_key(self, P_c: list[list[float]], t: float) -> None:
         """Take the centred tips P_c as the key frame the twist is measured from."""
         self._P_key, self._theta_key, self._t_ref = P_c, self.theta_task, t
 
@@ -300,7 +304,7 @@ class IntentEstimator:
             deactivated=deactivated,
             theta_task=self.theta_task,
             theta_target=self.theta_task - self._theta_at_activation if active else 0.0,
-            axis=None if (not active or self._a_task is None) else self._a_task.copy(),
+            axis=None if (not active or self._a_task is None) else np.array(self._a_task),
             dtheta=dtheta,
             episode=self.episode,
             valid=valid,
