@@ -183,8 +183,8 @@ def test_resume_skips_finished_results(inputs, config, tmp_path, monkeypatch):
     # an interrupted run: stop after the second result has been written
     real_save, calls = batch_core.save_result, []
 
-    def save_then_interrupt(path, res):
-        real_save(path, res)
+    def save_then_interrupt(path, res, **kw):
+        real_save(path, res, **kw)
         calls.append(path)
         if len(calls) == 2:
             raise KeyboardInterrupt
