@@ -5,6 +5,8 @@ matrix products, no reductions whose summation order could depend on the batch s
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 MIN_LENGTH = 1e-9  # m: shorter knuckle vectors cannot orient a frame
@@ -72,3 +74,10 @@ def circumradius(P: np.ndarray) -> np.ndarray:
     num = cross(w, u) * dot(v, v)[..., None] + cross(v, w) * dot(u, u)[..., None]
     ww = np.where(ww < 1e-14, np.nan, ww)
     return np.sqrt(dot(num, num)) / (2.0 * ww)
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """Every entry of a small array finite (a sum on Python floats: cheaper than
+    ``np.isfinite(a).all()`` for a few dozen numbers; a NaN or an infinity makes the sum non-finite, as
+    do finite values so large that they overflow it, which no joint or pose carries)."""
+    return math.isfinite(sum(a.ravel().tolist()))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from dextwist.arm_math import rotation_about  # noqa: F401 - re-exported
+from dextwist.geometry.elementwise import all_finite
 from dextwist.pipeline.config import ArmConfig
 
 
@@ -30,7 +31,7 @@ class ArmCommander:
 
     def command(self, T_palm_to_headset: np.ndarray | None) -> np.ndarray:
         """(4, 4) command for this frame; ``None`` (palm unknown) holds the last command."""
-        if T_palm_to_headset is None or not np.isfinite(T_palm_to_headset).all():
+        if T_palm_to_headset is None or not all_finite(T_palm_to_headset):
             return self.last.copy()
         c = self.config
         if self._p0 is None:

@@ -10,6 +10,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dextwist.errors import ConfigError, DegenerateTripodError
+from dextwist.geometry.elementwise import all_finite
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
@@ -106,6 +107,7 @@ class Retargeter:
         self.twist_objective = TwistObjective(self.hand, self.tripod_idx, cfg.twist.weights)
         self._tripod_lo = self.hand.q_lower[self.tripod_idx] + 1e-3  # "at a joint limit" margins
         self._tripod_hi = self.hand.q_upper[self.tripod_idx] - 1e-3
+        self._tripod_lo_list, self._tripod_hi_list = self._tripod_lo.tolist(), self._tripod_hi.tolist()
         self.vector_solver = make_solver(cfg.vector.solver.name, **cfg.vector.solver.options)
         self.twist_solver = make_solver(cfg.solver.name, **cfg.solver.options)
         self.arm = ArmCommander(cfg.arm)
@@ -199,7 +201,7 @@ class Retargeter:
             key=self._key + "vector",
         )
         res = self.vector_solver.solve(prob)
-        if np.isfinite(res.x).all():
+        if all_finite(res.x):
             self._q_vec_raw = self.hand.clip(res.x)
         a = cfg.low_pass_alpha
         self._q_vec = self._q_vec_raw if a >= 1.0 else a * self._q_vec_raw + (1 - a) * self._q_vec
@@ -225,7 +227,7 @@ class Retargeter:
             residual_batch=obj.residual_batch,
         )
         res = self.twist_solver.solve(prob)
-        delta = res.x if np.isfinite(res.x).all() else np.zeros_like(base)
+        delta = res.x if all_finite(res.x) else np.zeros_like(base)
         self._delta = np.minimum(np.maximum(delta, lower), upper)
         return self.hand.clip(obj.q_of(self._delta)), res.cost
 
@@ -468,7 +470,7 @@ class Retargeter:
 
     def _safe(self, q: np.ndarray) -> np.ndarray:
         """Never a NaN, never outside the limits: fall back to the last command."""
-        if not np.isfinite(q).all():
+        if not all_finite(q):
             return self._q_cmd.copy()
         return self.hand.clip(q)
 
@@ -493,8 +495,10 @@ class Retargeter:
                 closure = float(np.abs(tri.closure - self._e_act).max())
                 dc = tri.centroid - self._c_act
                 drift = math.sqrt(float(dc @ dc))
-        qt = self._q_cmd[self.tripod_idx]
-        at_limit = bool((qt <= self._tripod_lo).any() or (qt >= self._tripod_hi).any())
+        qt = self._q_cmd[self.tripod_idx].tolist()
+        at_limit = any(a <= b for a, b in zip(qt, self._tripod_lo_list)) or any(
+            a >= b for a, b in zip(qt, self._tripod_hi_list)
+        )
         return RetargetResult(
             q=self._q_cmd.copy(),
             q_vector=self._q_vec.copy(),
