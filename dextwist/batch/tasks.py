@@ -83,9 +83,18 @@ class TaskOutcome:
 
 def config_digest(config: RetargeterConfig) -> str:
     """A stable digest of everything in ``config`` that changes results (its source path excluded)."""
+    hit = _DIGESTS.get(id(config))
+    if hit is not None and hit[0] is config:  # configs are frozen: one digest per object
+        return hit[1]
     with np.printoptions(precision=17, threshold=1 << 30, floatmode="maxprec"):
         text = repr(dataclasses.replace(config, source=""))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    digest = hashlib.sha256(text.encode()).hexdigest()[:16]
+    _DIGESTS.clear()  # a batch has one configuration
+    _DIGESTS[id(config)] = (config, digest)
+    return digest
+
+
+_DIGESTS: dict[int, tuple[RetargeterConfig, str]] = {}
 
 
 def stats_of(result: dict[str, np.ndarray]) -> dict:
