@@ -75,7 +75,7 @@ def trial_function(fr: Any, fn: Any, n: int, n_p: int, qp_solver: str) -> Any:
 
 def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, damping: float) -> Any:
     """The Gauss-Newton/LM loop over ``trial`` (:func:`trial_function`): (x, p, lo, hi, sm) →
-    (x_opt, cost, iters, status).
+    (x_opt, cost, iters, status); x is clipped into [lo, hi] first, and so is x_opt.
 
     State per slot: x, cost, λ, accepted iterations, retries in this iteration, first, done, status.
     A trial is accepted when ‖r(x + d)‖² ≤ ‖r(x)‖² (then λ ← max(0.3 λ, damping)), else λ ←
@@ -139,13 +139,14 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
     x0, p0, lo0, hi0, sm0 = (
         ca.MX.sym(s, k) for s, k in [("x", n), ("p", n_p), ("lo", n), ("hi", n), ("sm", n)]
     )
+    x_in = ca.fmin(ca.fmax(x0, lo0), hi0)  # the start and the result inside the bounds
     st = run(
-        x0, ca.MX(0), ca.MX(damping), ca.MX(0), ca.MX(0), ca.MX(1), ca.MX(0), ca.MX(0), p0, lo0, hi0, sm0
+        x_in, ca.MX(0), ca.MX(damping), ca.MX(0), ca.MX(0), ca.MX(1), ca.MX(0), ca.MX(0), p0, lo0, hi0, sm0
     )
     return ca.Function(
         "gn_loop",
         [x0, p0, lo0, hi0, sm0],
-        [st[0], st[1], st[3], st[7]],
+        [ca.fmin(ca.fmax(st[0], lo0), hi0), st[1], st[3], st[7]],
         ["x", "p", "lo", "hi", "sm"],
         ["x_opt", "cost", "iters", "status"],
     )

@@ -389,10 +389,9 @@ class CasadiSolver(Solver):
     def _solve_gn_fused(self, problem: LeastSquaresProblem, sym: Any) -> SolveResult:
         """The whole loop in one call of the loop Function (the hot path: few numpy calls)."""
         lp = self._loops.get(sym.key) or self._loop(sym)
-        x0 = np.asarray(problem.x0, dtype=float)
-        if x0.shape != lp.x.shape:
-            raise SolverError(f"the symbolic form has {sym.n_x} variables, the problem {x0.size}")
-        np.minimum(np.maximum(x0, problem.lower, out=lp.x), problem.upper, out=lp.x)
+        if np.shape(problem.x0) != lp.x.shape:
+            raise SolverError(f"the symbolic form has {sym.n_x} variables, the problem {np.size(problem.x0)}")
+        lp.x[:] = problem.x0  # the loop clips it into the bounds, and its result too
         lp.p[:] = sym.params
         lp.lo[:] = problem.lower
         lp.hi[:] = problem.upper
@@ -402,9 +401,9 @@ class CasadiSolver(Solver):
         code = int(lp.status[0])
         status = STATUS.get(code)
         if status is None or status == "nonfinite":
-            return self._nonfinite(problem, lp.x.copy())
+            return self._nonfinite(problem, clip_box(lp.x.copy(), problem.lower, problem.upper))
         return SolveResult(
-            x=np.minimum(np.maximum(lp.x_opt, problem.lower), problem.upper),
+            x=lp.x_opt.copy(),
             cost=float(lp.cost[0]),
             iterations=int(lp.iters[0]) + (code in (STALLED, AT_MINIMUM)),
             status=status,
