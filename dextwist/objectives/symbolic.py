@@ -86,6 +86,10 @@ def clear_cache() -> None:
     """Forget the built expression graphs (tests)."""
     _CACHE.clear()
     _BY_OBJECT.clear()
+    _GENERATION[0] += 1  # objectives' own references to their structure are stale now
+
+
+_GENERATION = [0]
 
 
 def _graph(obj: Any, build: Any) -> tuple[Any, Any, str, int, int]:
@@ -302,15 +306,31 @@ def _twist_params(obj: Any) -> np.ndarray:
 
 def symbolic_form(objective: Objective) -> SymbolicResidual:
     """The :class:`SymbolicResidual` of a VectorObjective or TwistObjective in its current state."""
+    # the objective keeps its structure's graphs and parameter function (read once, not per frame)
+    hit = objective.__dict__.get("_symbolic_structure")
+    if (
+        hit is None
+        or hit[0] is not objective.hand
+        or hit[1] is not objective._fids
+        or hit[2] is not getattr(objective, "idx", None)
+        or hit[5] != _GENERATION[0]
+    ):
+        hit = objective._symbolic_structure = _structure(objective)
+    f, fj, key, n_x, n_r = hit[3]
+    return SymbolicResidual(f, fj, hit[4](objective), key, n_x, n_r)
+
+
+def _structure(objective: Objective) -> tuple:
     require_casadi()
     if isinstance(objective, VectorObjective):
-        f, fj, key, n_x, n_r = _graph(objective, _vector_graph)
-        return SymbolicResidual(f, fj, _vector_params(objective), key, n_x, n_r)
-    if isinstance(objective, TwistObjective):
+        build, params = _vector_graph, _vector_params
+    elif isinstance(objective, TwistObjective):
         if tuple(TRIPOD_ROLES) != ("thumb", "index", "middle"):  # pragma: no cover - a fixed contract
             raise RuntimeError("the twist objective expects the tips in thumb, index, middle order")
-        f, fj, key, n_x, n_r = _graph(objective, _twist_graph)
-        return SymbolicResidual(f, fj, _twist_params(objective), key, n_x, n_r)
-    raise TypeError(
-        f"no symbolic form for {type(objective).__name__}; supported: VectorObjective, TwistObjective"
-    )
+        build, params = _twist_graph, _twist_params
+    else:
+        raise TypeError(
+            f"no symbolic form for {type(objective).__name__}; supported: VectorObjective, TwistObjective"
+        )
+    idx = getattr(objective, "idx", None)
+    return (objective.hand, objective._fids, idx, _graph(objective, build), params, _GENERATION[0])
