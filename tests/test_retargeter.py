@@ -206,3 +206,18 @@ def test_regrasp_place_closes_about_the_last_grip_axis():
                 errs.append(float(np.linalg.norm(v - (v @ a) * a)))
         offsets[w] = np.mean(errs)
     assert offsets[30.0] < 0.7 * offsets[0.0], offsets
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_warm_up_leaves_no_trace(solver):
+    """warm_up() solves both stages once (so compiled backends load before a live stream), then resets:
+    the next recording gives exactly what a fresh retargeter gives."""
+    from dextwist import synth
+
+    rec = synth.make_twist_recording(4, n_grips=1)
+    fresh = run_recording(_rt(solver), rec)
+    rt = _rt(solver)
+    rt.warm_up()
+    warmed = run_recording(rt, rec, reset=False)
+    assert np.array_equal(warmed["q"], fresh["q"])
+    assert np.array_equal(warmed["theta_robot"], fresh["theta_robot"])

@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.avp and not args.loopback:
         raise InputError("give the Vision Pro's address with --avp IP (or a recording with --loopback)")
     rt = Retargeter(config_from_args(args))
+    rt.warm_up()  # compiled solvers built and loaded before the first frame, not during the stream
     server = None
     host = args.avp or "127.0.0.1"
     port = args.port

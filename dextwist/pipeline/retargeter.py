@@ -131,6 +131,22 @@ class Retargeter:
     def joint_names(self) -> tuple[str, ...]:
         return self.hand.joint_names
 
+    def warm_up(self) -> None:
+        """Solve one problem of each stage (at the neutral pose, the robot's own tip vectors as targets)
+        so that a compiled backend builds and loads its functions now, not on the first live frames
+        (about 0.1 s per stage with casadi); then :meth:`reset`."""
+        q = self.hand.neutral()
+        obj = self.vector_objective
+        P = obj.vectors(q)
+        pinch = P[obj._pj] - P[obj._pi] if len(obj._pi) else np.zeros((0, 3))
+        self._vector_stage(P, pinch, 0.0)
+        try:
+            self.twist_objective.latch(self._q_vec)
+            self._refine(0.0)
+        except DegenerateTripodError:
+            pass
+        self.reset()
+
     def reset(self) -> None:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         self.intent.reset()
