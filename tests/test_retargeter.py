@@ -181,6 +181,41 @@ def test_release_retreat_moves_the_tips_away_from_the_grip_axis():
             assert not np.all(rise > 0.6 * 0.02)
 
 
+def test_vector_stage_resumes_from_the_retreat_pose():
+    """With ``resume_from_retreat`` the vector stage's next solve after a grip starts (warm start and
+    smoothing anchor) from the retreat pose on the tripod joints and from the grip's last command
+    elsewhere;
+    without it, from its own pose beside the grip."""
+    from dextwist import synth
+    from dextwist.evaluation import apply_changes
+
+    rec = synth.make_twist_recording(2, n_grips=2)
+    for resume in (True, False):
+        cfg = apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"resume_from_retreat": resume}}})
+        rt = dextwist.Retargeter(cfg)
+        for f in rec:
+            was_latched, q_grip = rt._latched, rt._q_cmd.copy()
+            r = rt.step(f)
+            if was_latched and not rt._latched:  # the grip ended in this frame
+                break
+        start = rt._q_vec_raw
+        if resume:
+            assert np.array_equal(start[rt.tripod_idx], rt._retreat[1])
+            others = np.setdiff1d(np.arange(rt.hand.n), rt.tripod_idx)
+            assert np.array_equal(start[others], q_grip[others])  # the grip's last command
+        else:
+            assert np.array_equal(start, r.q_vector)
+            assert not np.allclose(start[rt.tripod_idx], rt._retreat[1], atol=1e-3)
+
+
+def test_resume_from_retreat_must_be_a_bool():
+    from dextwist.errors import ConfigError
+    from dextwist.pipeline.grip import GripConfig
+
+    with pytest.raises(ConfigError, match="resume_from_retreat"):
+        GripConfig(resume_from_retreat=1)
+
+
 def test_regrasp_place_closes_about_the_last_grip_axis():
     """With the place term, the vector stage's tripod at the second grip's activation is closer to the
     first grip's axis than without it."""

@@ -59,6 +59,13 @@ class GripConfig:
             ``release_time`` fade.
         retreat_lift: the retreat's part along the screw axis, toward the palm (m).
         retreat_time: the retreat's duration (s).
+        resume_from_retreat: with a retreat, the vector stage's solves after the grip start (warm start
+            and smoothing anchor) from the retreat pose (the tripod joints where the retreat goes, the
+            other joints where the command was) instead of its own pose beside the grip. Mostly it is
+            back there within a frame or two; where the operator's open hand fits two poses (the
+            Allegro thumb beyond the object or on the hand's side of it) it settles in the one on the
+            hand's side, which the clearance keeps off the object, and the straight joint path of the
+            blend no longer runs the thumb into the object.
     """
 
     closure_ref: str = "robot"
@@ -75,6 +82,7 @@ class GripConfig:
     retreat: float = 0.02
     retreat_lift: float = 0.0
     retreat_time: float = 0.15
+    resume_from_retreat: bool = True
 
     def __post_init__(self) -> None:
         if self.closure_ref not in CLOSURE_REFS:
@@ -95,6 +103,9 @@ class GripConfig:
         for k in nonneg:
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
+        if not isinstance(self.resume_from_retreat, bool):
+            v = self.resume_from_retreat
+            raise ConfigError(f"grip.resume_from_retreat must be true or false, got {v!r}")
         for k in ("clear_margin", "retreat", "retreat_lift"):
             if not 0.0 <= getattr(self, k) <= 0.05:
                 raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")

@@ -370,6 +370,14 @@ class Retargeter:
         g = self.config.twist.grip
         if self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
+            if g.resume_from_retreat:
+                # the vector stage goes on from where the hand goes (its warm start and smoothing
+                # anchor): its pose moves out of the grip continuously, kept off the object by the
+                # clearance, instead of being the pose it had beside the grip all along
+                q_res = self._q_cmd.copy()
+                q_res[self.tripod_idx] = self._retreat[1]
+                self._q_vec_raw = q_res
+                self._q_vec = q_res.copy()
         elif self.config.mode == "dextwist" and g.release_time > 0:
             self._release = (self._delta.copy(), g.release_time)
         theta_ep = self._theta_episode + self._theta_arm_ep
