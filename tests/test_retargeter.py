@@ -208,12 +208,42 @@ def test_vector_stage_resumes_from_the_retreat_pose():
             assert not np.allclose(start[rt.tripod_idx], rt._retreat[1], atol=1e-3)
 
 
-def test_resume_from_retreat_must_be_a_bool():
+@pytest.mark.parametrize("key", ["resume_from_retreat", "clear_hold"])
+def test_grip_switches_must_be_bools(key):
     from dextwist.errors import ConfigError
     from dextwist.pipeline.grip import GripConfig
 
-    with pytest.raises(ConfigError, match="resume_from_retreat"):
-        GripConfig(resume_from_retreat=1)
+    with pytest.raises(ConfigError, match=key):
+        GripConfig(**{key: 1})
+
+
+def test_clear_hold_keeps_the_clearance_until_the_pinch_is_full():
+    """With ``clear_hold`` the clearance weight stays full while the pinch weight ramps up on the
+    re-approach and fades only once it is full; without it, it fades as the pinch weight grows."""
+    from dextwist import synth
+    from dextwist.evaluation import apply_changes
+
+    rec = synth.make_twist_recording(2, n_grips=2)
+    for hold in (True, False):
+        cfg = apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"clear_hold": hold}}})
+        rt = dextwist.Retargeter(cfg)
+        full = cfg.twist.grip.clear_weight
+        seen_ramp = False
+        ended = False
+        for f in rec:
+            was_latched = rt._latched
+            rt.step(f)
+            ended = ended or (was_latched and not rt._latched)
+            w_pinch = rt.pinch.weight
+            if ended and rt.pinch.engaged and 0.0 < w_pinch < cfg.vector.pinch.weight:
+                seen_ramp = True  # the operator closes again, the pinch weight is ramping up
+                if hold:
+                    assert rt._w_clear == pytest.approx(full)
+                else:
+                    assert rt._w_clear < full
+            if ended and rt._latched:
+                break
+        assert seen_ramp
 
 
 def test_regrasp_place_closes_about_the_last_grip_axis():

@@ -49,6 +49,9 @@ class GripConfig:
             the tripod tips keep at least this far outside the last grip's circle of tips (the
             cylinder about its screw axis), so released fingers do not drag the object back.
         clear_weight: weight of that clearance (per m²).
+        clear_hold: the clearance keeps its full weight while the pinch weight ramps up and fades (at
+            the same rate) only once it is full, so the tripod closes onto the last grip's axis from
+            outside the clearance circle instead of fading it while it crosses in.
         memory_time: the last grip's axis is forgotten this long (s) after the grip ended.
         retreat: release retreat (m; 0 = off). When a grip ends, the tripod tips move from where the
             grip left them radially away from the grip's screw axis by this distance (and
@@ -78,6 +81,7 @@ class GripConfig:
     place_weight: float = 30.0
     clear_margin: float = 0.01
     clear_weight: float = 300.0
+    clear_hold: bool = False
     memory_time: float = 2.0
     retreat: float = 0.02
     retreat_lift: float = 0.0
@@ -103,9 +107,9 @@ class GripConfig:
         for k in nonneg:
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
-        if not isinstance(self.resume_from_retreat, bool):
-            v = self.resume_from_retreat
-            raise ConfigError(f"grip.resume_from_retreat must be true or false, got {v!r}")
+        for k in ("resume_from_retreat", "clear_hold"):
+            if not isinstance(getattr(self, k), bool):
+                raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
         for k in ("clear_margin", "retreat", "retreat_lift"):
             if not 0.0 <= getattr(self, k) <= 0.05:
                 raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")

@@ -323,7 +323,9 @@ class Retargeter:
         frac = min(1.0, w_pinch / pc.weight) if pc.weight > 0 else float(self.pinch.engaged)
         place_goal = g.place_weight * frac if mem is not None else 0.0
         released = mem is not None and not self._latched and np.isfinite(mem.t_end)
-        clear_goal = g.clear_weight * (1.0 - frac) if released and g.clear_margin > 0 else 0.0
+        # the clearance fades as the operator closes, or (clear_hold) only once the pinch weight is full
+        fade = (0.0 if frac < 1.0 else 1.0) if g.clear_hold else frac
+        clear_goal = g.clear_weight * (1.0 - fade) if released and g.clear_margin > 0 else 0.0
         t_ramp = max(pc.t_ramp, 1e-3)
 
         def ramp(w: float, goal: float, full: float) -> float:
