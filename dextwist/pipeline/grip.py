@@ -49,6 +49,9 @@ class GripConfig:
             the tripod tips keep at least this far outside the last grip's circle of tips (the
             cylinder about its screw axis), so released fingers do not drag the object back.
         clear_weight: weight of that clearance (per m²).
+        clear_hold: the clearance keeps its full weight while the pinch weight ramps up and fades (at
+            the same rate) only once it is full, so the tripod closes onto the last grip's axis from
+            outside the clearance circle instead of fading it while it crosses in.
         memory_time: the last grip's axis is forgotten this long (s) after the grip ended.
         retreat: release retreat (m; 0 = off). When a grip ends, the tripod tips move from where the
             grip left them radially away from the grip's screw axis by this distance (and
@@ -59,6 +62,13 @@ class GripConfig:
             ``release_time`` fade.
         retreat_lift: the retreat's part along the screw axis, toward the palm (m).
         retreat_time: the retreat's duration (s).
+        resume_from_retreat: with a retreat, the vector stage's solves after the grip start (warm start
+            and smoothing anchor) from the retreat pose (the tripod joints where the retreat goes, the
+            other joints where the command was) instead of its own pose beside the grip. Mostly it is
+            back there within a frame or two; where the operator's open hand fits two poses (the
+            Allegro thumb beyond the object or on the hand's side of it) it settles in the one on the
+            hand's side, which the clearance keeps off the object, and the straight joint path of the
+            blend no longer runs the thumb into the object.
     """
 
     closure_ref: str = "robot"
@@ -71,10 +81,12 @@ class GripConfig:
     place_weight: float = 30.0
     clear_margin: float = 0.01
     clear_weight: float = 300.0
+    clear_hold: bool = False
     memory_time: float = 2.0
     retreat: float = 0.02
     retreat_lift: float = 0.0
     retreat_time: float = 0.15
+    resume_from_retreat: bool = True
 
     def __post_init__(self) -> None:
         if self.closure_ref not in CLOSURE_REFS:
@@ -95,6 +107,9 @@ class GripConfig:
         for k in nonneg:
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
+        for k in ("resume_from_retreat", "clear_hold"):
+            if not isinstance(getattr(self, k), bool):
+                raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
         for k in ("clear_margin", "retreat", "retreat_lift"):
             if not 0.0 <= getattr(self, k) <= 0.05:
                 raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")

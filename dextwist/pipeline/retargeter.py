@@ -341,7 +341,9 @@ class Retargeter:
         frac = min(1.0, w_pinch / pc.weight) if pc.weight > 0 else float(self.pinch.engaged)
         place_goal = g.place_weight * frac if mem is not None else 0.0
         released = mem is not None and not self._latched and np.isfinite(mem.t_end)
-        clear_goal = g.clear_weight * (1.0 - frac) if released and g.clear_margin > 0 else 0.0
+        # the clearance fades as the operator closes, or (clear_hold) only once the pinch weight is full
+        fade = (0.0 if frac < 1.0 else 1.0) if g.clear_hold else frac
+        clear_goal = g.clear_weight * (1.0 - fade) if released and g.clear_margin > 0 else 0.0
         t_ramp = max(pc.t_ramp, 1e-3)
 
         def ramp(w: float, goal: float, full: float) -> float:
@@ -388,6 +390,14 @@ class Retargeter:
         g = self.config.twist.grip
         if self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
+            if g.resume_from_retreat:
+                # the vector stage goes on from where the hand goes (its warm start and smoothing
+                # anchor): its pose moves out of the grip continuously, kept off the object by the
+                # clearance, instead of being the pose it had beside the grip all along
+                q_res = self._q_cmd.copy()
+                q_res[self.tripod_idx] = self._retreat[1]
+                self._q_vec_raw = q_res
+                self._q_vec = q_res.copy()
         elif self.config.mode == "dextwist" and g.release_time > 0:
             self._release = (self._delta.copy(), g.release_time)
         theta_ep = self._theta_episode + self._theta_arm_ep
