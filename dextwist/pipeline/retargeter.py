@@ -114,6 +114,7 @@ class Retargeter:
         # the mount frame is fixed to the palm: its pose there, and the inverse (for the arm twist)
         self._T_palm_mount = self.hand.T_frame_to_palm(self.hand.neutral(), self.desc.mount_frame)
         self._T_mount_palm = np.linalg.inv(self._T_palm_mount)
+        self._mount_is_palm = bool(np.array_equal(self._T_palm_mount, np.eye(4)))
         self.intent = IntentEstimator(cfg.intent)
         self._key = f"{self.desc.name}:"
         self.reset()
@@ -198,7 +199,7 @@ class Retargeter:
         pinch_target = inputs.pinch_target[k]
         if self._prerotation != 0.0:
             n = inputs.n_tripod_in_robot[k]
-            if np.isfinite(n[0]):
+            if math.isfinite(n[0]):
                 pinch_target = rotate_pair_vectors(pinch_target, n, self._prerotation)
         return pinch_target
 
@@ -316,7 +317,7 @@ class Retargeter:
         q = self._safe(q)
         self._q_cmd = q
         arm_cmd = self._arm_command(inputs.T_palm_to_world[k])
-        self._T_base_palm = arm_cmd @ self._T_mount_palm
+        self._T_base_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
         return self._result(
             intent,
             held=False,
@@ -340,7 +341,7 @@ class Retargeter:
         pc = self.config.vector.pinch
         frac = min(1.0, w_pinch / pc.weight) if pc.weight > 0 else float(self.pinch.engaged)
         place_goal = g.place_weight * frac if mem is not None else 0.0
-        released = mem is not None and not self._latched and np.isfinite(mem.t_end)
+        released = mem is not None and not self._latched and math.isfinite(mem.t_end)
         # the clearance fades as the operator closes, or (clear_hold) only once the pinch weight is full
         fade = (0.0 if frac < 1.0 else 1.0) if g.clear_hold else frac
         clear_goal = g.clear_weight * (1.0 - fade) if released and g.clear_margin > 0 else 0.0
