@@ -54,12 +54,10 @@ class GripConfig:
             outside the clearance circle instead of fading it while it crosses in.
         memory_time: the last grip's axis is forgotten this long (s) after the grip ended.
         retreat: release retreat (m; 0 = off). When a grip ends, the tripod tips move from where the
-            grip left them radially away from the grip's screw axis by this distance (and
-            ``retreat_lift`` toward the palm, along −a_ref), over ``retreat_time``, and stay there (the
-            vector stage's pose is not followed) while the operator's hand is open; as the operator
-            closes again (the human tripod's largest tip distance from ``vector.pinch.d_release`` down
-            to ``d_engage``) the tripod joints blend back into the vector stage's pose. It replaces the
-            ``release_time`` fade.
+            grip left them radially away from the grip's screw axis (first out to the grip's largest
+            tip radius, then by this distance, and ``retreat_lift`` toward the palm, along −a_ref) over
+            ``retreat_time``, then the tripod joints blend into the vector stage's pose over as long
+            again. It replaces the ``release_time`` fade.
         retreat_lift: the retreat's part along the screw axis, toward the palm (m).
         retreat_time: the retreat's duration (s).
         resume_from_retreat: with a retreat, the vector stage's solves after the grip start (warm start
@@ -102,8 +100,14 @@ class GripConfig:
             raise ConfigError(
                 "grip: need arm_deadband, arm_return_time, release_time ≥ 0 and |prerotate| ≤ π/2"
             )
-        nonneg = ("place_weight", "clear_margin", "clear_weight", "memory_time", "retreat_lift")
-        nonneg += ("retreat_time",)
+        nonneg = (
+            "place_weight",
+            "clear_margin",
+            "clear_weight",
+            "memory_time",
+            "retreat_lift",
+            "retreat_time",
+        )
         for k in nonneg:
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
@@ -131,6 +135,14 @@ def circumcentre(P: np.ndarray) -> np.ndarray:
     u, v = b - a, c - a
     w = cross(u, v)
     return a + (cross(w, u) * (v @ v) + cross(v, w) * (u @ u)) / (2.0 * (w @ w))
+
+
+def radial_offsets(P: np.ndarray, axis: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (k, 3) of points P (k, 3) from the line through ``point`` along unit ``axis``, taken
+    across the axis, and their lengths (k,) (m)."""
+    d = P - point
+    radial = d - np.outer(d @ axis, axis)
+    return radial, np.linalg.norm(radial, axis=1)
 
 
 def T_rotation_about_line(axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:

@@ -24,6 +24,7 @@ from dextwist.pipeline.grip import (
     arm_share,
     centroid_offset,
     circumcentre,
+    radial_offsets,
     rotate_pair_vectors,
 )
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
@@ -139,8 +140,7 @@ class Retargeter:
         q = self.hand.neutral()
         obj = self.vector_objective
         P = obj.vectors(q)
-        pinch = P[obj._pj] - P[obj._pi] if len(obj._pi) else np.zeros((0, 3))
-        self._vector_stage(P, pinch, 0.0)
+        self._vector_stage(P, P[obj._pj] - P[obj._pi], 0.0)  # (0, 3) pinch targets without pinch terms
         try:
             self.twist_objective.latch(self._q_vec)
             self._refine(0.0)
@@ -377,8 +377,7 @@ class Retargeter:
         tips = self.hand.tips_in_palm(self._q_vec, TRIPOD_ROLES)
         self._axis_point = circumcentre(tips)
         a = ref.a_ref
-        radial = (tips - self._axis_point) - np.outer((tips - self._axis_point) @ a, a)
-        rho = np.linalg.norm(radial, axis=1)
+        _, rho = radial_offsets(tips, a, self._axis_point)
         o, T = self._axis_point.copy(), self._T_base_palm.copy()
         self._grip_mem = GripMemory(a.copy(), o, float(np.mean(rho)), T, radius_max=float(np.max(rho)))
         g = self.config.twist.grip
@@ -422,8 +421,7 @@ class Retargeter:
         idx = self.tripod_idx
         a, o = self._grip_mem.in_palm(self._T_base_palm)
         tips = self.hand.tips_in_palm(q_end, TRIPOD_ROLES)
-        radial = (tips - o) - np.outer((tips - o) @ a, a)
-        rho = np.linalg.norm(radial, axis=1)
+        radial, rho = radial_offsets(tips, a, o)
         u = radial / np.maximum(rho, 1e-9)[:, None]
         # out to the grip's circle first (a tip pressed into the object), then by the retreat
         goal = (
