@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -78,30 +77,15 @@ class SymbolicResidual:
 
 # structure key → (function, jacobian, key string, n_x, n_r)
 _CACHE: dict[tuple, tuple[Any, Any, str, int, int]] = {}
-# objective → (the objects its structure was read from, the graphs): skips rebuilding the key per frame
-_BY_OBJECT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# bumped by clear_cache: an objective's own reference to its structure (``_symbolic_structure``,
+# set by symbolic_form) is then stale
+_GENERATION = [0]
 
 
 def clear_cache() -> None:
     """Forget the built expression graphs (tests)."""
     _CACHE.clear()
-    _BY_OBJECT.clear()
-    _GENERATION[0] += 1  # objectives' own references to their structure are stale now
-
-
-_GENERATION = [0]
-
-
-def _graph(obj: Any, build: Any) -> tuple[Any, Any, str, int, int]:
-    """The cached graphs of ``obj``'s structure (hand, tip frames, refined joints)."""
-    hit = _BY_OBJECT.get(obj)
-    if hit is not None:
-        src = hit[0]
-        if src[0] is obj.hand and src[1] is obj._fids and src[2] is getattr(obj, "idx", None):
-            return hit[1]
-    out = build(obj)
-    _BY_OBJECT[obj] = ((obj.hand, obj._fids, getattr(obj, "idx", None)), out)
-    return out
+    _GENERATION[0] += 1
 
 
 def _robot_key(hand: Any) -> tuple:
@@ -333,4 +317,4 @@ def _structure(objective: Objective) -> tuple:
             f"no symbolic form for {type(objective).__name__}; supported: VectorObjective, TwistObjective"
         )
     idx = getattr(objective, "idx", None)
-    return (objective.hand, objective._fids, idx, _graph(objective, build), params, _GENERATION[0])
+    return (objective.hand, objective._fids, idx, build(objective), params, _GENERATION[0])
