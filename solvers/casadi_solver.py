@@ -90,6 +90,12 @@ def _dense_function(fun: Any) -> Any:
     return ca.Function(fun.name(), ins, outs, fun.name_in(), fun.name_out())
 
 
+def _dense_pieces(sym: Any) -> tuple[Any, Any, Any]:
+    """The residual, Jacobian and normal-equation Functions of a symbolic form, with dense outputs."""
+    fj = _dense_function(sym.jacobian)
+    return _dense_function(sym.function), fj, _dense_function(normal_equations_function(fj))
+
+
 def compile_functions(
     funs: Sequence[Any],
     cache_dir: Path,
@@ -288,7 +294,7 @@ class CasadiSolver(Solver):
             for attr in ("function", "jacobian", "params", "key"):
                 if not hasattr(sym, attr):
                     raise SolverError(f"problem.symbolic gave {type(sym).__name__}, not a SymbolicResidual")
-            if not isinstance(sym, type):
+            if not isinstance(sym, type):  # a class passed as the form is checked every time
                 _SYMBOLIC_TYPES.add(type(sym))
         return sym
 
@@ -298,8 +304,7 @@ class CasadiSolver(Solver):
         ck = (sym.key, self.codegen, self.cflags, str(self.cache_dir))
         hit = _JAC_CACHE.get(ck)
         if hit is None:
-            fr, fj = _dense_function(sym.function), _dense_function(sym.jacobian)
-            fn, compiled = _dense_function(normal_equations_function(fj)), False
+            (fr, fj, fn), compiled = _dense_pieces(sym), False
             if self.codegen:
                 try:
                     fr, fj, fn = compile_functions([fr, fj, fn], self.cache_dir, self.cflags)
@@ -334,26 +339,24 @@ class CasadiSolver(Solver):
         hit = _LOOP_CACHE.get(lk)
         if hit is not None:
             return hit
+
+        def loop(fr: Any, fn: Any) -> Any:
+            trial = trial_function(fr, fn, n, n_p, self.qp_solver)
+            return loop_function(trial, n, n_p, self.max_iter, self.tol, self.damping)
+
         link = qp_link_arguments(self.qp_solver) if self.codegen and self.compile_loop else None
         if link is not None:  # the whole loop as C: no virtual machine between its nodes
-            fr, fj = _dense_function(sym.function), _dense_function(sym.jacobian)
-            fn = _dense_function(normal_equations_function(fj))
-            fun = loop_function(trial_function(fr, fn, n, n_p, self.qp_solver), n, n_p, *self._loop_opts)
+            fr, _, fn = _dense_pieces(sym)
             try:
-                (fun,) = compile_functions([fun], self.cache_dir, self.cflags, link)
+                (fun,) = compile_functions([loop(fr, fn)], self.cache_dir, self.cflags, link)
                 _LOOP_CACHE[lk] = hit = (fun, "loop")
                 return hit
             except (SolverError, OSError, RuntimeError) as exc:
                 if self.codegen is True:
                     raise SolverError(f"casadi code generation of the loop failed: {exc}") from exc
         fr, _, fn, compiled = self._functions(sym)
-        fun = loop_function(trial_function(fr, fn, n, n_p, self.qp_solver), n, n_p, *self._loop_opts)
-        _LOOP_CACHE[lk] = hit = (fun, compiled)
+        _LOOP_CACHE[lk] = hit = (loop(fr, fn), compiled)
         return hit
-
-    @property
-    def _loop_opts(self) -> tuple[int, float, float]:
-        return self.max_iter, self.tol, self.damping
 
     def _evaluator(self, sym: Any) -> _ResidualEvaluator:
         ev = self._evals.get(sym.key)
