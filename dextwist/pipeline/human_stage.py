@@ -9,7 +9,9 @@ whether it is converted alone (`Retargeter.step`, live) or inside its recording 
 
 from __future__ import annotations
 
+import functools
 import math
+import operator
 from typing import NamedTuple
 
 import numpy as np
@@ -77,11 +79,20 @@ class HumanStage:
         self.pinch = pinch
         self.palm_normal = np.asarray(palm_normal, float)
         self.min_confidence = float(min_confidence)
+        # the same, as Python floats and pairs, for convert_one
+        self._M_rows = self._M.tolist()
+        self._normal = self.palm_normal.tolist()
+        self._pairs = list(zip(self._pi.tolist(), self._pj.tolist()))
+        self._need: dict[tuple[int, ...], np.ndarray] = {}
 
     def _needed(self, L: Layout) -> np.ndarray:
-        rows = [L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle]
-        rows += [L.tips[r] for r in TRIPOD_ROLES + self.vector_fingers]
-        return np.unique(rows)
+        """The keypoint rows a frame must have (once per layout)."""
+        key = (L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle)
+        key += tuple(L.tips[r] for r in TRIPOD_ROLES + self.vector_fingers)
+        rows = self._need.get(key)
+        if rows is None:
+            rows = self._need[key] = np.unique(key)
+        return rows
 
     def convert(
         self,
@@ -190,20 +201,17 @@ class HumanStage:
         ok = ok and finite
         tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
         tips_in_palm = [_vecmat(_sub(t, p_w), R_P) for t in tips]
-        R_o2p = [_vecmat(row, self._M.tolist()) for row in R_O]
+        R_o2p = [_vecmat(row, self._M_rows) for row in R_O]
         P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
         s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
         v_target = [_scale(s, _vecmat(_sub(p, K[layout.wrist]), R_o2p)) for p in P_vec]
-        pinch = [
-            _scale(sp, _vecmat(_sub(P_vec[j], P_vec[i]), R_o2p))
-            for i, j in zip(self._pi.tolist(), self._pj.tolist())
-        ]
+        pinch = [_scale(sp, _vecmat(_sub(P_vec[j], P_vec[i]), R_o2p)) for i, j in self._pairs]
         t_rob = [_vecmat(t, R_o2p) for t in tips]
         n = _cross(_sub(t_rob[1], t_rob[0]), _sub(t_rob[2], t_rob[0]))
         nn = math.sqrt(_dot(n, n))
         if not nn > 1e-9:
             nn = math.nan
-        f = (1.0 if _dot(n, self.palm_normal.tolist()) >= 0 else -1.0) / nn
+        f = (1.0 if _dot(n, self._normal) >= 0 else -1.0) / nn
         T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
         if frame == "world":
             T_world = T_P
@@ -289,9 +297,7 @@ def _matmul(A, B):
 
 
 def sum_in_order(terms) -> float:
-    """Σ terms, left to right (as :func:`dextwist.geometry.elementwise.matmul` sums)."""
-    it = iter(terms)
-    acc = next(it)
-    for t in it:
-        acc = acc + t
-    return acc
+    """Σ terms, left to right from the first term, as :func:`dextwist.geometry.elementwise.matmul`
+    sums (the built-in ``sum`` starts from 0, which turns a −0.0 into 0.0, and compensates its
+    rounding from Python 3.12 on)."""
+    return functools.reduce(operator.add, terms)
