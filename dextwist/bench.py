@@ -138,8 +138,9 @@ def bench_vector(
     for rt in rts.values():
         rt.reset()
     ts = rec.timestamps.tolist()
+    common = inputs[next(iter(rts))]  # every method sees the same frames and targets
     for t in range(len(rec)):
-        usable, target = bool(inputs[next(iter(rts))].usable[t]), inputs[next(iter(rts))].v_target[t]
+        usable, target = bool(common.usable[t]), common.v_target[t]
         for k, rt in rts.items():
             t0 = time.perf_counter()
             out = rt.step_prepared(inputs[k], t, ts[t])

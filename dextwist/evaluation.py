@@ -39,18 +39,10 @@ def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
     return dataclasses.replace(obj, **kw)
 
 
+_NO_REGRASP = {"place_weight": 0.0, "clear_margin": 0.0, "retreat": 0.0}  # GripConfig's re-grasp levers off
 _NO_LEVERS = {
     "vector": {"pinch": {"enabled": False}},
-    "twist": {
-        "grip": {
-            "arm_assist": False,
-            "prerotate": 0.0,
-            "closure_ref": "robot",
-            "place_weight": 0.0,
-            "clear_margin": 0.0,
-            "retreat": 0.0,
-        }
-    },
+    "twist": {"grip": {"arm_assist": False, "prerotate": 0.0, "closure_ref": "robot", **_NO_REGRASP}},
 }
 
 
@@ -81,7 +73,7 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
     def levers(pinch=False, closure=False, pre=0.0, arm=False, regrasp=False) -> dict[str, Any]:
         grip = {"arm_assist": arm, "prerotate": pre, "closure_ref": "human" if closure else "robot"}
         if not regrasp:
-            grip.update(place_weight=0.0, clear_margin=0.0, retreat=0.0)
+            grip.update(_NO_REGRASP)
         return {
             "solver": sol,
             "vector": {"pinch": {"enabled": pinch}},
