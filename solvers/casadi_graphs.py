@@ -97,9 +97,9 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
     decrease = cost0 - c_new
     iters1 = iters + accept
     retries1 = ca.if_else(accept, 0, retries + 1)
-    small = ca.logic_or(ca.mmax(ca.fabs(d)) < tol, decrease <= tol * ca.fmax(c_new, 1e-12))
-    conv = ca.logic_and(accept, small)
-    tiny = ca.logic_and(ca.logic_not(accept), ca.mmax(ca.fabs(d)) < tol)  # no decrease, at the minimum
+    d_small = ca.mmax(ca.fabs(d)) < tol
+    conv = ca.logic_and(accept, ca.logic_or(d_small, decrease <= tol * ca.fmax(c_new, 1e-12)))
+    tiny = ca.logic_and(ca.logic_not(accept), d_small)  # no decrease, at the minimum
     stalled = ca.logic_and(ca.logic_and(ca.logic_not(accept), ca.logic_not(tiny)), retries1 >= RETRIES)
     maxed = ca.logic_and(ca.logic_and(accept, ca.logic_not(conv)), iters1 >= max_iter)
     code = ca.if_else(
