@@ -17,6 +17,11 @@ def log3(R: np.ndarray) -> np.ndarray:
     return np.asarray(pin.log3(np.ascontiguousarray(R)))
 
 
+def exp3(w: np.ndarray) -> np.ndarray:
+    """Rotation matrix (3, 3) of a rotation vector (3,) rad."""
+    return np.asarray(pin.exp3(np.ascontiguousarray(w, dtype=float)))
+
+
 def Jlog3(R: np.ndarray) -> np.ndarray:
     """(3, 3) derivative of log3 with respect to a right (body) perturbation of R."""
     return np.asarray(pin.Jlog3(np.ascontiguousarray(R)))

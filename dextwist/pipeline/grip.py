@@ -22,6 +22,7 @@ from dextwist.errors import ConfigError
 from dextwist.geometry.elementwise import circumcentre_offset, circumcentre_offset_one
 
 CLOSURE_REFS = ("robot", "human")
+STRATEGIES = ("fingers", "ratchet")
 DIRECTIONS = ("previous", "none")
 
 
@@ -67,6 +68,10 @@ class GripConfig:
             Allegro thumb beyond the object or on the hand's side of it) it settles in the one on the
             hand's side, which the clearance keeps off the object, and the straight joint path of the
             blend no longer runs the thumb into the object.
+        strategy: who turns the grip: ``fingers`` (the refinement turns the tripod joints, the arm
+            takes what they cannot reach) or ``ratchet`` (:mod:`dextwist.pipeline.ratchet`: the
+            tripod joints hold, the arm turns the whole grip about its screw axis, and the robot
+            re-grasps where its last grip was).
     """
 
     closure_ref: str = "robot"
@@ -85,8 +90,11 @@ class GripConfig:
     retreat_lift: float = 0.0
     retreat_time: float = 0.15
     resume_from_retreat: bool = True
+    strategy: str = "fingers"
 
     def __post_init__(self) -> None:
+        if self.strategy not in STRATEGIES:
+            raise ConfigError(f"grip.strategy must be one of {STRATEGIES}, got {self.strategy!r}")
         if self.closure_ref not in CLOSURE_REFS:
             raise ConfigError(f"grip.closure_ref must be one of {CLOSURE_REFS}, got {self.closure_ref!r}")
         if self.direction not in DIRECTIONS:

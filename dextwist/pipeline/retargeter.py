@@ -30,11 +30,10 @@ from dextwist.pipeline.grip import (
 )
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
+from dextwist.pipeline.ratchet import RatchetGrip, grip_in_base, solve_tips
 from dextwist.recording import Recording
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
-
-RETREAT_TOL = 5e-4  # m: the release retreat's tips are placed to within this (of a 20 mm retreat)
 
 
 class RetargetResult(NamedTuple):
@@ -184,6 +183,9 @@ class Retargeter:
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose in the robot base frame
         # release retreat: tripod joints where the grip left them, where they retreat to, time elapsed
         self._retreat: tuple[np.ndarray, np.ndarray, float] | None = None
+        self._ratchet: RatchetGrip | None = None  # the wrist ratchet's grip (strategy "ratchet")
+        self._closing = 0.0  # the ratchet re-grasp's closing fraction
+        self._arm_sent = self.arm.last.copy()  # the last arm command sent
 
     # ---- stages ----------------------------------------------------------------------------
     def prepare(self, rec: Recording) -> HumanInputs:
@@ -301,15 +303,26 @@ class Retargeter:
             self._end_episode(dt)
         if intent.activated:
             self._begin_episode(intent)
+        ratchet = self._ratchet_on
+        arm_cmd = None
         if intent.active and self._latched:
-            if self.config.mode == "dextwist":
+            if ratchet:
+                q[self.tripod_idx] = self._ratchet.q_tripod
+            elif self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
             q = self._safe(q)
             self._theta_episode, self._tri = self.twist_objective.measure(q)
-            if self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
+            if ratchet:
+                self._theta_arm_ep = intent.theta_target - self._theta_episode
+                self.arm.command(inputs.T_palm_to_world[k])  # (the operator's pose, kept as the fallback)
+                arm_cmd = self._ratchet.arm_turned(self._theta_arm_ep)
+            elif self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
                 g = self.config.twist.grip
                 self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
                 self._arm_offset = (self.twist_objective.ref.a_ref, self._axis_point, self._theta_arm_ep)
+        elif ratchet and self._ratchet is not None:
+            q, arm_cmd = self._ratchet_pause(q, dt, self.arm.command(inputs.T_palm_to_world[k]))
+            q = self._safe(q)
         else:
             if self._arm_offset is not None and not self.pinch.engaged:
                 self._return_arm(dt)  # only once the fingers have let go of the object
@@ -319,7 +332,9 @@ class Retargeter:
                 q = self._fade_release(q, dt)
             q = self._safe(q)  # (the active branch's q is safe already)
         self._q_cmd = q
-        arm_cmd = self._arm_command(inputs.T_palm_to_world[k])
+        if arm_cmd is None:
+            arm_cmd = self._arm_command(inputs.T_palm_to_world[k])
+        self._arm_sent = arm_cmd
         self._T_base_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
         return self._result(
             intent,
@@ -366,9 +381,18 @@ class Retargeter:
         obj.set_grip_terms(place, clear)
 
     # ---- episodes ----------------------------------------------------------------------------
+    @property
+    def _ratchet_on(self) -> bool:
+        return self.config.mode == "dextwist" and self.config.twist.grip.strategy == "ratchet"
+
     def _begin_episode(self, intent: IntentState) -> None:
+        q_latch = self._q_vec
+        if self._ratchet_on and self._ratchet is not None:
+            # a re-grasp under way: the grip is where it closes (the remembered contact points)
+            q_latch = self._q_vec.copy()
+            q_latch[self.tripod_idx] = self._regrasp_pose(self._T_base_palm, 1.0)[self.tripod_idx]
         try:
-            ref = self.twist_objective.latch(self._q_vec)
+            ref = self.twist_objective.latch(q_latch)
         except DegenerateTripodError:
             self._latched = False
             return
@@ -377,12 +401,15 @@ class Retargeter:
         self._e_act, self._c_act = ref.e_ref.copy(), ref.c_ref.copy()
         self._release = None
         self._retreat = None
-        tips = self.hand.tips_in_palm(self._q_vec, TRIPOD_ROLES)
+        tips = self.hand.tips_in_palm(q_latch, TRIPOD_ROLES)
         self._axis_point = circumcentre(tips)
         a = ref.a_ref
         _, rho = radial_offsets(tips, a, self._axis_point)
         o, T = self._axis_point.copy(), self._T_base_palm.copy()
         self._grip_mem = GripMemory(a.copy(), o, float(np.mean(rho)), T, radius_max=float(np.max(rho)))
+        if self._ratchet_on:
+            self._ratchet = grip_in_base(self._arm_sent, T, a, o, q_latch[self.tripod_idx], tips)
+            self._closing = 0.0
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
@@ -391,7 +418,10 @@ class Retargeter:
 
     def _end_episode(self, dt: float) -> None:
         g = self.config.twist.grip
-        if self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
+        if self._ratchet_on and self._ratchet is not None:
+            self._ratchet.end(self._theta_arm_ep)
+            self._retreat = self._retreat_target(self._q_cmd)
+        elif self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
             if g.resume_from_retreat:
                 # the vector stage goes on from where the hand goes (its warm start and smoothing
@@ -419,7 +449,7 @@ class Retargeter:
     def _retreat_target(self, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Tripod joints (k,) at the grip's end and of the retreat: tips (palm frame) moved radially
         away from the grip's screw axis by ``retreat`` and along −a by ``retreat_lift`` (m), by a few
-        damped Gauss-Newton steps on the tip positions (to within ``RETREAT_TOL``, or the closest the
+        damped Gauss-Newton steps on the tip positions (to within ``ratchet.IK_TOL``, or the closest the
         joint limits let them come)."""
         g = self.config.twist.grip
         idx = self.tripod_idx
@@ -433,23 +463,46 @@ class Retargeter:
             + (np.maximum(rho, self._grip_mem.radius_max) - rho + g.retreat)[:, None] * u
             - g.retreat_lift * a
         )
-        q, q_best, err_best = q_end, q_end, math.inf
-        for i in range(8):
-            P, J = self.hand.tips_jacobian(q, TRIPOD_ROLES)
-            e = (goal - P).reshape(-1)
-            err = float(np.abs(e).max())
-            if err >= err_best:  # no progress (joint limits): the best so far
-                break
-            q_best, err_best = q, err
-            if err < RETREAT_TOL or i == 7:  # (a last step would never be evaluated)
-                break
-            Jt = J.reshape(-1, self.hand.n)[:, idx]
-            step = np.linalg.solve(Jt.T @ Jt + 1e-4 * np.eye(len(idx)), Jt.T @ e)
-            q = q.copy()
-            q[idx] += np.clip(step, -0.2, 0.2)
-            q = self.hand.clip(q)
-        q = q_best
+        q = solve_tips(self.hand, q_end, goal, TRIPOD_ROLES, idx)
         return q_end[idx].copy(), q[idx].copy(), 0.0
+
+    def _regrasp_pose(self, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
+        """Joints (n) whose tripod tips are at the ratchet's re-grasp goals for the palm at
+        ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring (from the last command)."""
+        g = self.config.twist.grip
+        goal = self._ratchet.regrasp_tips(T_base_palm, closing, g.retreat)
+        return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx)
+
+    def _ratchet_pause(self, q: np.ndarray, dt: float, T_live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The ratchet between grips: joint command (n,) and arm command (4, 4). The tips retreat
+        (``retreat_time``), the arm blends back into the operator's ``T_live`` about the grip's centre
+        (``arm_return_time``), then the tips wait open at the remembered contact points and close onto
+        them while the operator pinches (over ``pinch.t_ramp``); ``memory_time`` after the grip the
+        fingers blend back into the vector stage's ``q`` and the ratchet forgets the grip."""
+        g, rg = self.config.twist.grip, self._ratchet
+        rg.t_since_end += dt
+        t, T = rg.t_since_end, g.retreat_time
+        arm_cmd, arm_back = rg.arm_released(T_live, T, g.arm_return_time)
+        q_end, q_ret, _ = self._retreat
+        q = q.copy()
+        if t < T or not arm_back:
+            s = min(1.0, t / T) if T > 0 else 1.0
+            q_tri = q_end + s * (q_ret - q_end)
+        else:
+            t_ramp = self.config.vector.pinch.t_ramp
+            step = dt / t_ramp if t_ramp > 0 else 1.0
+            goal = 1.0 if self.pinch.engaged else 0.0
+            self._closing += max(-step, min(step, goal - self._closing))
+            T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
+            q_tri = self._regrasp_pose(T_palm, self._closing)[self.tripod_idx]
+        b = (t - g.memory_time) / T if T > 0 else float(t > g.memory_time)
+        if b >= 1.0:
+            self._ratchet = None
+            self._retreat = None
+            return q, arm_cmd
+        b = max(0.0, b)
+        q[self.tripod_idx] = (1.0 - b) * q_tri + b * q[self.tripod_idx]
+        return self.hand.clip(q), arm_cmd
 
     def _retreat_pose(self, q: np.ndarray, dt: float) -> np.ndarray:
         """After a grip: the tripod joints move to the retreat over ``retreat_time``, then blend into the

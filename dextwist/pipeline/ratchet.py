@@ -1,0 +1,146 @@
+"""Wrist ratchet (design §3.11, ``twist.grip.strategy = "ratchet"``): the arm turns the grip, the
+fingers hold it, and the robot re-grasps where its last grip was.
+
+On a hand whose fingertips are spheres, a tripod turned by its finger joints rolls its spheres on the
+object and turns it by up to (R + r)/R times the tripod's turn; a tripod turned rigidly does not roll.
+The ratchet turns it rigidly:
+
+- **grip** (gate on): the tripod joints hold their pose at activation and the arm command is held at
+  its pose at activation, turned by θ_target about the grip's screw axis (the line through the tripod
+  tips' circumcentre along a_ref, fixed in the robot base frame, where a round object's axis is);
+- **release**: the tips first retreat radially (the retargeter's release retreat); then the arm goes
+  back to following the operator, turning about the object's centre so that the open tips keep their
+  distance from its axis;
+- **re-grasp**: the tips wait open, radially outside the remembered grip's contact points (kept in the
+  robot base frame), and close onto them as the operator pinches again; the next activation latches
+  that pose. The re-grasp forgets the grip ``memory_time`` after it ended (the fingers then follow the
+  vector stage again).
+
+Everything here reads the retargeter's own commands and the operator's pinch; nothing reads an object.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dextwist.geometry.so3 import exp3, log3
+from dextwist.pipeline.grip import T_rotation_about_line, radial_offsets
+from dextwist.robot.model import RobotHand
+
+IK_TOL = 5e-4  # m: tips placed to within this
+IK_ITERS = 8
+
+
+def solve_tips(
+    hand: RobotHand, q0: np.ndarray, goal: np.ndarray, roles: tuple[str, ...], idx: np.ndarray
+) -> np.ndarray:
+    """Joints (n,) close to ``q0`` (n,) that put the ``roles`` tips (palm frame) at ``goal`` (k, 3), m:
+    damped Gauss-Newton steps on the joints ``idx`` until every tip is within ``IK_TOL`` or no step
+    improves (joint limits); the best configuration found."""
+    q, q_best, err_best = q0, q0, math.inf
+    for i in range(IK_ITERS):
+        P, J = hand.tips_jacobian(q, roles)
+        e = (goal - P).reshape(-1)
+        err = float(np.abs(e).max())
+        if err >= err_best:  # no progress (joint limits): the best so far
+            break
+        q_best, err_best = q, err
+        if err < IK_TOL or i == IK_ITERS - 1:  # (a last step would never be evaluated)
+            break
+        Jt = J.reshape(-1, hand.n)[:, idx]
+        step = np.linalg.solve(Jt.T @ Jt + 1e-4 * np.eye(len(idx)), Jt.T @ e)
+        q = q.copy()
+        q[idx] += np.clip(step, -0.2, 0.2)
+        q = hand.clip(q)
+    return q_best
+
+
+def blend_about_point(T_from: np.ndarray, T_to: np.ndarray, point: np.ndarray, s: float) -> np.ndarray:
+    """(4, 4) pose a fraction ``s`` ∈ [0, 1] of the way from ``T_from`` to ``T_to`` (rigid, same frame):
+    the rotation interpolated on SO(3) and the hand point that sits at ``point`` under ``T_from``
+    moved on a straight line, so a rotation about an axis through ``point`` stays one."""
+    R0, R1 = T_from[:3, :3], T_to[:3, :3]
+    x_hand = R0.T @ (point - T_from[:3, 3])
+    R = exp3(s * log3(R1 @ R0.T)) @ R0
+    w = point + s * (R1 @ x_hand + T_to[:3, 3] - point)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = w - R @ x_hand
+    return T
+
+
+@dataclass
+class RatchetGrip:
+    """One grip of the ratchet, latched at activation (robot base frame unless said).
+
+    Attributes:
+        T_arm: (4, 4) arm command at activation.
+        axis, point: (3,) the grip's screw axis and a point of it (the tips' circumcentre).
+        q_tripod: (k,) tripod joints at activation (rad).
+        tips: (3, 3) tripod tips at activation (m).
+    """
+
+    T_arm: np.ndarray
+    axis: np.ndarray
+    point: np.ndarray
+    q_tripod: np.ndarray
+    tips: np.ndarray
+    T_end: np.ndarray | None = None  # arm command when the grip ended
+    t_since_end: float = 0.0
+    q_open_done: bool = False  # the re-grasp has taken over the fingers from the retreat
+    _open: np.ndarray = field(default=None, repr=False)  # (3, 3) unit radial directions of the tips
+
+    def __post_init__(self) -> None:
+        radial, rho = radial_offsets(self.tips, self.axis, self.point)
+        self._open = radial / np.maximum(rho, 1e-9)[:, None]
+
+    def arm_turned(self, theta: float) -> np.ndarray:
+        """(4, 4) arm command of the grip turned by ``theta`` (rad) about its screw axis."""
+        return T_rotation_about_line(self.axis, self.point, theta) @ self.T_arm
+
+    def end(self, theta: float) -> None:
+        self.T_end = self.arm_turned(theta)
+        self.t_since_end = 0.0
+
+    def arm_released(self, T_live: np.ndarray, hold: float, return_time: float) -> tuple[np.ndarray, bool]:
+        """Arm command after the grip, for the operator's live command ``T_live``: held for ``hold``
+        s (the retreat), then blended into it about the grip's centre over ``return_time`` s; and
+        whether the blend is done."""
+        t = self.t_since_end - hold
+        if t <= 0.0:
+            return self.T_end.copy(), False
+        s = min(1.0, t / return_time) if return_time > 0 else 1.0
+        if s >= 1.0:
+            return T_live, True
+        return blend_about_point(self.T_end, T_live, self.point, s), False
+
+    def regrasp_tips(self, T_base_palm: np.ndarray, closing: float, open_by: float) -> np.ndarray:
+        """(3, 3) tip goals in the palm now at ``T_base_palm``: the grip's contact points, moved
+        radially outward by ``(1 − closing) · open_by`` (m)."""
+        goal = self.tips + ((1.0 - closing) * open_by) * self._open
+        R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
+        return (goal - p) @ R
+
+
+def grip_in_base(
+    T_arm: np.ndarray,
+    T_base_palm: np.ndarray,
+    axis_in_palm: np.ndarray,
+    point_in_palm: np.ndarray,
+    q_tripod: np.ndarray,
+    tips_in_palm: np.ndarray,
+) -> RatchetGrip:
+    """A :class:`RatchetGrip` from the palm-frame quantities of an activation and the palm's pose."""
+    R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
+    return RatchetGrip(
+        T_arm=np.array(T_arm, dtype=float),
+        axis=R @ axis_in_palm,
+        point=R @ point_in_palm + p,
+        q_tripod=np.array(q_tripod, dtype=float),
+        tips=tips_in_palm @ R.T + p,
+    )
+
+
