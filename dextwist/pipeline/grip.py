@@ -72,6 +72,8 @@ class GripConfig:
             takes what they cannot reach) or ``ratchet`` (:mod:`dextwist.pipeline.ratchet`: the
             tripod joints hold, the arm turns the whole grip about its screw axis, and the robot
             re-grasps where its last grip was).
+        ratchet_lift: the ratchet's release lifts the hand this far (m) along −a_ref, off the object's
+            palm-side face, while the arm returns; the re-grasp lowers it again as the tips close.
     """
 
     closure_ref: str = "robot"
@@ -91,6 +93,7 @@ class GripConfig:
     retreat_time: float = 0.15
     resume_from_retreat: bool = True
     strategy: str = "fingers"
+    ratchet_lift: float = 0.01
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -122,7 +125,7 @@ class GripConfig:
         for k in ("resume_from_retreat", "clear_hold"):
             if not isinstance(getattr(self, k), bool):
                 raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
-        for k in ("clear_margin", "retreat", "retreat_lift"):
+        for k in ("clear_margin", "retreat", "retreat_lift", "ratchet_lift"):
             if not 0.0 <= getattr(self, k) <= 0.05:
                 raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")
 

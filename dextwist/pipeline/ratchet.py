@@ -105,17 +105,26 @@ class RatchetGrip:
         self.T_end = self.arm_turned(theta)
         self.t_since_end = 0.0
 
-    def arm_released(self, T_live: np.ndarray, hold: float, return_time: float) -> tuple[np.ndarray, bool]:
-        """Arm command after the grip, for the operator's live command ``T_live``: held for ``hold``
-        s (the retreat), then blended into it about the grip's centre over ``return_time`` s; and
-        whether the blend is done."""
+    def lifted(self, T: np.ndarray, lift: float) -> np.ndarray:
+        """(4, 4) ``T`` moved by ``lift`` (m) along −axis."""
+        T = T.copy()
+        T[:3, 3] -= lift * self.axis
+        return T
+
+    def arm_released(
+        self, T_live: np.ndarray, hold: float, return_time: float, lift: float
+    ) -> tuple[np.ndarray, bool]:
+        """Arm command after the grip, for the operator's live command ``T_live``: lifted by ``lift``
+        (m) along −axis while the tips retreat (``hold`` s), then blended into the lifted live command
+        about the grip's centre over ``return_time`` s; and whether the blend is done."""
         t = self.t_since_end - hold
         if t <= 0.0:
-            return self.T_end.copy(), False
+            s = min(1.0, self.t_since_end / hold) if hold > 0 else 1.0
+            return self.lifted(self.T_end, s * lift), False
         s = min(1.0, t / return_time) if return_time > 0 else 1.0
         if s >= 1.0:
-            return T_live, True
-        return blend_about_point(self.T_end, T_live, self.point, s), False
+            return self.lifted(T_live, lift), True
+        return blend_about_point(self.lifted(self.T_end, lift), self.lifted(T_live, lift), self.point, s), False
 
     def regrasp_tips(self, T_base_palm: np.ndarray, closing: float, open_by: float) -> np.ndarray:
         """(3, 3) tip goals in the palm now at ``T_base_palm``: the grip's contact points, moved

@@ -482,7 +482,7 @@ class Retargeter:
         g, rg = self.config.twist.grip, self._ratchet
         rg.t_since_end += dt
         t, T = rg.t_since_end, g.retreat_time
-        arm_cmd, arm_back = rg.arm_released(T_live, T, g.arm_return_time)
+        arm_cmd, arm_back = rg.arm_released(T_live, T, g.arm_return_time, g.ratchet_lift)
         q_end, q_ret, _ = self._retreat
         q = q.copy()
         if t < T or not arm_back:
@@ -493,6 +493,7 @@ class Retargeter:
             step = dt / t_ramp if t_ramp > 0 else 1.0
             goal = 1.0 if self.pinch.engaged else 0.0
             self._closing += max(-step, min(step, goal - self._closing))
+            arm_cmd = rg.lifted(T_live, (1.0 - self._closing) * g.ratchet_lift)
             T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
             q_tri = self._regrasp_pose(T_palm, self._closing)[self.tripod_idx]
         b = (t - g.memory_time) / T if T > 0 else float(t > g.memory_time)
