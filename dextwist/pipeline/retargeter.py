@@ -391,6 +391,9 @@ class Retargeter:
             # a re-grasp under way: the grip is where it closes (the remembered contact points)
             q_latch = self._q_vec.copy()
             q_latch[self.tripod_idx] = self._regrasp_pose(self._T_base_palm, 1.0)[self.tripod_idx]
+            if os.environ.get('DT_DEBUG'):
+                goal = self._ratchet.regrasp_tips(self._T_base_palm, 1.0, 0.0)
+                print('latch IK err mm', np.round(1000*(self.hand.tips_in_palm(q_latch, TRIPOD_ROLES)-goal),2).tolist(), 'closing', self._closing)
         try:
             ref = self.twist_objective.latch(q_latch)
         except DegenerateTripodError:
@@ -471,7 +474,7 @@ class Retargeter:
         ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring (from the last command)."""
         g = self.config.twist.grip
         goal = self._ratchet.regrasp_tips(T_base_palm, closing, g.retreat)
-        return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx)
+        return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
 
     def _ratchet_pause(self, q: np.ndarray, dt: float, T_live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The ratchet between grips: joint command (n,) and arm command (4, 4). The tips retreat
@@ -482,6 +485,8 @@ class Retargeter:
         g, rg = self.config.twist.grip, self._ratchet
         rg.t_since_end += dt
         t, T = rg.t_since_end, g.retreat_time
+        if os.environ.get('DT_DOCK'):
+            T_live = rg.T_arm
         arm_cmd, arm_back = rg.arm_released(T_live, T, g.arm_return_time, g.ratchet_lift)
         q_end, q_ret, _ = self._retreat
         q = q.copy()
