@@ -74,6 +74,11 @@ class GripConfig:
             re-grasps where its last grip was).
         ratchet_lift: the ratchet's release lifts the hand this far (m) along −a_ref, off the object's
             palm-side face, while the arm returns; the re-grasp lowers it again as the tips close.
+        ratchet_dock: after a ratchet grip the arm returns to the grip's own pose (where the fingers
+            re-grasp exactly as they held), not to the operator's, while the operator's live command
+            would carry the grip's centre less than this far (m) from it; beyond that, or
+            ``memory_time`` after the grip, the ratchet lets go and the arm follows the operator (0:
+            never docked).
     """
 
     closure_ref: str = "robot"
@@ -94,6 +99,7 @@ class GripConfig:
     resume_from_retreat: bool = True
     strategy: str = "fingers"
     ratchet_lift: float = 0.01
+    ratchet_dock: float = 0.03
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -125,6 +131,8 @@ class GripConfig:
         for k in ("resume_from_retreat", "clear_hold"):
             if not isinstance(getattr(self, k), bool):
                 raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
+        if not 0.0 <= self.ratchet_dock <= 0.2:
+            raise ConfigError(f"grip.ratchet_dock must be in [0, 0.2] m, got {self.ratchet_dock!r}")
         for k in ("clear_margin", "retreat", "retreat_lift", "ratchet_lift"):
             if not 0.0 <= getattr(self, k) <= 0.05:
                 raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")

@@ -109,9 +109,10 @@ class RatchetGrip:
     point: np.ndarray
     q_tripod: np.ndarray
     tips: np.ndarray
-    T_end: np.ndarray | None = None  # arm command when the grip ended
+    T_end: np.ndarray | None = None  # arm command when the grip ended (or when it undocked)
     t_since_end: float = 0.0
-    q_open_done: bool = False  # the re-grasp has taken over the fingers from the retreat
+    docked: bool = True  # the arm returns to the grip's pose (T_arm), not to the operator's
+    lift_end: float | None = None  # the lift of T_end (None: it is lifted by the release)
     _open: np.ndarray = field(default=None, repr=False)  # (3, 3) unit radial directions of the tips
 
     def __post_init__(self) -> None:
@@ -122,9 +123,12 @@ class RatchetGrip:
         """(4, 4) arm command of the grip turned by ``theta`` (rad) about its screw axis."""
         return T_rotation_about_line(self.axis, self.point, theta) @ self.T_arm
 
-    def end(self, theta: float) -> None:
+    def end(self, theta: float, docked: bool) -> None:
+        """The grip ended with the arm turned by ``theta`` (rad); ``docked``: come back to it."""
         self.T_end = self.arm_turned(theta)
         self.t_since_end = 0.0
+        self.docked = docked
+        self.lift_end = None
 
     def lifted(self, T: np.ndarray, lift: float) -> np.ndarray:
         """(4, 4) ``T`` moved by ``lift`` (m) along −axis."""
@@ -132,20 +136,41 @@ class RatchetGrip:
         T[:3, 3] -= lift * self.axis
         return T
 
-    def arm_released(
-        self, T_live: np.ndarray, hold: float, return_time: float, lift: float
-    ) -> tuple[np.ndarray, bool]:
-        """Arm command after the grip, for the operator's live command ``T_live``: lifted by ``lift``
-        (m) along −axis while the tips retreat (``hold`` s), then blended into the lifted live command
-        about the grip's centre over ``return_time`` s; and whether the blend is done."""
-        t = self.t_since_end - hold
-        if t <= 0.0:
-            s = min(1.0, self.t_since_end / hold) if hold > 0 else 1.0
-            return self.lifted(self.T_end, s * lift), False
-        s = min(1.0, t / return_time) if return_time > 0 else 1.0
-        if s >= 1.0:
-            return self.lifted(T_live, lift), True
-        return blend_about_point(self.lifted(self.T_end, lift), self.lifted(T_live, lift), self.point, s), False
+    def offset_from_dock(self, T_live: np.ndarray) -> float:
+        """How far (m) the operator's live arm command ``T_live`` would carry the grip's centre from
+        where it is: the hand point at ``point`` under ``T_arm``, seen under ``T_live``."""
+        R, p = self.T_arm[:3, :3], self.T_arm[:3, 3]
+        x_hand = R.T @ (self.point - p)
+        return float(np.linalg.norm(T_live[:3, :3] @ x_hand + T_live[:3, 3] - self.point))
+
+    def undock(self, T_now: np.ndarray, hold: float) -> None:
+        """Stop holding the arm at the grip: from the command ``T_now`` it blends into the live one
+        (the return phase starts again) and the re-grasp is given up."""
+        self.docked = False
+        self.T_end = np.array(T_now, dtype=float)
+        self.t_since_end = hold
+        self.lift_end = 0.0
+
+    def arm_after(
+        self, T_live: np.ndarray, hold: float, return_time: float, lift: float, closing: float
+    ) -> tuple[np.ndarray, str]:
+        """Arm command after the grip and the phase: ``retreat`` (held while the tips retreat,
+        ``hold`` s, and lifted by ``lift`` m along −axis), ``return`` (blended about the grip's centre
+        over ``return_time`` s into the dock: the grip's own arm pose while docked, else the
+        operator's live ``T_live``), then ``regrasp`` (at the dock, lowered as the tips close:
+        ``closing`` ∈ [0, 1])."""
+        target = self.T_arm if self.docked else T_live
+        lift_end = lift if self.lift_end is None else self.lift_end
+        t = self.t_since_end
+        if t < hold:
+            return self.lifted(self.T_end, lift_end * (t / hold)), "retreat"
+        s = (t - hold) / return_time if return_time > 0 else 1.0
+        if s < 1.0:
+            T_lift = self.lifted(target, lift if self.docked else 0.0)
+            return blend_about_point(self.lifted(self.T_end, lift_end), T_lift, self.point, s), "return"
+        if not self.docked:
+            return T_live, "undocked"
+        return self.lifted(target, (1.0 - closing) * lift), "regrasp"
 
     def regrasp_tips(self, T_base_palm: np.ndarray, closing: float, open_by: float) -> np.ndarray:
         """(3, 3) tip goals in the palm now at ``T_base_palm``: the grip's contact points, moved

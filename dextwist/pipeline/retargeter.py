@@ -387,13 +387,10 @@ class Retargeter:
 
     def _begin_episode(self, intent: IntentState) -> None:
         q_latch = self._q_vec
-        if self._ratchet_on and self._ratchet is not None:
+        if self._ratchet_on and self._ratchet is not None and self._ratchet.docked:
             # a re-grasp under way: the grip is where it closes (the remembered contact points)
             q_latch = self._q_vec.copy()
             q_latch[self.tripod_idx] = self._regrasp_pose(self._T_base_palm, 1.0)[self.tripod_idx]
-            if os.environ.get('DT_DEBUG'):
-                goal = self._ratchet.regrasp_tips(self._T_base_palm, 1.0, 0.0)
-                print('latch IK err mm', np.round(1000*(self.hand.tips_in_palm(q_latch, TRIPOD_ROLES)-goal),2).tolist(), 'closing', self._closing)
         try:
             ref = self.twist_objective.latch(q_latch)
         except DegenerateTripodError:
@@ -422,7 +419,7 @@ class Retargeter:
     def _end_episode(self, dt: float) -> None:
         g = self.config.twist.grip
         if self._ratchet_on and self._ratchet is not None:
-            self._ratchet.end(self._theta_arm_ep)
+            self._ratchet.end(self._theta_arm_ep, docked=g.ratchet_dock > 0.0)
             self._retreat = self._retreat_target(self._q_cmd)
         elif self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
@@ -477,37 +474,49 @@ class Retargeter:
         return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
 
     def _ratchet_pause(self, q: np.ndarray, dt: float, T_live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The ratchet between grips: joint command (n,) and arm command (4, 4). The tips retreat
-        (``retreat_time``), the arm blends back into the operator's ``T_live`` about the grip's centre
-        (``arm_return_time``), then the tips wait open at the remembered contact points and close onto
-        them while the operator pinches (over ``pinch.t_ramp``); ``memory_time`` after the grip the
-        fingers blend back into the vector stage's ``q`` and the ratchet forgets the grip."""
+        """The ratchet between grips: joint command (n,) and arm command (4, 4).
+
+        The tips retreat (``retreat_time``) while the hand lifts off, the arm blends back about the
+        grip's centre (``arm_return_time``) into the dock, then the tips wait open at the remembered
+        contact points and close onto them while the operator pinches (over ``pinch.t_ramp``) as the
+        hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
+        ``ratchet_dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
+        ratchet lets go: the arm blends into the live command and the fingers into the vector stage's
+        ``q``.
+        """
         g, rg = self.config.twist.grip, self._ratchet
+        T = g.retreat_time
         rg.t_since_end += dt
-        t, T = rg.t_since_end, g.retreat_time
-        if os.environ.get('DT_DOCK'):
-            T_live = rg.T_arm
-        arm_cmd, arm_back = rg.arm_released(T_live, T, g.arm_return_time, g.ratchet_lift)
-        q_end, q_ret, _ = self._retreat
+        if rg.docked and (rg.offset_from_dock(T_live) > g.ratchet_dock or rg.t_since_end > g.memory_time):
+            rg.undock(self._arm_sent, T)
+        if g.ratchet_dock <= 0.0 and rg.docked:
+            rg.docked = False  # (no docking: the arm returns to the operator)
+        if not self.pinch.engaged:
+            self._closing = max(0.0, self._closing - dt / max(self.config.vector.pinch.t_ramp, 1e-3))
+        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self._closing)
+        q_end, q_ret, t_off = self._retreat
         q = q.copy()
-        if t < T or not arm_back:
-            s = min(1.0, t / T) if T > 0 else 1.0
+        if phase == "retreat" or (phase == "return" and rg.docked):
+            s = min(1.0, rg.t_since_end / T) if T > 0 else 1.0
             q_tri = q_end + s * (q_ret - q_end)
-        else:
+            self._retreat = (q_end, q_ret, 0.0)
+        elif rg.docked:  # the re-grasp
             t_ramp = self.config.vector.pinch.t_ramp
             step = dt / t_ramp if t_ramp > 0 else 1.0
-            goal = 1.0 if self.pinch.engaged else 0.0
-            self._closing += max(-step, min(step, goal - self._closing))
-            arm_cmd = rg.lifted(T_live, (1.0 - self._closing) * g.ratchet_lift)
+            self._closing = min(1.0, self._closing + step) if self.pinch.engaged else self._closing
+            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self._closing) * g.ratchet_lift)
             T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
             q_tri = self._regrasp_pose(T_palm, self._closing)[self.tripod_idx]
-        b = (t - g.memory_time) / T if T > 0 else float(t > g.memory_time)
-        if b >= 1.0:
-            self._ratchet = None
-            self._retreat = None
-            return q, arm_cmd
-        b = max(0.0, b)
-        q[self.tripod_idx] = (1.0 - b) * q_tri + b * q[self.tripod_idx]
+            self._retreat = (q_end, q_tri, 0.0)
+        else:  # let go: the tripod joints blend from where they were into the vector stage's pose
+            t_off += dt
+            b = min(1.0, t_off / T) if T > 0 else 1.0
+            q_tri = (1.0 - b) * q_ret + b * q[self.tripod_idx]
+            self._retreat = (q_end, q_ret, t_off)
+            if b >= 1.0 and phase == "undocked":
+                self._ratchet = None
+                self._retreat = None
+        q[self.tripod_idx] = q_tri
         return self.hand.clip(q), arm_cmd
 
     def _retreat_pose(self, q: np.ndarray, dt: float) -> np.ndarray:
