@@ -148,23 +148,25 @@ class RatchetGrip:
         (the return phase starts again) and the re-grasp is given up."""
         self.docked = False
         self.T_end = np.array(T_now, dtype=float)
-        self.t_since_end = hold
+        self.t_since_end = 2.0 * hold
         self.lift_end = 0.0
 
     def arm_after(
         self, T_live: np.ndarray, hold: float, return_time: float, lift: float, closing: float
     ) -> tuple[np.ndarray, str]:
         """Arm command after the grip and the phase: ``retreat`` (held while the tips retreat,
-        ``hold`` s, and lifted by ``lift`` m along −axis), ``return`` (blended about the grip's centre
-        over ``return_time`` s into the dock: the grip's own arm pose while docked, else the
-        operator's live ``T_live``), then ``regrasp`` (at the dock, lowered as the tips close:
-        ``closing`` ∈ [0, 1])."""
+        ``hold`` s, then lifted by ``lift`` m along −axis over as long again), ``return`` (blended
+        about the grip's centre over ``return_time`` s into the dock: the grip's own arm pose while
+        docked, else the operator's live ``T_live``), then ``regrasp`` (at the dock, lowered as the
+        tips close: ``closing`` ∈ [0, 1])."""
         target = self.T_arm if self.docked else T_live
         lift_end = lift if self.lift_end is None else self.lift_end
         t = self.t_since_end
-        if t < hold:
-            return self.lifted(self.T_end, lift_end * (t / hold)), "retreat"
-        s = (t - hold) / return_time if return_time > 0 else 1.0
+        if t < hold:  # the tips open radially first (a lift would drag a pressed tip along the object)
+            return self.T_end.copy(), "retreat"
+        if t < 2.0 * hold:
+            return self.lifted(self.T_end, lift_end * (t / hold - 1.0)), "retreat"
+        s = (t - 2.0 * hold) / return_time if return_time > 0 else 1.0
         if s < 1.0:
             T_lift = self.lifted(target, lift if self.docked else 0.0)
             return blend_about_point(self.lifted(self.T_end, lift_end), T_lift, self.point, s), "return"
@@ -197,5 +199,3 @@ def grip_in_base(
         q_tripod=np.array(q_tripod, dtype=float),
         tips=tips_in_palm @ R.T + p,
     )
-
-

@@ -420,7 +420,7 @@ class Retargeter:
         g = self.config.twist.grip
         if self._ratchet_on and self._ratchet is not None:
             self._ratchet.end(self._theta_arm_ep, docked=g.ratchet_dock > 0.0)
-            self._retreat = self._retreat_target(self._q_cmd)
+            self._retreat = self._retreat_target(self._q_cmd, adaptive=True)
         elif self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
             if g.resume_from_retreat:
@@ -446,7 +446,9 @@ class Retargeter:
         if self._grip_mem is not None:
             self._grip_mem.t_end = self._t_prev if self._t_prev is not None else 0.0
 
-    def _retreat_target(self, q_end: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def _retreat_target(
+        self, q_end: np.ndarray, adaptive: bool = False
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """Tripod joints (k,) at the grip's end and of the retreat: tips (palm frame) moved radially
         away from the grip's screw axis by ``retreat`` and along −a by ``retreat_lift`` (m), by a few
         damped Gauss-Newton steps on the tip positions (to within ``ratchet.IK_TOL``, or the closest the
@@ -463,7 +465,7 @@ class Retargeter:
             + (np.maximum(rho, self._grip_mem.radius_max) - rho + g.retreat)[:, None] * u
             - g.retreat_lift * a
         )
-        q = solve_tips(self.hand, q_end, goal, TRIPOD_ROLES, idx)
+        q = solve_tips(self.hand, q_end, goal, TRIPOD_ROLES, idx, 20 if adaptive else 8, adaptive=adaptive)
         return q_end[idx].copy(), q[idx].copy(), 0.0
 
     def _regrasp_pose(self, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
