@@ -79,7 +79,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="hold the hand's base still: never, during grips, or from the object's placement on",
     )
-    g.add_argument("--time-step", type=float, default=None, help="physics step (s), default 1/240")
+    g.add_argument("--time-step", type=float, default=None, help="physics step (s), default 1/480")
     g.add_argument(
         "--squeeze",
         type=float,

@@ -29,11 +29,43 @@ def _slug(label: str) -> str:
     return label.lower().replace(" ", "_").replace("[", "").replace("]", "").replace(",", "")
 
 
+def with_strategies(methods: list, strategies: list[str]) -> list:
+    """The methods with each DexTwist method once per grip strategy (``fingers`` keeps the config's
+    own; ``ratchet`` is labelled as such)."""
+    from dextwist.errors import ConfigError
+    from dextwist.evaluation import Method
+    from dextwist.pipeline.grip import STRATEGIES
+
+    bad = [s for s in strategies if s not in STRATEGIES]
+    if bad or not strategies:
+        raise ConfigError(f"--strategies: each must be one of {STRATEGIES}, got {','.join(strategies)!r}")
+    out = []
+    for m in methods:
+        if m.changes.get("mode") != "dextwist":
+            out.append(m)
+            continue
+        for s in strategies:
+            if s == "fingers":
+                out.append(m)
+                continue
+            twist = dict(m.changes.get("twist", {}))
+            twist["grip"] = {**twist.get("grip", {}), "strategy": s}
+            label = m.label[:-1] + f", {s}]" if m.label.endswith("]") else f"{m.label} [{s}]"
+            out.append(Method(label, m.config, {**m.changes, "twist": twist}))
+    return out
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default=None, help="bundled robot or role file (default: the config's robot)")
     p.add_argument("--config", default=None, help="config name or TOML path")
     p.add_argument("--solvers", default="gn_qp", help="comma-separated solver backends (default gn_qp)")
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
+    p.add_argument(
+        "--strategies",
+        default="fingers,ratchet",
+        help="comma-separated grip strategies of the DexTwist rows: fingers (the tripod joints turn the "
+        "grip), ratchet (the arm turns it while the fingers hold; docs/simulation.md)",
+    )
     p.add_argument(
         "-n",
         "--recordings",
@@ -59,7 +91,10 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.sim.evaluation import format_sim_table, run_sim_methods, sim_metrics
 
     cfg_name = method_config_name(args)
-    methods = standard_methods(cfg_name, args.solvers.split(","), args.refine.split(","))
+    methods = with_strategies(
+        standard_methods(cfg_name, args.solvers.split(","), args.refine.split(",")),
+        args.strategies.split(","),
+    )
     extra = squeeze_changes(args)
     for m in methods:
         if args.robot:

@@ -238,6 +238,9 @@ class ObjectConfig:
         radius_range: (min, max) radius (m) of the automatic sizing.
         interference: how far (m) the rim reaches into the tip spheres at placement, so that the position
             servos press the object (a human presses the cap; the vector stage does not know it is there).
+            0.8 mm: the default soft pad's Hertz indentation a²/R_eq at about 15 N (0.6 mm at 10 N,
+            0.9 mm at 20 N, on a 20 mm cap); before the soft pad it was 1.5 mm, which the pad's contact
+            stiffness turns into 35–60 N on a thumb pressing along its own length.
         centre: ``"circumcentre"`` (default: the axis through the centre of the circle through the
             three tip-sphere centres, projected on the plane ⊥ a_ref, so that all three touch a round rim)
             or ``"centroid"`` (through the tip frames' centroid, about which the kinematic objective turns
@@ -264,7 +267,7 @@ class ObjectConfig:
     radius_rule: str = "mean"
     place_from: str = "commanded"
     radius_range: tuple[float, float] = (0.010, 0.060)
-    interference: float = 0.0015
+    interference: float = 0.0008
     centre: str = "circumcentre"
     height: float = 0.025
     top_margin: float = 0.0
@@ -313,7 +316,9 @@ class SimConfig:
     """The whole simulation.
 
     Attributes:
-        time_step: physics step (s); 1/240 by default (Bullet's own default).
+        time_step: physics step (s); 1/480 by default: at Bullet's own 1/240 its friction creeps
+            (measured: a tripod held rigidly and turned by the arm lets a cap lag 7 % behind, 3 % at
+            1/480; docs/simulation.md).
         solver_iterations: Bullet's constraint-solver iterations per step.
         gravity: (3,) m/s² in the world (= robot base) frame.
         hand, object: see :class:`HandSimConfig` and :class:`ObjectConfig`.
@@ -321,7 +326,7 @@ class SimConfig:
             simulation runs at wall-clock speed.
     """
 
-    time_step: float = 1.0 / 240.0
+    time_step: float = 1.0 / 480.0
     solver_iterations: int = 100
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     hand: HandSimConfig = field(default_factory=HandSimConfig)

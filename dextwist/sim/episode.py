@@ -5,7 +5,7 @@ joint command q_t and an arm command; the hand's base constraint moves to the ar
 :attr:`HandSimConfig.hold_base`); at the frame where the first grip activates the object is placed at the
 robot tripod (:func:`dextwist.sim.objects.place_at_tripod`: its axis is the latched a_ref, taken from the
 robot palm frame to the world through the hand's actual pose); then physics runs
-round((t_{t+1} − t_t) / time_step) steps (240 Hz by default) with the joint targets ramped from q_{t−1}
+round((t_{t+1} − t_t) / time_step) steps (480 Hz by default) with the joint targets ramped from q_{t−1}
 to q_t, and the state at the end is recorded.
 
 The result holds every array of :func:`dextwist.runner.run_recording` (the §5 result contract) plus:
