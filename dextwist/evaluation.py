@@ -66,7 +66,8 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
 
     Rows: the vector baseline; the paper's DexTwist (fd, restart, no levers); DexTwist with no
     lever (the chosen solver, warm start); each lever alone; combinations, with and without the
-    re-grasp levers (grip memory, release clearance and retreat: :class:`GripConfig`).
+    re-grasp levers (grip memory, release clearance and retreat: :class:`GripConfig`); last, the
+    wrist ratchet (``strategy = "ratchet"``: the tripod holds and the arm turns the grip).
     """
     sol = SolverConfig(solver)
 
@@ -81,6 +82,8 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
         }
 
     pre = float(np.radians(20.0))
+    ratchet = levers(pinch=True, pre=pre, arm=True, regrasp=True)
+    ratchet["twist"]["grip"]["strategy"] = "ratchet"  # the arm turns the whole grip (docs/simulation.md)
     return [
         Method("Vector retargeting", config, {"mode": "vector", **_NO_LEVERS}),
         Method(
@@ -102,6 +105,7 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
         Method("1+3+4", config, levers(pinch=True, pre=pre, arm=True)),
         Method("1+3+4 + re-grasp (default)", config, levers(pinch=True, pre=pre, arm=True, regrasp=True)),
         Method("1+2+3+4", config, levers(pinch=True, closure=True, pre=pre, arm=True)),
+        Method("1+3 + wrist ratchet", config, ratchet),
     ]
 
 

@@ -571,3 +571,27 @@ def test_cli_pad_flags():
     default = sim_config_from_args(ap.parse_args([])).hand
     assert (default.pad, default.pad_stiffness) == ("soft", True)
     assert sim_config_from_args(ap.parse_args(["--pad", "rigid"])).hand.pad == "rigid"
+
+
+def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
+    """``strategy = "ratchet"`` (the tripod holds, the arm turns the grip, the re-grasp docks where the
+    last grip held): on recording 2 of the Table II suite (R ≈ 24 mm, four grips of 38–68°) every grip
+    turns the cap by its intended turn within 10 %, and the pauses leave it within 3°."""
+    from dextwist.evaluation import apply_changes
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth import standard_suite
+
+    rec = standard_suite("twist", n=9, seed=0)[2]
+    cfg = apply_changes(dextwist.load_config("default"), {"twist": {"grip": {"strategy": "ratchet"}}})
+    r = run_sim(Retargeter(cfg), rec, SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) == 4 and not any(g.lost for g in gs)
+    for g in gs:
+        assert abs(g.d_object - g.d_task) < 0.1 * abs(g.d_task), (np.degrees(g.d_object), np.degrees(g.d_task))
+    phi = np.asarray(r["object_angle"])
+    for a, b in zip(gs[:-1], gs[1:], strict=True):
+        assert abs(phi[b.first - 1] - phi[a.last]) < 3.0 * DEG
+    m = sim_metrics([r])
+    assert m.rmse_deg < 8.0 and m.rho > 0.98, (m.rmse_deg, m.rho)

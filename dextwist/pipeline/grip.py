@@ -79,6 +79,11 @@ class GripConfig:
             would carry the grip's centre less than this far (m) from it; beyond that, or
             ``memory_time`` after the grip, the ratchet lets go and the arm follows the operator (0:
             never docked).
+        ratchet_relief: the ratchet's held grip eases every tip this far (m) radially out of the
+            latched contact circle over the grip's first ``retreat_time``: a position-servoed tip
+            pressed into a rigid object presses with the hand's stiffness, not a chosen force (the
+            Allegro thumb, pressing along its own length in some grips, at 40–110 N in simulation);
+            the re-grasp still closes onto the latched contact points.
     """
 
     closure_ref: str = "robot"
@@ -100,6 +105,7 @@ class GripConfig:
     strategy: str = "fingers"
     ratchet_lift: float = 0.01
     ratchet_dock: float = 0.03
+    ratchet_relief: float = 0.0
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
@@ -131,6 +137,8 @@ class GripConfig:
         for k in ("resume_from_retreat", "clear_hold"):
             if not isinstance(getattr(self, k), bool):
                 raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
+        if not 0.0 <= self.ratchet_relief <= 0.005:
+            raise ConfigError(f"grip.ratchet_relief must be in [0, 0.005] m, got {self.ratchet_relief!r}")
         if not 0.0 <= self.ratchet_dock <= 0.2:
             raise ConfigError(f"grip.ratchet_dock must be in [0, 0.2] m, got {self.ratchet_dock!r}")
         for k in ("clear_margin", "retreat", "retreat_lift", "ratchet_lift"):

@@ -42,9 +42,10 @@ def solve_tips(
     idx: np.ndarray,
     max_iter: int = IK_ITERS,
     adaptive: bool = False,
+    tol: float = IK_TOL,
 ) -> np.ndarray:
     """Joints (n,) close to ``q0`` (n,) that put the ``roles`` tips (palm frame) at ``goal`` (k, 3), m,
-    moving the joints ``idx``: damped Gauss-Newton steps until every tip is within ``IK_TOL``; the best
+    moving the joints ``idx``: damped Gauss-Newton steps until every tip is within ``tol``; the best
     configuration found. Plain (``adaptive`` false, the release retreat): it stops at the first step
     that does not reduce the largest tip error (joint limits). ``adaptive`` (Levenberg-Marquardt): a
     step that does not reduce the squared error is retried with ten times the damping."""
@@ -69,7 +70,7 @@ def solve_tips(
             if err >= err_best:  # no progress (joint limits): the best so far
                 break
             q_best, err_best = q, err
-        if err_best < IK_TOL or i == max_iter - 1:  # (a last step would never be evaluated)
+        if err_best < tol or i == max_iter - 1:  # (a last step would never be evaluated)
             break
         Jt = J.reshape(-1, hand.n)[:, idx]
         step = np.linalg.solve(Jt.T @ Jt + lam * np.eye(len(idx)), Jt.T @ e)
@@ -112,6 +113,8 @@ class RatchetGrip:
     T_end: np.ndarray | None = None  # arm command when the grip ended (or when it undocked)
     t_since_end: float = 0.0
     docked: bool = True  # the arm returns to the grip's pose (T_arm), not to the operator's
+    q_relieved: np.ndarray | None = None  # (k,) the held pose with the tips eased out (ratchet_relief)
+    t_held: float = 0.0  # time since activation (s)
     lift_end: float | None = None  # the lift of T_end (None: it is lifted by the release)
     _open: np.ndarray = field(default=None, repr=False)  # (3, 3) unit radial directions of the tips
 

@@ -307,7 +307,7 @@ class Retargeter:
         arm_cmd = None
         if intent.active and self._latched:
             if ratchet:
-                q[self.tripod_idx] = self._ratchet.q_tripod
+                q[self.tripod_idx] = self._ratchet_hold(dt)
             elif self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
             q = self._safe(q)
@@ -410,6 +410,14 @@ class Retargeter:
         if self._ratchet_on:
             self._ratchet = grip_in_base(self._arm_sent, T, a, o, q_latch[self.tripod_idx], tips)
             self._closing = 0.0
+            relief = self.config.twist.grip.ratchet_relief
+            if relief > 0.0:  # the held grip: every tip eased out radially by the relief
+                radial, rho = radial_offsets(tips, a, o)
+                goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
+                q_rel = solve_tips(
+                    self.hand, q_latch, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True, tol=2e-5
+                )
+                self._ratchet.q_relieved = q_rel[self.tripod_idx]
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
@@ -474,6 +482,17 @@ class Retargeter:
         g = self.config.twist.grip
         goal = self._ratchet.regrasp_tips(T_base_palm, closing, g.retreat)
         return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
+
+    def _ratchet_hold(self, dt: float) -> np.ndarray:
+        """Tripod joints (k,) of the ratchet while the gate is on: the latched pose, eased into the
+        relieved one (``ratchet_relief``) over ``retreat_time``."""
+        rg = self._ratchet
+        rg.t_held += dt
+        if rg.q_relieved is None:
+            return rg.q_tripod
+        T = self.config.twist.grip.retreat_time
+        s = min(1.0, rg.t_held / T) if T > 0 else 1.0
+        return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
 
     def _ratchet_pause(self, q: np.ndarray, dt: float, T_live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The ratchet between grips: joint command (n,) and arm command (4, 4).
