@@ -9,7 +9,7 @@ from dextwist.errors import ConfigError
 from dextwist.evaluation import apply_changes
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.config import SolverConfig
-from dextwist.pipeline.grip import GripConfig, T_rotation_about_line
+from dextwist.pipeline.grip import GripConfig, T_rotation_about_line, circumcentre, radial_offsets
 from dextwist.pipeline.ratchet import RatchetGrip, blend_about_point, solve_tips
 
 DEG = np.pi / 180.0
@@ -149,15 +149,33 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
     for r in rs:
         assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.arm_cmd))
         assert np.all(r.q >= rt.hand.q_lower) and np.all(r.q <= rt.hand.q_upper)
-    # in every grip the tripod joints do not move and the arm turns about the grip's axis by theta_arm
+    # in every grip the tripod joints go from the latched pose to the relieved one (the tips eased out
+    # radially by ratchet_relief) and then hold; the arm turns about the grip's axis by theta_arm
+    relief = rt.config.twist.grip.ratchet_relief
+    n_ease = round(rt.config.twist.grip.retreat_time * 30.0)
     starts = np.flatnonzero(active[1:] & ~active[:-1]) + 1
     for s, g in zip(starts, grips, strict=True):
+        d = g.q_relieved - g.q_tripod  # the first frame is a part of the way there
+        f = float((rs[s].q[rt.tripod_idx] - g.q_tripod) @ d / (d @ d))
+        assert 0.0 < f < 1.0
+        np.testing.assert_allclose(rs[s].q[rt.tripod_idx], g.q_tripod + f * d, atol=1e-12)
+        # the relieved tips lie ratchet_relief further out from the grip's axis (palm frame)
+        q0, q1 = rs[s].q.copy(), rs[s].q.copy()
+        q0[rt.tripod_idx], q1[rt.tripod_idx] = g.q_tripod, g.q_relieved
+        P0, P1 = rt.hand.tips_in_palm(q0, TRIPOD_ROLES), rt.hand.tips_in_palm(q1, TRIPOD_ROLES)
+        o = circumcentre(P0)
+        a = np.cross(P0[1] - P0[0], P0[2] - P0[0])
+        a /= np.linalg.norm(a)
+        _, rho0 = radial_offsets(P0, a, o)
+        _, rho1 = radial_offsets(P1, a, o)
+        np.testing.assert_allclose(rho1 - rho0, relief, atol=5e-5)
         e = s
         while e < len(rs) and active[e]:
-            np.testing.assert_allclose(rs[e].q[rt.tripod_idx], g.q_tripod, atol=1e-12)
-            ep = rs[e].theta_arm - rs[s].theta_arm
+            if e >= s + n_ease:
+                np.testing.assert_allclose(rs[e].q[rt.tripod_idx], g.q_relieved, atol=1e-12)
+            ep = rs[e].theta_arm - rs[s - 1].theta_arm  # (the carried arm turn before the grip)
             np.testing.assert_allclose(rs[e].arm_cmd, g.arm_turned(ep), atol=1e-9)
-            assert abs(rs[e].closure_change) < 1e-9 and abs(rs[e].centroid_drift) < 1e-9
+            assert rs[e].closure_change < 2.0 * relief + 1e-4 and rs[e].centroid_drift < relief + 1e-4
             e += 1
 
 
