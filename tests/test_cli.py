@@ -91,3 +91,18 @@ def test_synth_and_hand(tmp_path, capsys):
 def test_bench_runs_small(capsys):
     assert main(["bench", "-n", "1", "--solvers", "gn_qp", "--no-peer"]) == 0
     assert "Full pipeline" in capsys.readouterr().out
+
+
+def test_retarget_with_the_ratchet_strategy_turns_the_arm(rec_path, tmp_path):
+    """``--strategy ratchet``: the arm carries the whole twist (theta_arm = theta_robot while active)."""
+    outs = {}
+    for strategy in ("fingers", "ratchet"):
+        out = tmp_path / f"{strategy}.npz"
+        args = ["retarget", str(rec_path), "--solver", "gn_qp", "--strategy", strategy, "-o", str(out)]
+        assert main(args) == 0
+        outs[strategy] = load_result(out)
+    r = outs["ratchet"]
+    a = r["active"]
+    assert a.any()
+    np.testing.assert_allclose(r["theta_arm"][a], r["theta_robot"][a], atol=0.01)  # (the relief)
+    assert np.abs(outs["fingers"]["theta_arm"][a]).max() < np.abs(r["theta_arm"][a]).max()

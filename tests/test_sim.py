@@ -589,7 +589,10 @@ def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
     gs = grips(r)
     assert len(gs) == 4 and not any(g.lost for g in gs)
     for g in gs:
-        assert abs(g.d_object - g.d_task) < 0.1 * abs(g.d_task), (np.degrees(g.d_object), np.degrees(g.d_task))
+        assert abs(g.d_object - g.d_task) < 0.1 * abs(g.d_task), (
+            np.degrees(g.d_object),
+            np.degrees(g.d_task),
+        )
     phi = np.asarray(r["object_angle"])
     for a, b in zip(gs[:-1], gs[1:], strict=True):
         assert abs(phi[b.first - 1] - phi[a.last]) < 3.0 * DEG

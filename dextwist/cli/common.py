@@ -35,6 +35,13 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
         default=None,
         help="restart from the vector pose every frame (the paper) or warm-start",
     )
+    p.add_argument(
+        "--strategy",
+        choices=["fingers", "ratchet"],
+        default=None,
+        help="who turns a grip: the tripod joints (fingers, the default) or the arm while the fingers "
+        "hold (ratchet; twist.grip.strategy)",
+    )
     if mode:
         p.add_argument("--mode", choices=["vector", "dextwist"], default="dextwist")
 
@@ -57,6 +64,8 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
         changes["vector"] = {"solver": SolverConfig(args.vector_solver, opts)}
     if args.refine:
         changes["twist"] = {"refine": args.refine}
+    if getattr(args, "strategy", None):
+        changes.setdefault("twist", {})["grip"] = {"strategy": args.strategy}
     return apply_changes(cfg, changes)
 
 

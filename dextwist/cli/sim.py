@@ -162,6 +162,8 @@ def run(args: argparse.Namespace) -> int:
     save_result(args.output, res)
     m = sim_metrics([res])
     label = f"{cfg.mode} [{cfg.solver.name}]" if cfg.mode == "dextwist" else "vector"
+    if cfg.mode == "dextwist" and cfg.twist.grip.strategy != "fingers":
+        label = f"{cfg.mode} [{cfg.solver.name}, {cfg.twist.grip.strategy}]"
     print(
         format_sim_table(
             [(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, object {scfg.object.kind}"
