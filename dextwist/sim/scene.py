@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Callable, Sequence
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -86,12 +87,34 @@ def pad_dynamics(pad: PadContact, lateral_friction: float, mu_object: float) -> 
     return kw
 
 
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence the C-level stdout for a moment (Bullet's connect prints ``argv[0]=`` every time)."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no fd 1 (a detached process): nothing to silence
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def connect(gui: bool = False):
     """A Bullet client (``p.DIRECT`` headless, or the GUI)."""
     import pybullet as p
     from pybullet_utils import bullet_client
 
-    return bullet_client.BulletClient(connection_mode=p.GUI if gui else p.DIRECT)
+    mode = p.GUI if gui else p.DIRECT
+    if gui:
+        return bullet_client.BulletClient(connection_mode=mode)
+    with _quiet_stdout():
+        return bullet_client.BulletClient(connection_mode=mode)
 
 
 class SimScene:
