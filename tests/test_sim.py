@@ -16,7 +16,7 @@ from dextwist.objectives.twist import TwistObjective
 from dextwist.recording import RESULT_KEYS
 from dextwist.sim.config import ObjectConfig, SimConfig, sim_config
 from dextwist.sim.objects import Placement, SimObject, add_object
-from dextwist.sim.scene import SimScene
+from dextwist.sim.scene import SimScene, connect
 from dextwist.sim.scripted import pinch_pose, scripted_tripod_twist
 
 DEG = np.pi / 180.0
@@ -204,6 +204,14 @@ def test_sim_metrics_on_a_made_up_result():
     assert m.rotation_deg == pytest.approx(np.degrees(1.0), abs=1e-6)
     gs = grips(r)
     assert [g.lost for g in gs] == [False, True]
+
+
+def test_headless_connect_prints_nothing(capfd):
+    """Bullet's connect writes ``argv[0]=`` to the C-level stdout; a batch of episodes must not."""
+    bc = connect(gui=False)
+    bc.disconnect()
+    print("after")
+    assert capfd.readouterr().out == "after\n"
 
 
 def test_config_validation():
