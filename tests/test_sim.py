@@ -204,6 +204,14 @@ def test_sim_metrics_on_a_made_up_result():
     assert m.rotation_deg == pytest.approx(np.degrees(1.0), abs=1e-6)
     gs = grips(r)
     assert [g.lost for g in gs] == [False, True]
+    assert np.isnan(m.tip_travel_mm)  # no tip orbit recorded
+
+    # tip travel: grip 1 rigid (the tips orbit with the object), grip 2 the tips stand still on a 20 mm rim
+    orbit = np.full((T, 3), np.nan)
+    orbit[10:40] = obj[10:40, None]
+    orbit[40:] = obj[40]
+    m = sim_metrics([{**r, "tip_orbit": orbit, "object_radius": np.array(0.02)}])
+    assert m.tip_travel_mm == pytest.approx(0.5 * (0.0 + 0.5 * 20.0), rel=1e-9)
 
 
 def test_headless_connect_prints_nothing(capfd):
@@ -584,7 +592,8 @@ def test_cli_pad_flags():
 def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
     """``strategy = "ratchet"`` (the tripod holds, the arm turns the grip, the re-grasp docks where the
     last grip held): on recording 2 of the Table II suite (R ≈ 24 mm, four grips of 38–68°) every grip
-    turns the cap by its intended turn within 10 %, and the pauses leave it within 3°."""
+    turns the cap by its intended turn within 10 %, the tips move less than 1.5 mm along the rim relative to
+    the cap (0.45 mm measured), and the pauses leave it within 3°."""
     from dextwist.evaluation import apply_changes
     from dextwist.pipeline.retargeter import Retargeter
     from dextwist.sim.episode import run_sim
@@ -606,3 +615,4 @@ def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
         assert abs(phi[b.first - 1] - phi[a.last]) < 3.0 * DEG
     m = sim_metrics([r])
     assert m.rmse_deg < 8.0 and m.rho > 0.98, (m.rmse_deg, m.rho)
+    assert m.tip_travel_mm < 1.5, m.tip_travel_mm  # the tips turn with the cap: no sliding, no rolling

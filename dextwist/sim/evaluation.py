@@ -100,6 +100,7 @@ class SimMetrics:
     contact_pct: float
     force_n: float
     slip_mm_per_grip: float
+    tip_travel_mm: float
     idle_turn_deg: float
     q_error_deg: float
     closure_mm: float
@@ -126,9 +127,13 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     for θ_task); ``net_rotation``: mean |φ(end) − φ(t0)| per run; ``lost_grips``: grips in which fewer
     than 2 tripod tips touch for most of the grip; ``contact_pct``: active frames with ≥ 2 tips touching;
     ``force_n``: mean normal force of a touching tip; ``slip_mm_per_grip``: tangential sliding summed over
-    the three tips per grip; ``idle_turn``: mean |object turn| between grips (gate off; fingers dragging
-    the object while they let go or come back); ``q_error``: mean |q_actual − q_target| of the tripod
-    joints while active; ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11);
+    the three tips per grip (the speed integrated over every physics step: contact jitter counts too);
+    ``tip_travel_mm``: how far a tip moves along the rim relative to the object during a grip, by sliding
+    or rolling — the largest |Δ tip orbit − Δ object angle| · R over the grip, mean over grips and the
+    three tips (0 for a rigid grip: the tips and the object turn together); ``idle_turn``: mean |object
+    turn| between grips (gate off; fingers dragging the object while they let go or come back);
+    ``q_error``: mean |q_actual − q_target| of the tripod joints while active;
+    ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11);
     ``cmd_orbit_ratio``: how far the *commanded* tip-sphere centres orbit the object's axis during a grip
     (mean of the three, in the intended direction) per unit of intended turn (1 = the command turns the
     contacts about the object as intended; it is what a rigid grip would give without slip or rolling);
@@ -139,7 +144,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     """
     e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
     g_obj = g_task = 0.0
-    orb, orb_task, gap_range, jumps = 0.0, 0.0, [], []
+    orb, orb_task, gap_range, jumps, travel = 0.0, 0.0, [], [], []
     rot = irot = 0.0
     nets, forces, qerr, closure, drift, idle = [], [], [], [], [], []
     n_grips = lost = 0
@@ -177,6 +182,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
                 orb_task += abs(float(r["theta_task"][g.last] - r["theta_task"][g.first]))
                 cg = np.asarray(r["cmd_gap"])[sel]
                 gap_range.append(np.nanmax(cg, axis=0) - np.nanmin(cg, axis=0))
+            if "tip_orbit" in r:
+                travel.append(_tip_travel(r, phi, g.first, g.last))
             if "q" in r and g.last + 1 < len(a):
                 tri = _tripod_columns(r)
                 q = np.asarray(r["q"])
@@ -214,6 +221,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         contact_pct=100.0 * contact_frames / active_frames if active_frames else float("nan"),
         force_n=nanmean(concat(forces)),
         slip_mm_per_grip=1e3 * slip_total / n_grips if n_grips else float("nan"),
+        tip_travel_mm=1e3 * nanmean(concat(travel)),
         idle_turn_deg=float(deg(np.mean(idle))) if idle else float("nan"),
         q_error_deg=float(deg(nanmean(concat(qerr)))),
         closure_mm=nanmean(concat(closure)) * 1e3,
@@ -223,6 +231,17 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         release_jump_deg=float(deg(np.mean(jumps))) if jumps else float("nan"),
         runs=len(results),
     )
+
+
+def _tip_travel(r: dict[str, np.ndarray], phi: np.ndarray, first: int, last: int) -> np.ndarray:
+    """(3,) m: each tip's largest travel along the rim relative to the object over frames first..last."""
+    orbit = np.asarray(r["tip_orbit"])[first : last + 1]
+    turn = phi[first : last + 1]
+    rel = (orbit - orbit[0]) - (turn - turn[0])[:, None]
+    radius = float(np.asarray(r.get("object_radius", np.nan)))
+    if not np.all(np.isfinite(rel[0])) or not np.isfinite(radius):
+        return np.full(orbit.shape[1], np.nan)
+    return np.nanmax(np.abs(rel), axis=0) * radius
 
 
 _TRIPOD_COLS: dict[str, np.ndarray] = {}
@@ -253,6 +272,7 @@ MAIN_COLUMNS = [
     ("kin RMSE°", "robot_rmse_deg", "{:.1f}"),
     ("closure mm", "closure_mm", "{:.1f}"),
     ("drift mm", "drift_mm", "{:.1f}"),
+    ("travel mm", "tip_travel_mm", "{:.1f}"),
 ]
 DIAGNOSTIC_COLUMNS = [
     ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
