@@ -16,13 +16,14 @@ RMSE/MAE/ρ: object angle vs θ_task over the active frames, carried over the gr
 activation); grip RMSE: the same per grip (both counted from the frame before the grip); ratio: Σ object
 turn per grip in the intended direction / Σ |intended turn per grip|; rot / intent: Σ |turn per grip| of
 the object / of θ_task; lost: grips in which fewer than 2 tripod tips touch for most of the grip; kin RMSE:
-θ_robot vs θ_task (Table I on the same frames); closure/drift: the kinematic grip figures (mm).
+θ_robot vs θ_task (Table I on the same frames); closure/drift: the kinematic grip figures (mm); travel:
+how far a tip moves along the rim relative to the object in a grip, sliding or rolling (mm; 0 = rigid grip).
 obj-rob: object vs θ_robot; contact%: active frames with ≥ 2 tips touching; force: mean normal force of a
-touching tip; slip: tangential sliding per grip (3 tips); idle: |object turn| between grips; q err: tripod
-joint tracking error while active; cmd orbit: orbit of the commanded tip-sphere centres about the object's
-axis per unit intended turn; gap rng: variation of the commanded tip-to-rim gap within a grip; rel jump:
-largest tripod-joint step of the command in the frame after a grip ends; net rot: |final − first| object
-angle per run."""
+touching tip; slip: tangential contact speed integrated per grip (3 tips, jitter included); idle: |object
+turn| between grips; q err: tripod joint tracking error while active; cmd orbit: orbit of the commanded
+tip-sphere centres about the object's axis per unit intended turn; gap rng: variation of the commanded
+tip-to-rim gap within a grip; rel jump: largest tripod-joint step of the command in the frame after a
+grip ends; net rot: |final − first| object angle per run."""
 
 
 def _slug(label: str) -> str:
