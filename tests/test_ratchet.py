@@ -186,3 +186,29 @@ def test_ratchet_regrasps_at_the_last_grips_contact_points(ratchet_run):
     for prev, nxt in zip(grips[:-1], grips[1:], strict=True):
         assert np.abs(nxt.tips - prev.tips).max() < 1e-3
         np.testing.assert_allclose(nxt.T_arm, prev.T_arm, atol=1e-3)
+
+
+def test_ratchet_survives_lost_and_wild_frames_mid_grip():
+    """Tracking lost (NaN) or glitching during grips, releases and re-grasps: every command stays
+    finite, within the joint limits, and the arm command a rigid transform; a lost frame holds."""
+    cfg = apply_changes(dextwist.load_config("default"), {"twist": {"grip": {"strategy": "ratchet"}}})
+    rt = dextwist.Retargeter(cfg)
+    rec = synth.make_twist_recording(5, n_grips=3)
+    rng = np.random.default_rng(1)
+    n_active, engaged = 0, False
+    for k, f in enumerate(rec):
+        kp = f.keypoints.copy()
+        if k % 9 == 4:
+            kp[:] = np.nan
+        elif k % 9 == 7:
+            kp += rng.normal(scale=0.05, size=kp.shape)
+        out = rt.step(dextwist.HandFrame(kp, f.layout, f.timestamp, hand=f.hand, frame=f.frame))
+        n_active += bool(out.intent.active)
+        engaged = engaged or rt._ratchet is not None
+        assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.arm_cmd))
+        assert np.all(out.q >= rt.hand.q_lower) and np.all(out.q <= rt.hand.q_upper)
+        R = out.arm_cmd[:3, :3]
+        assert np.allclose(R @ R.T, np.eye(3), atol=1e-9) and np.linalg.det(R) > 0
+        if k % 9 == 4:
+            assert out.held
+    assert n_active > 30 and engaged  # the ratchet's grips still happen between the bad frames
