@@ -30,7 +30,8 @@ from dextwist.pipeline.grip import (
 )
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import TRIPOD_PAIRS, PinchSwitch
-from dextwist.pipeline.ratchet import RatchetGrip, grip_in_base, solve_tips
+from dextwist.pipeline.ratchet import solve_tips
+from dextwist.pipeline.ratchet_control import RatchetControl
 from dextwist.recording import Recording
 from dextwist.robot.model import RobotHand
 from dextwist.solvers import LeastSquaresProblem, make_solver
@@ -119,6 +120,9 @@ class Retargeter:
         self._T_mount_palm = np.linalg.inv(self._T_palm_mount)
         self._mount_is_palm = bool(np.array_equal(self._T_palm_mount, np.eye(4)))
         self.intent = IntentEstimator(cfg.intent)
+        self.ratchet = RatchetControl(
+            self.hand, self.tripod_idx, cfg.twist.grip, cfg.vector.pinch.t_ramp, self._T_mount_palm
+        )
         self._key = f"{self.desc.name}:"
         self.reset()
 
@@ -183,8 +187,7 @@ class Retargeter:
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose in the robot base frame
         # release retreat: tripod joints where the grip left them, where they retreat to, time elapsed
         self._retreat: tuple[np.ndarray, np.ndarray, float] | None = None
-        self._ratchet: RatchetGrip | None = None  # the wrist ratchet's grip (strategy "ratchet")
-        self._closing = 0.0  # the ratchet re-grasp's closing fraction
+        self.ratchet.reset()  # the wrist ratchet's state (strategy "ratchet")
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
 
     # ---- stages ----------------------------------------------------------------------------
@@ -307,7 +310,7 @@ class Retargeter:
         arm_cmd = None
         if intent.active and self._latched:
             if ratchet:
-                q[self.tripod_idx] = self._ratchet_hold(dt)
+                q[self.tripod_idx] = self.ratchet.hold(dt)
             elif self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
             q = self._safe(q)
@@ -315,13 +318,14 @@ class Retargeter:
             if ratchet:
                 self._theta_arm_ep = intent.theta_target - self._theta_episode
                 self.arm.command(inputs.T_palm_to_world[k])  # (the operator's pose, kept as the fallback)
-                arm_cmd = self._ratchet.arm_turned(self._theta_arm_ep)
+                arm_cmd = self.ratchet.arm_turned(self._theta_arm_ep)
             elif self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
                 g = self.config.twist.grip
                 self._theta_arm_ep = arm_share(intent.theta_target - self._theta_episode, g.arm_deadband)
                 self._arm_offset = (self.twist_objective.ref.a_ref, self._axis_point, self._theta_arm_ep)
-        elif ratchet and self._ratchet is not None:
-            q, arm_cmd = self._ratchet_pause(q, dt, self.arm.command(inputs.T_palm_to_world[k]))
+        elif ratchet and self.ratchet.engaged:
+            T_live = self.arm.command(inputs.T_palm_to_world[k])
+            q, arm_cmd = self.ratchet.pause(q, self._q_cmd, dt, T_live, self._arm_sent, self.pinch.engaged)
             q = self._safe(q)
         else:
             if self._arm_offset is not None and not self.pinch.engaged:
@@ -387,10 +391,8 @@ class Retargeter:
 
     def _begin_episode(self, intent: IntentState) -> None:
         q_latch = self._q_vec
-        if self._ratchet_on and self._ratchet is not None and self._ratchet.docked:
-            # a re-grasp under way: the grip is where it closes (the remembered contact points)
-            q_latch = self._q_vec.copy()
-            q_latch[self.tripod_idx] = self._regrasp_pose(self._T_base_palm, 1.0)[self.tripod_idx]
+        if self._ratchet_on:  # a re-grasp under way: the grip is where it closes
+            q_latch = self.ratchet.latch_pose(self._q_vec, self._q_cmd, self._T_base_palm)
         try:
             ref = self.twist_objective.latch(q_latch)
         except DegenerateTripodError:
@@ -408,16 +410,7 @@ class Retargeter:
         o, T = self._axis_point.copy(), self._T_base_palm.copy()
         self._grip_mem = GripMemory(a.copy(), o, float(np.mean(rho)), T, radius_max=float(np.max(rho)))
         if self._ratchet_on:
-            self._ratchet = grip_in_base(self._arm_sent, T, a, o, q_latch[self.tripod_idx], tips)
-            self._closing = 0.0
-            relief = self.config.twist.grip.ratchet_relief
-            if relief > 0.0:  # the held grip: every tip eased out radially by the relief
-                radial, rho = radial_offsets(tips, a, o)
-                goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
-                q_rel = solve_tips(
-                    self.hand, q_latch, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True, tol=2e-5
-                )
-                self._ratchet.q_relieved = q_rel[self.tripod_idx]
+            self.ratchet.begin(self._arm_sent, T, a, o, q_latch, tips)
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
@@ -426,9 +419,8 @@ class Retargeter:
 
     def _end_episode(self, dt: float) -> None:
         g = self.config.twist.grip
-        if self._ratchet_on and self._ratchet is not None:
-            self._ratchet.end(self._theta_arm_ep, docked=g.ratchet_dock > 0.0)
-            self._retreat = self._retreat_target(self._q_cmd, adaptive=True)
+        if self._ratchet_on and self.ratchet.engaged:
+            self.ratchet.end(self._theta_arm_ep, self._retreat_target(self._q_cmd, adaptive=True))
         elif self.config.mode == "dextwist" and g.retreat > 0 and self._grip_mem is not None:
             self._retreat = self._retreat_target(self._q_cmd)
             if g.resume_from_retreat:
@@ -475,70 +467,6 @@ class Retargeter:
         )
         q = solve_tips(self.hand, q_end, goal, TRIPOD_ROLES, idx, 20 if adaptive else 8, adaptive=adaptive)
         return q_end[idx].copy(), q[idx].copy(), 0.0
-
-    def _regrasp_pose(self, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
-        """Joints (n) whose tripod tips are at the ratchet's re-grasp goals for the palm at
-        ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring (from the last command)."""
-        g = self.config.twist.grip
-        goal = self._ratchet.regrasp_tips(T_base_palm, closing, g.retreat)
-        return solve_tips(self.hand, self._q_cmd, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
-
-    def _ratchet_hold(self, dt: float) -> np.ndarray:
-        """Tripod joints (k,) of the ratchet while the gate is on: the latched pose, eased into the
-        relieved one (``ratchet_relief``) over ``retreat_time``."""
-        rg = self._ratchet
-        rg.t_held += dt
-        if rg.q_relieved is None:
-            return rg.q_tripod
-        T = self.config.twist.grip.retreat_time
-        s = min(1.0, rg.t_held / T) if T > 0 else 1.0
-        return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
-
-    def _ratchet_pause(self, q: np.ndarray, dt: float, T_live: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The ratchet between grips: joint command (n,) and arm command (4, 4).
-
-        The tips retreat (``retreat_time``) while the hand lifts off, the arm blends back about the
-        grip's centre (``arm_return_time``) into the dock, then the tips wait open at the remembered
-        contact points and close onto them while the operator pinches (over ``pinch.t_ramp``) as the
-        hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
-        ``ratchet_dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
-        ratchet lets go: the arm blends into the live command and the fingers into the vector stage's
-        ``q``.
-        """
-        g, rg = self.config.twist.grip, self._ratchet
-        T = g.retreat_time
-        rg.t_since_end += dt
-        if rg.docked and (rg.offset_from_dock(T_live) > g.ratchet_dock or rg.t_since_end > g.memory_time):
-            rg.undock(self._arm_sent, T)
-        if g.ratchet_dock <= 0.0 and rg.docked:
-            rg.docked = False  # (no docking: the arm returns to the operator)
-        if not self.pinch.engaged:
-            self._closing = max(0.0, self._closing - dt / max(self.config.vector.pinch.t_ramp, 1e-3))
-        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self._closing)
-        q_end, q_ret, t_off = self._retreat
-        q = q.copy()
-        if phase == "retreat" or (phase == "return" and rg.docked):
-            s = min(1.0, rg.t_since_end / T) if T > 0 else 1.0
-            q_tri = q_end + s * (q_ret - q_end)
-            self._retreat = (q_end, q_ret, 0.0)
-        elif rg.docked:  # the re-grasp
-            t_ramp = self.config.vector.pinch.t_ramp
-            step = dt / t_ramp if t_ramp > 0 else 1.0
-            self._closing = min(1.0, self._closing + step) if self.pinch.engaged else self._closing
-            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self._closing) * g.ratchet_lift)
-            T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
-            q_tri = self._regrasp_pose(T_palm, self._closing)[self.tripod_idx]
-            self._retreat = (q_end, q_tri, 0.0)
-        else:  # let go: the tripod joints blend from where they were into the vector stage's pose
-            t_off += dt
-            b = min(1.0, t_off / T) if T > 0 else 1.0
-            q_tri = (1.0 - b) * q_ret + b * q[self.tripod_idx]
-            self._retreat = (q_end, q_ret, t_off)
-            if b >= 1.0 and phase == "undocked":
-                self._ratchet = None
-                self._retreat = None
-        q[self.tripod_idx] = q_tri
-        return self.hand.clip(q), arm_cmd
 
     def _retreat_pose(self, q: np.ndarray, dt: float) -> np.ndarray:
         """After a grip: the tripod joints move to the retreat over ``retreat_time``, then blend into the

@@ -1,0 +1,166 @@
+"""The wrist ratchet over a stream (``twist.grip.strategy = "ratchet"``): what the retargeter's tripod
+joints and arm command do in each phase of :mod:`dextwist.pipeline.ratchet`.
+
+The retargeter asks it, frame by frame: which pose to latch at activation (:meth:`RatchetControl.
+latch_pose`), the held tripod joints while the gate is on (:meth:`hold`), the turned arm command
+(:meth:`arm_turned`), and the joint and arm commands between grips (:meth:`pause`). Frames: the robot
+base frame for arm commands (4, 4), the palm frame for tips (m); joints in rad, times in s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.pipeline.grip import GripConfig, radial_offsets
+from dextwist.pipeline.ratchet import RatchetGrip, grip_in_base, solve_tips
+from dextwist.robot.model import RobotHand
+
+
+class RatchetControl:
+    """The ratchet's state between the retargeter's frames.
+
+    Args:
+        hand: the robot hand.
+        tripod_idx: (k,) columns of q of the tripod joints.
+        grip: the grip configuration (``retreat``, ``retreat_time``, ``ratchet_*``, ``memory_time``).
+        t_ramp: the pinch ramp time (s): the re-grasp closes over it.
+        T_mount_palm: (4, 4) the palm in the mount frame (the arm commands the mount).
+    """
+
+    def __init__(
+        self,
+        hand: RobotHand,
+        tripod_idx: np.ndarray,
+        grip: GripConfig,
+        t_ramp: float,
+        T_mount_palm: np.ndarray,
+    ) -> None:
+        self.hand, self.tripod_idx, self.g, self.t_ramp = hand, tripod_idx, grip, t_ramp
+        self._T_mount_palm = T_mount_palm
+        self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
+        self.reset()
+
+    def reset(self) -> None:
+        self.grip: RatchetGrip | None = None  # the grip being held or returned to
+        self.closing = 0.0  # the re-grasp's closing fraction
+        # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
+        self.retreat: tuple[np.ndarray, np.ndarray, float] | None = None
+
+    @property
+    def engaged(self) -> bool:
+        """A grip is held, or the hand is between it and the next (the pause)."""
+        return self.grip is not None
+
+    def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
+        """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
+        ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring."""
+        goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
+        return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
+
+    def latch_pose(self, q_vec: np.ndarray, q_cmd: np.ndarray, T_base_palm: np.ndarray) -> np.ndarray:
+        """The pose (n,) an activation latches: the vector stage's ``q_vec``, or while a re-grasp is
+        under way its closed pose (the remembered contact points; IK from the last command ``q_cmd``)."""
+        if self.grip is None or not self.grip.docked:
+            return q_vec
+        q = q_vec.copy()
+        q[self.tripod_idx] = self.regrasp_pose(q_cmd, T_base_palm, 1.0)[self.tripod_idx]
+        return q
+
+    def begin(
+        self,
+        T_arm: np.ndarray,
+        T_base_palm: np.ndarray,
+        axis: np.ndarray,
+        point: np.ndarray,
+        q_latch: np.ndarray,
+        tips: np.ndarray,
+    ) -> None:
+        """A grip activated with the arm at ``T_arm`` and the palm at ``T_base_palm`` (4, 4), about the
+        screw ``axis`` (3,) through ``point`` (3,), latched at ``q_latch`` (n,) with ``tips`` (3, 3)
+        (palm frame); the held pose is relieved by ``ratchet_relief``."""
+        self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
+        self.closing = 0.0
+        self.retreat = None
+        relief = self.g.ratchet_relief
+        if relief > 0.0:  # the held grip: every tip eased out radially by the relief
+            radial, rho = radial_offsets(tips, axis, point)
+            goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
+            idx = self.tripod_idx
+            q_rel = solve_tips(self.hand, q_latch, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=2e-5)
+            self.grip.q_relieved = q_rel[idx]
+
+    def hold(self, dt: float) -> np.ndarray:
+        """Tripod joints (k,) while the gate is on: the latched pose, eased into the relieved one over
+        ``retreat_time``."""
+        rg = self.grip
+        rg.t_held += dt
+        if rg.q_relieved is None:
+            return rg.q_tripod
+        T = self.g.retreat_time
+        s = min(1.0, rg.t_held / T) if T > 0 else 1.0
+        return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
+
+    def arm_turned(self, theta: float) -> np.ndarray:
+        """(4, 4) the grip's arm command turned by ``theta`` (rad) about its screw axis."""
+        return self.grip.arm_turned(theta)
+
+    def end(self, theta_arm: float, retreat: tuple[np.ndarray, np.ndarray, float]) -> None:
+        """The grip ended with the arm turned by ``theta_arm`` (rad); the tips go to ``retreat``."""
+        self.grip.end(theta_arm, docked=self.g.ratchet_dock > 0.0)
+        self.retreat = retreat
+
+    def pause(
+        self,
+        q: np.ndarray,
+        q_cmd: np.ndarray,
+        dt: float,
+        T_live: np.ndarray,
+        T_sent: np.ndarray,
+        pinch_engaged: bool,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Joint (n,) and arm (4, 4) commands between grips, from the vector stage's ``q`` (n,), the
+        last command ``q_cmd`` (n,), the operator's live arm command ``T_live`` and the last arm command
+        sent ``T_sent``.
+
+        The tips retreat (``retreat_time``) while the hand lifts off, the arm blends back about the
+        grip's centre (``arm_return_time``) into the dock, then the tips wait open at the remembered
+        contact points and close onto them while the operator pinches (over the pinch ramp) as the
+        hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
+        ``ratchet_dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
+        ratchet lets go: the arm blends into the live command and the fingers into ``q``, after which
+        :attr:`engaged` is false.
+        """
+        g, rg = self.g, self.grip
+        T = g.retreat_time
+        rg.t_since_end += dt
+        if rg.docked and (rg.offset_from_dock(T_live) > g.ratchet_dock or rg.t_since_end > g.memory_time):
+            rg.undock(T_sent, T)
+        if g.ratchet_dock <= 0.0 and rg.docked:
+            rg.docked = False  # (no docking: the arm returns to the operator)
+        if not pinch_engaged:
+            self.closing = max(0.0, self.closing - dt / max(self.t_ramp, 1e-3))
+        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self.closing)
+        q_end, q_ret, t_off = self.retreat
+        q = q.copy()
+        idx = self.tripod_idx
+        if phase == "retreat" or (phase == "return" and rg.docked):
+            s = min(1.0, rg.t_since_end / T) if T > 0 else 1.0
+            q_tri = q_end + s * (q_ret - q_end)
+            self.retreat = (q_end, q_ret, 0.0)
+        elif rg.docked:  # the re-grasp
+            step = dt / self.t_ramp if self.t_ramp > 0 else 1.0
+            self.closing = min(1.0, self.closing + step) if pinch_engaged else self.closing
+            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * g.ratchet_lift)
+            T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
+            q_tri = self.regrasp_pose(q_cmd, T_palm, self.closing)[idx]
+            self.retreat = (q_end, q_tri, 0.0)
+        else:  # let go: the tripod joints blend from where they were into the vector stage's pose
+            t_off += dt
+            b = min(1.0, t_off / T) if T > 0 else 1.0
+            q_tri = (1.0 - b) * q_ret + b * q[idx]
+            self.retreat = (q_end, q_ret, t_off)
+            if b >= 1.0 and phase == "undocked":
+                self.reset()
+        q[idx] = q_tri
+        return self.hand.clip(q), arm_cmd
