@@ -6,6 +6,7 @@ import argparse
 
 from dextwist.evaluation import Method, apply_changes
 from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
+from dextwist.pipeline.grip import STRATEGIES
 
 
 def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> None:
@@ -37,7 +38,7 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
     )
     p.add_argument(
         "--strategy",
-        choices=["fingers", "ratchet"],
+        choices=STRATEGIES,
         default=None,
         help="who turns a grip: the tripod joints (fingers, the default) or the arm while the fingers "
         "hold (ratchet; twist.grip.strategy)",

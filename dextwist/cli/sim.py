@@ -161,9 +161,10 @@ def run(args: argparse.Namespace) -> int:
     res = run_sim(rt, rec, scfg, progress=False if args.no_progress else None)
     save_result(args.output, res)
     m = sim_metrics([res])
-    label = f"{cfg.mode} [{cfg.solver.name}]" if cfg.mode == "dextwist" else "vector"
-    if cfg.mode == "dextwist" and cfg.twist.grip.strategy != "fingers":
-        label = f"{cfg.mode} [{cfg.solver.name}, {cfg.twist.grip.strategy}]"
+    label = "vector"
+    if cfg.mode == "dextwist":
+        strategy = cfg.twist.grip.strategy
+        label = f"{cfg.mode} [{cfg.solver.name}{'' if strategy == 'fingers' else ', ' + strategy}]"
     print(
         format_sim_table(
             [(label, m)], f"{rec.source or args.recording}: {len(rec)} frames, object {scfg.object.kind}"

@@ -110,11 +110,10 @@ def connect(gui: bool = False):
     import pybullet as p
     from pybullet_utils import bullet_client
 
-    mode = p.GUI if gui else p.DIRECT
     if gui:
-        return bullet_client.BulletClient(connection_mode=mode)
+        return bullet_client.BulletClient(connection_mode=p.GUI)
     with _quiet_stdout():
-        return bullet_client.BulletClient(connection_mode=mode)
+        return bullet_client.BulletClient(connection_mode=p.DIRECT)
 
 
 class SimScene:
