@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from dextwist.arm_math import rotation_about  # noqa: F401 - re-exported
+from dextwist.arm_math import (
+    rigid_or_none,
+    rotation_about,  # noqa: F401 - re-exported
+)
 from dextwist.geometry.elementwise import all_finite
 from dextwist.pipeline.config import ArmConfig
 
@@ -30,8 +33,12 @@ class ArmCommander:
         self.last = np.array(self.config.T_headset_to_base @ self.config.T_palm_to_mount)
 
     def command(self, T_palm_to_headset: np.ndarray | None) -> np.ndarray:
-        """(4, 4) command for this frame; ``None`` (palm unknown) holds the last command."""
+        """(4, 4) command for this frame; ``None`` (palm unknown) or a pose that is not rigid holds the
+        last command (a nearly rigid one is re-orthonormalised): the command is always rigid."""
         if T_palm_to_headset is None or not all_finite(T_palm_to_headset):
+            return self.last.copy()
+        T_palm_to_headset = rigid_or_none(T_palm_to_headset)
+        if T_palm_to_headset is None:
             return self.last.copy()
         c = self.config
         if self._p0 is None:
@@ -43,5 +50,8 @@ class ArmCommander:
             T = self._base @ T
         if self._mount is not None:
             T = T @ self._mount
+        T = rigid_or_none(T)  # (a huge translation_scale or translation can still break it)
+        if T is None:
+            return self.last.copy()
         self.last = T
         return T.copy()
