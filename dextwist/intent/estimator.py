@@ -19,6 +19,8 @@ from dextwist.geometry.tripod import tripod_shape
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, TripodGate
 
+MAX_TIP_M = 1e3  # tips further than this (m) from the palm are not a hand: treated as missing
+
 
 @dataclass(frozen=True)
 class IntentConfig:
@@ -140,16 +142,19 @@ class IntentEstimator:
         if P is None:
             return None
         rows = P.tolist()
-        if not math.isfinite(sum(rows[0]) + sum(rows[1]) + sum(rows[2])):
+        # missing or absurd (beyond MAX_TIP_M, where squares could overflow) tips are missing
+        if not max(map(abs, rows[0] + rows[1] + rows[2])) <= MAX_TIP_M:  # NaN compares False
             return None
         if self._rows_last_raw is not None:
             (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = rows
             (b0, b1, b2), (b3, b4, b5), (b6, b7, b8) = self._rows_last_raw
+            d0, d1, d2, d3, d4, d5 = a0 - b0, a1 - b1, a2 - b2, a3 - b3, a4 - b4, a5 - b5
+            d6, d7, d8 = a6 - b6, a7 - b7, a8 - b8
             jump = math.sqrt(
                 max(
-                    (a0 - b0) ** 2 + (a1 - b1) ** 2 + (a2 - b2) ** 2,
-                    (a3 - b3) ** 2 + (a4 - b4) ** 2 + (a5 - b5) ** 2,
-                    (a6 - b6) ** 2 + (a7 - b7) ** 2 + (a8 - b8) ** 2,
+                    d0 * d0 + d1 * d1 + d2 * d2,
+                    d3 * d3 + d4 * d4 + d5 * d5,
+                    d6 * d6 + d7 * d7 + d8 * d8,
                 )
             )
             if jump > max(0.02, c.glitch_speed * dt_valid) and self._glitches < c.glitch_frames:
@@ -165,8 +170,10 @@ class IntentEstimator:
         F = self._filter.step_rows(rows, dt_valid)
         (a0, a1, a2), (a3, a4, a5), (a6, a7, a8) = rows
         (f0, f1, f2), (f3, f4, f5), (f6, f7, f8) = F
-        sq = (a0 - f0) ** 2 + (a1 - f1) ** 2 + (a2 - f2) ** 2 + (a3 - f3) ** 2 + (a4 - f4) ** 2
-        sq += (a5 - f5) ** 2 + (a6 - f6) ** 2 + (a7 - f7) ** 2 + (a8 - f8) ** 2
+        d0, d1, d2, d3, d4, d5 = a0 - f0, a1 - f1, a2 - f2, a3 - f3, a4 - f4, a5 - f5
+        d6, d7, d8 = a6 - f6, a7 - f7, a8 - f8
+        sq = d0 * d0 + d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4
+        sq += d5 * d5 + d6 * d6 + d7 * d7 + d8 * d8
         self._noise += 0.05 * (math.sqrt(sq / 3.0) - self._noise)
         self._rows = F
         return np.array(F)

@@ -54,7 +54,7 @@ class OneEuroFilter:
 
     def __call__(self, x: np.ndarray, dt: float) -> np.ndarray:
         """Filtered value of ``x`` after a step of ``dt`` seconds."""
-        if self._x is None or dt <= 0 or np.shape(x) != self._shape:
+        if self._x is None or not dt >= 1e-9 or np.shape(x) != self._shape:
             self.reset(x)
             return self.x
         self.step_rows(self._rows(x), dt)
@@ -63,7 +63,7 @@ class OneEuroFilter:
     def step_rows(self, rows: list[list[float]], dt: float) -> list[list[float]]:
         """The same step on a signal given as rows of floats (the rows of the last axis, as
         :meth:`reset` saw them); returns the filtered rows (the filter's own state: do not modify)."""
-        if self._x is None or dt <= 0 or len(rows) != len(self._x):
+        if self._x is None or not dt >= 1e-9 or len(rows) != len(self._x):
             self.reset(np.array(rows))
             return self._x
         a_d = 1.0 / (1.0 + 1.0 / (2.0 * math.pi * self.d_cutoff * dt))
