@@ -67,12 +67,12 @@ def pair_distances(P: np.ndarray) -> np.ndarray:
 def circumcentre_offset(P: np.ndarray) -> np.ndarray:
     """The circumcentre of the triangles of points P (..., 3, 3) minus their first point, (..., 3) (m):
     (w × u |v|² + v × w |u|²) / (2 |w|²) with u, v the edges from the first point and w = u × v. NaN
-    for collinear points (|w|² < 1e-14 m⁴)."""
+    for collinear points (|w|² < 1e-14 m⁴) and overflowing ones (|w|² > 1e100)."""
     u = P[..., 1, :] - P[..., 0, :]
     v = P[..., 2, :] - P[..., 0, :]
     w = cross(u, v)
     ww = dot(w, w)
-    ww = np.where(ww < 1e-14, np.nan, ww)
+    ww = np.where((ww < 1e-14) | (ww > 1e100), np.nan, ww)
     num = cross(w, u) * dot(v, v)[..., None] + cross(v, w) * dot(u, u)[..., None]
     return num / (2.0 * ww)[..., None]
 
@@ -82,12 +82,13 @@ def circumcentre_offset_one(
 ) -> tuple[float, float, float] | None:
     """:func:`circumcentre_offset` of one triangle given by its edges u, v from the first point (3-tuples
     of floats), the same operations in the same order (bit for bit); None for collinear points. (For
-    the per-frame paths, where numpy's per-call overhead would dominate.)"""
+    the per-frame paths, where numpy's per-call overhead would dominate.) None too when the edges are
+    so long that the result would overflow."""
     ux, uy, uz = u
     vx, vy, vz = v
     wx, wy, wz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
     ww = wx * wx + wy * wy + wz * wz
-    if not ww >= 1e-14:
+    if not 1e-14 <= ww <= 1e100:  # collinear, overflowing (no tripod is 1e25 m across) or NaN
         return None
     uu, vv, k = ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz, 2.0 * ww
     return (

@@ -120,7 +120,7 @@ def tripod_shape(rows: list[list[float]], *, strict: bool = False) -> TripodShap
     n_norm = math.sqrt(nx * nx + ny * ny + nz * nz)
     area = 0.5 * n_norm
     d_min = min(d)
-    finite = math.isfinite(n_norm) and math.isfinite(d_min) and math.isfinite(cx + cy + cz)
+    finite = math.isfinite(n_norm) and math.isfinite(d[0] + d[1] + d[2]) and math.isfinite(cx + cy + cz)
     if not finite or d_min < MIN_TIP_DISTANCE or area < MIN_AREA:
         if strict:
             raise DegenerateTripodError(
@@ -136,6 +136,8 @@ def tripod_shape(rows: list[list[float]], *, strict: bool = False) -> TripodShap
     k = ax * px + ay * py + az * pz
     qx, qy, qz = px - k * ax, py - k * ay, pz - k * az
     q_norm = math.sqrt(qx * qx + qy * qy + qz * qz)
+    if not 0.0 < q_norm < math.inf:  # thumb on the centroid (only a degenerate triangle has it), overflow
+        return TripodShape((cx, cy, cz), _Z, d, _X, area, d_min, True)
     return TripodShape(
         (cx, cy, cz), (ax, ay, az), d, (qx / q_norm, qy / q_norm, qz / q_norm), area, d_min, False
     )

@@ -29,12 +29,17 @@ from dextwist.human.layouts import Layout
 from dextwist.human.palm import operator_frames, palm_frames, palm_lengths
 from dextwist.pipeline.pinch import PinchConfig
 
+# m: a keypoint further than this from the origin is no tracked hand (a glitch, or wrong units): the
+# frame is unusable (held), and the float arithmetic downstream can never overflow
+MAX_COORD_M = 1e3
+
 
 class HumanInputs(NamedTuple):
     """Per-frame inputs of the sequential pipeline, for T frames (rows of unusable frames are NaN).
 
     Attributes:
-        usable: (T,) the frame has every keypoint it needs (finite, confident) and proper palm frames.
+        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`,
+            confident) and proper palm frames.
         tips_in_palm: (T, 3, 3) thumb, index, middle tips in the human palm frame {P} (m).
         tip_distances: (T, 3) their pairwise distances th–ind, th–mid, ind–mid (m).
         n_tripod_in_robot: (T, 3) the unit normal of the tripod tips in robot palm axes, on the side of
@@ -132,7 +137,7 @@ class HumanStage:
 
     def _convert(self, kp, layout, hand, frame, T_wrist_to_world, confidence) -> HumanInputs:
         need = self._needed(layout)
-        ok = np.isfinite(kp[:, need]).all(axis=(1, 2))
+        ok = (np.abs(kp[:, need]) <= MAX_COORD_M).all(axis=(1, 2))  # NaN compares False
         if confidence is not None:
             ok &= (np.asarray(confidence, float)[:, need] >= self.min_confidence).all(axis=1)
         T_P = palm_frames(kp, layout, hand)
@@ -188,7 +193,7 @@ class HumanStage:
         """
         kp = np.asarray(keypoints, float)
         need = self._needed(layout)
-        ok = bool(np.isfinite(kp[need]).all())
+        ok = bool((np.abs(kp[need]) <= MAX_COORD_M).all())  # NaN compares False
         if confidence is not None:
             ok = ok and bool((np.asarray(confidence, float)[need] >= self.min_confidence).all())
         K = kp.tolist()
