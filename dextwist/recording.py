@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+import warnings
+import zipfile
+import zlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,11 +21,20 @@ import numpy as np
 from dextwist.errors import DexTwistError, RecordingError
 from dextwist.human.frame import FRAMES, HANDS, HandFrame
 from dextwist.human.layouts import Layout, get_layout
+from dextwist.human.units import UnitWarning, median_palm_length, palm_length_problem
+from dextwist.validation import as_array, as_choice
 
 
 @dataclass
 class Recording:
-    """A whole recording in memory; iterating yields :class:`HandFrame` objects in time order."""
+    """A whole recording in memory; iterating yields :class:`HandFrame` objects in time order.
+
+    Raises :class:`~dextwist.errors.RecordingError` naming the field for wrong types, shapes,
+    timestamps that do not increase. Keypoints that are no hand in metres (median palm length outside
+    :data:`~dextwist.human.units.PALM_LENGTH_RANGE_M`) give a :class:`~dextwist.human.units.UnitWarning`
+    naming the likely unit, or with ``strict_units=True`` (what the file readers use) a
+    :class:`~dextwist.errors.RecordingError`.
+    """
 
     keypoints: np.ndarray
     layout: Layout
@@ -33,45 +45,49 @@ class Recording:
     confidence: np.ndarray | None = None
     truth: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = ""
+    strict_units: bool = field(default=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        where = self._where()
         try:
             self.layout = get_layout(self.layout)
         except DexTwistError as e:
-            raise RecordingError(f"{self._where()}: {e}") from None
-        kp = np.asarray(self.keypoints, dtype=float)
-        if kp.ndim != 3 or kp.shape[1:] != (self.layout.n, 3):
-            raise RecordingError(
-                f"{self._where()}: keypoints must have shape (T, {self.layout.n}, 3) for layout "
-                f"{self.layout.name!r}, got {kp.shape}"
-            )
+            raise RecordingError(f"{where}: {e}") from None
+        n = self.layout.n
+        kp = as_array(
+            self.keypoints,
+            "keypoints",
+            (None, n, 3),
+            error=RecordingError,
+            where=where,
+            shape_hint=f"(T, {n}, 3) for layout {self.layout.name!r}",
+        )
         self.keypoints = kp
         T = kp.shape[0]
-        ts = np.asarray(self.timestamps, dtype=float)
-        if ts.shape != (T,):
-            raise RecordingError(f"{self._where()}: timestamps must have shape ({T},), got {ts.shape}")
+        ts = as_array(self.timestamps, "timestamps", (T,), error=RecordingError, where=where)
         if not np.all(np.isfinite(ts)) or np.any(np.diff(ts) <= 0):
-            raise RecordingError(f"{self._where()}: timestamps must be finite and strictly increasing")
+            k = int(np.flatnonzero(~np.isfinite(ts) | np.r_[False, np.diff(ts) <= 0])[0])
+            raise RecordingError(
+                f"{where}: timestamps must be finite and strictly increasing, got {ts[k]!r} at frame {k}"
+                + (f" after {ts[k - 1]!r}" if k > 0 else "")
+            )
         self.timestamps = ts
-        if self.hand not in HANDS:
-            raise RecordingError(f"{self._where()}: hand must be one of {HANDS}, got {self.hand!r}")
-        if self.frame not in FRAMES:
-            raise RecordingError(f"{self._where()}: frame must be one of {FRAMES}, got {self.frame!r}")
+        as_choice(self.hand, "hand", HANDS, error=RecordingError, where=where)
+        as_choice(self.frame, "frame", FRAMES, error=RecordingError, where=where)
         if self.wrist is not None:
-            w = np.asarray(self.wrist, dtype=float)
-            if w.shape != (T, 4, 4):
-                raise RecordingError(f"{self._where()}: wrist must have shape ({T}, 4, 4), got {w.shape}")
-            self.wrist = w
+            self.wrist = as_array(self.wrist, "wrist", (T, 4, 4), error=RecordingError, where=where)
         if self.confidence is not None:
-            c = np.asarray(self.confidence, dtype=float)
-            if c.shape != (T, self.layout.n):
-                raise RecordingError(
-                    f"{self._where()}: confidence must have shape ({T}, {self.layout.n}), got {c.shape}"
-                )
-            self.confidence = c
+            self.confidence = as_array(
+                self.confidence, "confidence", (T, n), error=RecordingError, where=where
+            )
         for k, v in self.truth.items():
             if np.shape(v)[:1] != (T,):
-                raise RecordingError(f"{self._where()}: {k} must have {T} rows, got {np.shape(v)}")
+                raise RecordingError(f"{where}: {k} must have {T} rows, got {np.shape(v)}")
+        problem = palm_length_problem(median_palm_length(kp, self.layout))
+        if problem and self.strict_units:
+            raise RecordingError(f"{where}: keypoints: {problem}")
+        if problem:
+            warnings.warn(f"{where}: keypoints: {problem}", UnitWarning, stacklevel=3)
 
     def _where(self) -> str:
         return f"recording {self.source}" if self.source else "recording"
@@ -117,7 +133,12 @@ class Recording:
 
 
 def _str(v: np.ndarray) -> str:
-    return str(np.asarray(v).item() if np.ndim(v) == 0 else np.asarray(v).reshape(-1)[0])
+    """The string a 0-d (or 1-element) array holds ("" for an empty one; bytes are decoded)."""
+    a = np.asarray(v).reshape(-1)
+    if a.size == 0:
+        return ""
+    x = a[0]
+    return x.decode("utf-8", "replace") if isinstance(x, bytes) else str(x)
 
 
 def recording_from_arrays(data: Mapping[str, np.ndarray], source: str = "") -> Recording:
@@ -126,6 +147,9 @@ def recording_from_arrays(data: Mapping[str, np.ndarray], source: str = "") -> R
     for key in ("keypoints", "layout", "timestamps"):
         if key not in data:
             raise RecordingError(f"{where}: missing required array {key!r} (has {sorted(data)})")
+    kp = data["keypoints"]
+    if np.ndim(kp) >= 1 and np.shape(kp)[0] == 0:
+        raise RecordingError(f"{where}: has 0 frames (keypoints of shape {np.shape(kp)})")
     truth = {k: np.asarray(data[k]) for k in data if k.startswith("truth_")}
     return Recording(
         keypoints=np.asarray(data["keypoints"]),
@@ -137,20 +161,40 @@ def recording_from_arrays(data: Mapping[str, np.ndarray], source: str = "") -> R
         confidence=np.asarray(data["confidence"]) if "confidence" in data else None,
         truth=truth,
         source=source,
+        strict_units=True,
     )
 
 
 def read_npz(path: str | os.PathLike, what: str = "file") -> dict[str, np.ndarray]:
     """All arrays of an ``.npz`` file; raises :class:`RecordingError` naming the file (``what`` is
-    how the message calls it: recording, result, ...)."""
+    how the message calls it: recording, result, ...) for a missing, foreign, truncated or corrupt
+    file."""
     p = Path(path)
     if not p.is_file():
         raise RecordingError(f"{what} {p} does not exist")
     try:
+        with p.open("rb") as fh:
+            head = fh.read(6)
+    except OSError as e:
+        raise RecordingError(f"{what} {p} cannot be read: {e}") from None
+    if not head.startswith((_ZIP_MAGIC, _ZIP_EMPTY)):
+        kind = "a single .npy array" if head.startswith(b"\x93NUMPY") else f"it starts with {head!r}"
+        if not head:
+            kind = "it is empty"
+        raise RecordingError(f"{what} {p} is not an .npz archive (a zip of .npy arrays): {kind}")
+    try:
         with np.load(p, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError) as e:
+    except ValueError as e:
+        if "pickle" in str(e):  # an object array: not a file of the contract
+            raise RecordingError(
+                f"{what} {p} holds an object (pickled) array; a {what} holds numbers and strings only"
+            ) from None
         raise RecordingError(f"{what} {p} is not a readable .npz file: {e}") from None
+    except (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError) as e:
+        raise RecordingError(
+            f"{what} {p} is not a readable .npz file: truncated or corrupt ({type(e).__name__}: {e})"
+        ) from None
 
 
 def load_recording(path: str | os.PathLike) -> Recording:
@@ -180,6 +224,8 @@ def save_recording(path: str | os.PathLike, rec: Recording) -> Path:
     """Write a recording ``.npz`` (atomically)."""
     return save_npz_atomic(path, rec.to_arrays())
 
+
+_ZIP_MAGIC, _ZIP_EMPTY = b"PK\x03\x04", b"PK\x05\x06"
 
 RESULT_KEYS = (
     "q",

@@ -51,5 +51,5 @@ def test_unreadable_files(tmp_path):
         load_recording(tmp_path / "none.npz")
     p = tmp_path / "junk.npz"
     p.write_bytes(b"not a zip")
-    with pytest.raises(RecordingError, match="not a readable"):
+    with pytest.raises(RecordingError, match=r"is not an \.npz archive"):
         load_recording(p)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from dextwist.errors import DexTwistError
@@ -49,11 +50,28 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except DexTwistError as e:
-        print(f"dextwist {args.command}: error: {e}", file=sys.stderr)
+        print(f"dextwist {args.command}: error: {_one_line(e)}", file=sys.stderr)
         return 2
     except ImportError as e:
         print(f"dextwist {args.command}: error: missing optional dependency: {e}", file=sys.stderr)
         return 3
+    except KeyboardInterrupt:
+        print(f"dextwist {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # a bug: still one line (DEXTWIST_TRACEBACK=1 shows the traceback)
+        if os.environ.get("DEXTWIST_TRACEBACK"):
+            raise
+        print(
+            f"dextwist {args.command}: internal error (please report it): {type(e).__name__}: "
+            f"{_one_line(e)} (set DEXTWIST_TRACEBACK=1 for the traceback)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _one_line(e: BaseException) -> str:
+    """The message of ``e`` on one line."""
+    return " ".join(str(e).split())
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -100,61 +100,74 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
     kps: list[np.ndarray] = []
     stamps: list[float | None] = []
     lines: list[int] = []
-    nan_kp = np.full((25, 3), np.nan)
-    nan_T = np.full((4, 4), np.nan)
     try:
         fh = p.open("r", encoding="utf-8")
     except OSError as e:
         raise RecordingError(f"{where}: cannot open: {e}") from None
     with fh:
-        for n, line in enumerate(fh, start=1):
-            line = line.strip()
-            if not line:
-                continue
-            try:
-                obj = json.loads(line)
-            except json.JSONDecodeError as e:
-                raise RecordingError(
-                    f"{where}, line {n}: not valid JSON ({e.msg} at column {e.colno}); is the file truncated?"
-                ) from None
-            if not isinstance(obj, dict):
-                raise RecordingError(
-                    f"{where}, line {n}: expected one JSON object per line, got {type(obj).__name__}"
+        try:
+            _read_lines(fh, hand, where, wrists, kps, stamps, lines)
+        except UnicodeDecodeError:
+            raise RecordingError(f"{where}: is not UTF-8 text; is it a JSON-lines file?") from None
+    return _recording(p, where, hand, rate, wrists, kps, stamps, lines)
+
+
+def _read_lines(fh, hand: str, where: str, wrists: list, kps: list, stamps: list, lines: list) -> None:
+    """Parse the lines of ``fh`` into the lists (one entry per non-empty line)."""
+    nan_kp = np.full((25, 3), np.nan)
+    nan_T = np.full((4, 4), np.nan)
+    for n, line in enumerate(fh, start=1):
+        line = line.strip()
+        if not line:
+            continue
+        try:
+            obj = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise RecordingError(
+                f"{where}, line {n}: not valid JSON ({e.msg} at column {e.colno}); is the file truncated?"
+            ) from None
+        if not isinstance(obj, dict):
+            raise RecordingError(
+                f"{where}, line {n}: expected one JSON object per line, got {type(obj).__name__}"
+            )
+        try:
+            if f"{hand}_wrist" in obj or f"{hand}_fingers" in obj:
+                sample = _streamer_sample(obj, hand)
+            elif f"{hand}Hand" in obj:
+                sample = _app_sample(obj, hand)
+            else:
+                raise ValueError(
+                    f"no {hand}_wrist/{hand}_fingers (streamer samples) nor {hand}Hand "
+                    f"(app recording); keys: {sorted(obj)[:12]}"
                 )
-            try:
-                if f"{hand}_wrist" in obj or f"{hand}_fingers" in obj:
-                    sample = _streamer_sample(obj, hand)
-                elif f"{hand}Hand" in obj:
-                    sample = _app_sample(obj, hand)
-                else:
-                    raise ValueError(
-                        f"no {hand}_wrist/{hand}_fingers (streamer samples) nor {hand}Hand "
-                        f"(app recording); keys: {sorted(obj)[:12]}"
-                    )
-                ts = obj.get("timestamp")
-                ts = None if ts is None else float(ts)
-            except (ValueError, TypeError) as e:
-                raise RecordingError(f"{where}, line {n}: {e}") from None
-            if sample is None:
+            ts = obj.get("timestamp")
+            ts = None if ts is None else float(ts)
+        except (ValueError, TypeError) as e:
+            raise RecordingError(f"{where}, line {n}: {e}") from None
+        if sample is None:
+            wrists.append(nan_T)
+            kps.append(nan_kp)
+        else:
+            wrist, fingers = sample
+            local = fingers[:, :3, 3].copy()
+            local[0] = 0.0
+            world = local @ wrist[:3, :3].T + wrist[:3, 3]
+            if (
+                not np.all(np.isfinite(world))
+                or not np.all(np.isfinite(wrist))
+                or np.ptp(local[1:], axis=0).max() < 1e-6
+            ):
                 wrists.append(nan_T)
                 kps.append(nan_kp)
             else:
-                wrist, fingers = sample
-                local = fingers[:, :3, 3].copy()
-                local[0] = 0.0
-                world = local @ wrist[:3, :3].T + wrist[:3, 3]
-                if (
-                    not np.all(np.isfinite(world))
-                    or not np.all(np.isfinite(wrist))
-                    or np.ptp(local[1:], axis=0).max() < 1e-6
-                ):
-                    wrists.append(nan_T)
-                    kps.append(nan_kp)
-                else:
-                    wrists.append(wrist)
-                    kps.append(world)
-            stamps.append(ts)
-            lines.append(n)
+                wrists.append(wrist)
+                kps.append(world)
+        stamps.append(ts)
+        lines.append(n)
+
+
+def _recording(p: Path, where: str, hand: str, rate: float | None, wrists, kps, stamps, lines) -> Recording:
+    """The recording of the parsed lines (timestamps from the lines, or spaced at ``rate``)."""
     if not kps:
         raise RecordingError(f"{where}: no frames (empty file)")
     keypoints = np.stack(kps)
@@ -189,6 +202,7 @@ def read_avp_jsonl(path: str | os.PathLike, hand: str = "right", *, rate: float 
         wrist=np.stack(wrists),
         frame="world",
         source=str(p),
+        strict_units=True,
     )
 
 

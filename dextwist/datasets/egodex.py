@@ -28,6 +28,7 @@ from dextwist.datasets.frames import yup_to_zup
 from dextwist.errors import RecordingError
 from dextwist.human.layouts import get_layout
 from dextwist.recording import Recording
+from dextwist.validation import as_array, as_number
 
 EGODEX_RATE = 30.0
 _FINGER = {
@@ -131,9 +132,9 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
         ds = tr[n]
         if not isinstance(ds, h5py.Dataset):
             raise RecordingError(f"{where}: transforms/{n} is not a dataset")
-        a = np.asarray(ds[()], dtype=float)
-        if a.ndim != 3 or a.shape[1:] != (4, 4):
-            raise RecordingError(f"{where}: transforms/{n} must have shape (T, 4, 4), got {a.shape}")
+        a = as_array(
+            ds[()], f"transforms/{n}", (None, 4, 4), error=RecordingError, where=where, shape_hint="(T, 4, 4)"
+        )
         if T is None:
             T = a.shape[0]
         elif a.shape[0] != T:
@@ -157,16 +158,17 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
         for j, n in enumerate(names):
             if n not in cg:
                 continue  # no confidence for this joint: trust the tracker
-            c = np.asarray(cg[n][()], dtype=float)
-            if c.shape != (T,):
-                raise RecordingError(f"{where}: confidences/{n} must have shape ({T},), got {c.shape}")
+            ds = cg[n]
+            if not isinstance(ds, h5py.Dataset):
+                raise RecordingError(f"{where}: confidences/{n} is not a dataset")
+            c = as_array(ds[()], f"confidences/{n}", (T,), error=RecordingError, where=where)
             confidence[:, j] = c
 
     timestamps = None
     for key in ("timestamps", "timestamp", "time"):
         ds = f.get(key)
         if isinstance(ds, h5py.Dataset):
-            ts = np.asarray(ds[()], dtype=float).reshape(-1)
+            ts = as_array(np.reshape(ds[()], -1), key, (None,), error=RecordingError, where=where)
             if ts.shape != (T,):
                 raise RecordingError(f"{where}: {key} must have shape ({T},), got {ts.shape}")
             if not np.all(np.isfinite(ts)) or np.any(np.diff(ts) <= 0):
@@ -174,7 +176,10 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
             timestamps = ts
             break
     if timestamps is None:
-        fps = rate if rate is not None else float(f.attrs.get("fps", EGODEX_RATE))
+        fps = rate if rate is not None else f.attrs.get("fps", EGODEX_RATE)
+        fps = as_number(
+            fps, "rate" if rate is not None else "attribute fps", error=RecordingError, where=where
+        )
         if not (np.isfinite(fps) and fps > 0):
             raise RecordingError(f"{where}: frame rate must be positive, got {fps}")
         timestamps = np.arange(T) / fps
@@ -187,6 +192,7 @@ def _read(f, p: Path, where: str, hand: str, layout: str, rate: float | None) ->
         frame="world",
         confidence=confidence,
         source=str(p),
+        strict_units=True,
     )
 
 

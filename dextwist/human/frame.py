@@ -8,6 +8,8 @@ import numpy as np
 
 from dextwist.errors import InputError, LayoutError
 from dextwist.human.layouts import Layout, get_layout
+from dextwist.human.units import warn_if_implausible
+from dextwist.validation import as_array, as_choice, as_number
 
 HANDS = ("right", "left")
 FRAMES = ("world", "wrist")
@@ -26,6 +28,10 @@ class HandFrame:
         T_wrist_to_world: optional (4, 4) wrist pose in the world frame.
         frame: ``world`` or ``wrist``: the frame of ``keypoints``.
         confidence: optional (J,) in [0, 1]; keypoints under the pipeline's threshold count as missing.
+
+    Raises :class:`~dextwist.errors.InputError` (wrong type or value) or
+    :class:`~dextwist.errors.LayoutError` (wrong shape) naming the field; warns
+    (:class:`~dextwist.human.units.UnitWarning`) when the hand is too large for metres.
     """
 
     keypoints: np.ndarray
@@ -39,31 +45,29 @@ class HandFrame:
     def __post_init__(self) -> None:
         layout = get_layout(self.layout)
         object.__setattr__(self, "layout", layout)
-        kp = np.asarray(self.keypoints, dtype=float)
-        if kp.shape != (layout.n, 3):
-            raise LayoutError(
-                f"keypoints of layout {layout.name!r} must have shape ({layout.n}, 3), got {kp.shape}"
-            )
+        kp = as_array(
+            self.keypoints,
+            "keypoints",
+            (layout.n, 3),
+            where="HandFrame",
+            shape_error=LayoutError,
+            shape_hint=f"({layout.n}, 3) for layout {layout.name!r}",
+        )
         object.__setattr__(self, "keypoints", kp)
-        if self.hand not in HANDS:
-            raise InputError(f"hand must be one of {HANDS}, got {self.hand!r}")
-        if self.frame not in FRAMES:
-            raise InputError(f"frame must be one of {FRAMES}, got {self.frame!r}")
-        if not np.isfinite(self.timestamp):
-            raise InputError(f"timestamp must be finite, got {self.timestamp!r}")
-        object.__setattr__(self, "timestamp", float(self.timestamp))
+        as_choice(self.hand, "hand", HANDS, where="HandFrame")
+        as_choice(self.frame, "frame", FRAMES, where="HandFrame")
+        object.__setattr__(
+            self, "timestamp", as_number(self.timestamp, "timestamp", where="HandFrame", unit="s")
+        )
         if self.T_wrist_to_world is not None:
-            T = np.asarray(self.T_wrist_to_world, dtype=float)
-            if T.shape != (4, 4):
-                raise InputError(f"T_wrist_to_world must have shape (4, 4), got {T.shape}")
+            T = as_array(self.T_wrist_to_world, "T_wrist_to_world", (4, 4), where="HandFrame")
             object.__setattr__(self, "T_wrist_to_world", T)
-        elif self.frame == "wrist":
-            pass  # wrist-frame keypoints without a wrist pose: usable for the hand, not for the arm
         if self.confidence is not None:
-            c = np.asarray(self.confidence, dtype=float)
-            if c.shape != (layout.n,):
-                raise LayoutError(f"confidence must have shape ({layout.n},), got {c.shape}")
+            c = as_array(
+                self.confidence, "confidence", (layout.n,), where="HandFrame", shape_error=LayoutError
+            )
             object.__setattr__(self, "confidence", c)
+        warn_if_implausible(kp, layout, "HandFrame")
 
     def keypoints_in_world(self) -> np.ndarray:
         """(J, 3) keypoints in the world frame (needs the wrist pose when ``frame == 'wrist'``)."""

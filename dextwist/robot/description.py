@@ -6,6 +6,7 @@ every name it gives against the URDF, so a wrong entry fails at load time with i
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,7 @@ import numpy as np
 
 from dextwist._toml import load_toml
 from dextwist.errors import DexTwistError, RobotDescriptionError
+from dextwist.validation import as_array, as_choice, as_number, describe
 
 ROLES = ("thumb", "index", "middle", "ring", "little")
 TRIPOD = ("thumb", "index", "middle")
@@ -89,6 +91,7 @@ def _resolve(name_or_path: str | os.PathLike) -> Path:
 def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> RobotDescription:
     """Load a role file by bundled robot name or by path; ``check`` validates it against the URDF."""
     src = _resolve(name_or_path)
+    w = f"role file {src}"
     try:
         raw = load_toml(src)
     except DexTwistError as e:
@@ -99,18 +102,32 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
     for key in ("name", "urdf", "palm_frame", "fingers", "vector"):
         if key not in raw:
             raise _err(src, f"missing required key {key!r}")
+    for key in ("name", "urdf", "palm_frame", "mount_frame", "description"):
+        if key in raw and not isinstance(raw[key], str):
+            raise _err(src, f"{key} must be a string, got {describe(raw[key])}")
+    for key in ("fingers", "vector"):
+        if not isinstance(raw[key], dict):
+            raise _err(src, f"{key} must be a table ([{key}]), got {describe(raw[key])}")
     urdf = (src.parent / raw["urdf"]).resolve()
     if not urdf.is_file():
         raise _err(src, f"urdf {raw['urdf']!r} not found at {urdf}")
-    hand = raw.get("hand", "right")
-    if hand not in ("right", "left"):
-        raise _err(src, f"hand must be 'right' or 'left', got {hand!r}")
-    normal = np.asarray(raw.get("palm_normal", [1.0, 0.0, 0.0]), dtype=float)
-    if normal.shape != (3,) or abs(np.linalg.norm(normal) - 1.0) > 1e-6:
+    hand = as_choice(
+        raw.get("hand", "right"), "hand", ("right", "left"), error=RobotDescriptionError, where=w
+    )
+    normal = as_array(
+        raw.get("palm_normal", [1.0, 0.0, 0.0]), "palm_normal", (3,), error=RobotDescriptionError, where=w
+    )
+    if not abs(np.linalg.norm(normal) - 1.0) <= 1e-6:
         raise _err(src, f"palm_normal must be a unit 3-vector, got {raw.get('palm_normal')}")
-    R = np.asarray(raw.get("R_operator_to_palm", np.eye(3).tolist()), dtype=float)
-    if R.shape != (3, 3) or np.abs(R @ R.T - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0:
-        raise _err(src, "R_operator_to_palm must be a 3x3 rotation matrix")
+    R = as_array(
+        raw.get("R_operator_to_palm", np.eye(3).tolist()),
+        "R_operator_to_palm",
+        (3, 3),
+        error=RobotDescriptionError,
+        where=w,
+    )
+    if not (np.abs(R @ R.T - np.eye(3)).max() <= 1e-6 and np.linalg.det(R) > 0):
+        raise _err(src, f"R_operator_to_palm must be a 3x3 rotation matrix, got {R.tolist()}")
     fingers: dict[str, FingerRole] = {}
     for role, spec in raw["fingers"].items():
         if role not in ROLES:
@@ -124,7 +141,12 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
             raise _err(src, f"fingers.{role} has no 'tip' frame")
         if not spec.get("joints"):
             raise _err(src, f"fingers.{role} has no 'joints'")
-        fingers[role] = FingerRole(tip=str(spec["tip"]), joints=tuple(str(j) for j in spec["joints"]))
+        if not isinstance(spec["tip"], str):
+            raise _err(src, f"fingers.{role}.tip must be a frame name (string), got {describe(spec['tip'])}")
+        joints = spec["joints"]
+        if not isinstance(joints, list) or not all(isinstance(j, str) for j in joints):
+            raise _err(src, f"fingers.{role}.joints must be a list of joint names, got {describe(joints)}")
+        fingers[role] = FingerRole(tip=spec["tip"], joints=tuple(joints))
     missing = [r for r in TRIPOD if r not in fingers]
     if missing:
         raise _err(src, f"the tripod needs fingers {missing}")
@@ -132,11 +154,14 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
     bad = set(vec) - _VECTOR_KEYS
     if bad:
         raise _err(src, f"vector: unknown keys {sorted(bad)}; known keys: {sorted(_VECTOR_KEYS)}")
-    vfingers = tuple(vec.get("fingers", [r for r in ROLES if r in fingers]))
+    vf = vec.get("fingers", [r for r in ROLES if r in fingers])
+    if not isinstance(vf, list) or not all(isinstance(r, str) for r in vf):
+        raise _err(src, f"vector.fingers must be a list of finger roles, got {describe(vf)}")
+    vfingers = tuple(vf)
     for r in vfingers:
         if r not in fingers:
             raise _err(src, f"vector.fingers names {r!r}, which has no [fingers.{r}] entry")
-    scaling = float(vec.get("scaling", 1.0))
+    scaling = as_number(vec.get("scaling", 1.0), "vector.scaling", error=RobotDescriptionError, where=w)
     if not scaling > 0:
         raise _err(src, f"vector.scaling must be positive, got {scaling}")
     desc = RobotDescription(
@@ -197,3 +222,52 @@ def _check_against_urdf(desc: RobotDescription) -> None:
     dup = sorted({j for j in used if used.count(j) > 1})
     if dup:
         raise _err(src, f"joints {dup} belong to more than one finger")
+    for j in used:
+        jm = model.joints[model.getJointId(j)]
+        if jm.nq != 1:
+            raise _err(src, f"joint {j!r} of {desc.urdf.name} is not a revolute or prismatic joint")
+        lo, hi = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise _err(
+                src,
+                f"joint {j!r} of {desc.urdf.name} has limits lower={lo!r} > upper={hi!r} (inverted or "
+                "not finite): every command would leave them",
+            )
+    _check_handedness(desc, model)
+
+
+def _check_handedness(desc: RobotDescription, model) -> None:
+    """``hand`` must match the geometry: with the fingers pointing along f (palm frame, base of the
+    middle finger to its tip at the neutral pose) and the palm normal n, a right hand has its thumb
+    and index base on the side f × n of the middle finger, a left hand on the other. Not decided (no
+    error) when the two disagree or the offsets are under 2 mm."""
+    import pinocchio as pin
+
+    data = model.createData()
+    q = np.clip(np.zeros(model.nq), model.lowerPositionLimit, model.upperPositionLimit)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    T_palm = data.oMf[model.getFrameId(desc.palm_frame)]
+    R, p = T_palm.rotation, T_palm.translation
+
+    def base(role: str) -> np.ndarray:
+        return R.T @ (data.oMi[model.getJointId(desc.fingers[role].joints[0])].translation - p)
+
+    n = desc.palm_normal
+    f = R.T @ (data.oMf[model.getFrameId(desc.fingers["middle"].tip)].translation - p) - base("middle")
+    f = f - (f @ n) * n
+    if not np.linalg.norm(f) > 1e-3:
+        return
+    side = np.cross(f / np.linalg.norm(f), n)
+    s_thumb = float((base("thumb") - base("middle")) @ side)
+    s_index = float((base("index") - base("middle")) @ side)
+    if min(abs(s_thumb), abs(s_index)) < 2e-3 or (s_thumb > 0) != (s_index > 0):
+        return
+    geometric = "right" if s_thumb > 0 else "left"
+    if geometric != desc.hand:
+        raise _err(
+            desc.source,
+            f"hand = {desc.hand!r}, but {desc.urdf.name} is a {geometric} hand: with palm_normal "
+            f"{desc.palm_normal.tolist()} its thumb and index are on the {geometric} hand's side of the "
+            "middle finger (is hand or palm_normal wrong?)",
+        )
