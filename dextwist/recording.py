@@ -7,6 +7,7 @@ optionally ``wrist`` (T, 4, 4), ``frame`` (``world`` default, or ``wrist``), ``c
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import warnings
@@ -211,6 +212,7 @@ def save_npz_atomic(
     p.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp.npz", dir=p.parent)
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it 0600: give it the mode a plain open() would
     try:
         (np.savez_compressed if compress else np.savez)(tmp, **arrays)
         os.replace(tmp, p)
@@ -218,6 +220,17 @@ def save_npz_atomic(
         if os.path.exists(tmp):
             os.unlink(tmp)
     return p
+
+
+def _umask() -> int:
+    """This process's umask (read from /proc on Linux; else set and restored)."""
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def save_recording(path: str | os.PathLike, rec: Recording) -> Path:

@@ -18,8 +18,13 @@ task, exactly once, whatever happens to the workers:
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing as mp
 import os
+import signal
+import sys
+import threading
+import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -30,6 +35,7 @@ from dextwist.batch.tasks import BatchTask, ProgressFn, TaskOutcome, run_task
 from dextwist.pipeline.config import RetargeterConfig
 
 BACKENDS = ("serial", "pool", "ray")
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def default_workers() -> int:
@@ -65,10 +71,35 @@ def run_serial(
 _QUEUE = None
 
 
-def _init_pool_worker(queue) -> None:
+def _init_pool_worker(queue, parent_pid: int) -> None:
     global _QUEUE
     _QUEUE = queue
     _tasks.enter_worker()
+    die_with_parent(parent_pid)
+
+
+def die_with_parent(parent_pid: int, poll: float = 0.25) -> None:
+    """Make this (worker) process end when its parent ``parent_pid`` does, however the parent ends
+    (SIGKILL included), so no idle worker is left holding the caller's pipes or the multiprocessing
+    resource tracker alive: on Linux the kernel sends SIGKILL (``PR_SET_PDEATHSIG``); everywhere a
+    daemon thread checks ``getppid()`` every ``poll`` seconds. SIGINT is ignored: a Ctrl-C reaches the
+    whole process group, and it is the parent that stops its workers (without a traceback in each)."""
+    with contextlib.suppress(ValueError):  # not the main thread
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent_pid:  # the parent died before the line above took effect
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(poll)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="dextwist-parent-watch", daemon=True).start()
 
 
 def _pool_progress(index: int, frames: int) -> None:
@@ -90,7 +121,7 @@ class _Slot:
         # its own queue: a worker killed while writing could leave a shared queue's lock held
         self.queue = ctx.SimpleQueue()
         self.executor = ProcessPoolExecutor(
-            1, mp_context=ctx, initializer=_init_pool_worker, initargs=(self.queue,)
+            1, mp_context=ctx, initializer=_init_pool_worker, initargs=(self.queue, os.getpid())
         )
 
     def drain(self, progress: ProgressFn | None) -> None:
@@ -100,6 +131,18 @@ class _Slot:
                 progress(index, frames)
 
     def close(self) -> None:
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+    def kill(self) -> None:
+        """Stop the worker now (the batch was interrupted): terminate its process, then shut down."""
+        for p in list(getattr(self.executor, "_processes", {}).values()):
+            with contextlib.suppress(Exception):
+                p.terminate()
+        for p in list(getattr(self.executor, "_processes", {}).values()):
+            with contextlib.suppress(Exception):
+                p.join(2.0)
+                if p.is_alive():
+                    p.kill()
         self.executor.shutdown(wait=True, cancel_futures=True)
 
 
@@ -163,6 +206,12 @@ def run_pool(
             # not wait for the driver's file writes
             fill()
             yield from outcomes
+    except BaseException:  # interrupted (SIGTERM/SIGINT in the driver) or closed early: stop the workers
+        for slot in slots:
+            if slot is not None:
+                slot.kill()
+        slots[:] = [None] * len(slots)
+        raise
     finally:
         for slot in slots:
             if slot is not None:

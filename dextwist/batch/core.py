@@ -331,6 +331,9 @@ def run_batch(
             bar.set_postfix_str(f"{len(outcomes)}/{len(tasks)} recordings", refresh=False)
     finally:
         bar.close()
+        close = getattr(stream, "close", None)
+        if close is not None:  # interrupted: the backend stops its workers now, not when garbage-collected
+            close()
     summary = BatchSummary(
         [outcomes[t.index] for t in tasks if t.index in outcomes],
         wall_time=time.perf_counter() - t0,

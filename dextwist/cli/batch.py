@@ -86,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--workers must be ≥ 0")
     cfg = config_from_args(args)
     inputs = expand_inputs(args.inputs, exclude=args.output)
+    _stop_on_sigterm()
     if args.ray:
         backend, workers = "ray", args.workers or None
     elif args.workers == 0:
@@ -109,3 +110,14 @@ def run(args: argparse.Namespace) -> int:
     )
     print(summary.table())
     return 1 if summary.failed else 0
+
+
+def _stop_on_sigterm() -> None:
+    """SIGTERM ends the batch like Ctrl-C: the workers are stopped, finished results stay, no traceback."""
+    import signal
+
+    def stop(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise KeyboardInterrupt(f"signal {signal.Signals(signum).name}")
+
+    signal.signal(signal.SIGTERM, stop)

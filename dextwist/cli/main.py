@@ -55,8 +55,9 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError as e:
         print(f"dextwist {args.command}: error: missing optional dependency: {e}", file=sys.stderr)
         return 3
-    except KeyboardInterrupt:
-        print(f"dextwist {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        why = f" ({e})" if str(e) else ""
+        print(f"dextwist {args.command}: interrupted{why}", file=sys.stderr)
         return 130
     except Exception as e:  # a bug: still one line (DEXTWIST_TRACEBACK=1 shows the traceback)
         if os.environ.get("DEXTWIST_TRACEBACK"):
