@@ -10,6 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dextwist.arm_math import is_rigid
 from dextwist.errors import ConfigError, DegenerateTripodError
 from dextwist.geometry.elementwise import all_finite
 from dextwist.geometry.tripod import TRIPOD_ROLES
@@ -338,6 +339,8 @@ class Retargeter:
         self._q_cmd = q
         if arm_cmd is None:
             arm_cmd = self._arm_command(inputs.T_palm_to_world[k])
+        elif not is_rigid(arm_cmd, 1e-9):  # (the ratchet's) never non-rigid, non-finite or absurdly far
+            arm_cmd = self._arm_sent.copy()
         self._arm_sent = arm_cmd
         self._T_base_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
         return self._result(
@@ -518,7 +521,8 @@ class Retargeter:
             # from the mount, is the rotation about the moved line); cached while axis and point hold
             R, p = self._T_mount_palm[:3, :3], self._T_mount_palm[:3, 3]
             self._arm_line = (axis, point, R @ axis, R @ point + p)
-        return then_rotate_about_line(T, self._arm_line[2], self._arm_line[3], angle)
+        T = then_rotate_about_line(T, self._arm_line[2], self._arm_line[3], angle)
+        return T if is_rigid(T, 1e-9) else self._arm_sent.copy()  # never non-rigid or absurdly far
 
     def _safe(self, q: np.ndarray) -> np.ndarray:
         """Never a NaN, never outside the limits: fall back to the last command."""
