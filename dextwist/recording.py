@@ -69,8 +69,8 @@ class Recording:
         if not np.all(np.isfinite(ts)) or np.any(np.diff(ts) <= 0):
             k = int(np.flatnonzero(~np.isfinite(ts) | np.r_[False, np.diff(ts) <= 0])[0])
             raise RecordingError(
-                f"{where}: timestamps must be finite and strictly increasing, got {ts[k]!r} at frame {k}"
-                + (f" after {ts[k - 1]!r}" if k > 0 else "")
+                f"{where}: timestamps must be finite and strictly increasing, "
+                f"got {float(ts[k])!r} at frame {k}" + (f" after {float(ts[k - 1])!r}" if k > 0 else "")
             )
         self.timestamps = ts
         as_choice(self.hand, "hand", HANDS, error=RecordingError, where=where)

@@ -60,17 +60,17 @@ def as_number(
 def as_array(
     value: object,
     field: str,
-    shape: Sequence[int | None],
+    shape: Sequence[int | None] | None,
     *,
     error: ErrorType = InputError,
     where: str = "",
     shape_error: ErrorType | None = None,
     shape_hint: str = "",
 ) -> np.ndarray:
-    """``value`` as a float array of ``shape`` (``None`` entries: any length); NaN and inf pass (they
-    mark missing data). Strings, objects, ragged nesting and booleans are refused with ``error``, a
-    wrong shape with ``shape_error`` (default ``error``); ``shape_hint`` replaces the shape in the
-    message (e.g. ``(T, 25, 3)``)."""
+    """``value`` as a float array of ``shape`` (``None`` entries: any length; ``shape=None``: any
+    shape); NaN and inf pass (they mark missing data). Strings, objects, ragged nesting and booleans are
+    refused with ``error``, a wrong shape with ``shape_error`` (default ``error``); ``shape_hint``
+    replaces the shape in the message (e.g. ``(T, 25, 3)``)."""
     if value is None:
         raise error(f"{_prefix(where)}{field} must be an array of numbers, got None")
     try:
@@ -93,6 +93,8 @@ def as_array(
         )
         raise error(f"{_prefix(where)}{field} must be an array of numbers, got {what}: {describe(value)}")
     a = a.astype(float, copy=False)
+    if shape is None:
+        return a
     want = tuple(shape)
     if a.ndim != len(want) or any(w is not None and w != s for w, s in zip(want, a.shape)):
         hint = shape_hint or str(tuple("N" if w is None else w for w in want)).replace("'", "")

@@ -32,23 +32,24 @@ from typing import Any
 import numpy as np
 
 from dextwist.datasets.frames import T_ZUP_FROM_YUP
-from dextwist.errors import RecordingError
+from dextwist.errors import InputError, RecordingError
 from dextwist.human.layouts import get_layout
 from dextwist.recording import Recording
+from dextwist.validation import as_array, as_number
 
 AVP_RATE = 90.0
 _AVP25 = get_layout("avp25")
 
 
-def _mat_colmajor(v: Any) -> np.ndarray:
-    a = np.asarray(v, dtype=float).reshape(-1)
+def _mat_colmajor(v: Any, what: str) -> np.ndarray:
+    a = as_array(v, what, None, error=InputError).reshape(-1)
     if a.shape != (16,):
-        raise ValueError(f"a joint matrix has 16 numbers, got {a.size}")
+        raise ValueError(f"{what}: a joint matrix has 16 numbers, got {a.size}")
     return a.reshape(4, 4).T
 
 
 def _pose(v: Any, what: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
+    a = as_array(v, what, None, error=InputError)
     if a.shape == (1, 4, 4):
         a = a[0]
     if a.shape != (4, 4):
@@ -61,7 +62,7 @@ def _streamer_sample(obj: dict, hand: str) -> tuple[np.ndarray, np.ndarray] | No
     if w is None or fng is None:
         return None
     wrist = _pose(w, f"{hand}_wrist")
-    fingers = np.asarray(fng, dtype=float)
+    fingers = as_array(fng, f"{hand}_fingers", None, error=InputError)
     if fingers.ndim != 3 or fingers.shape[1:] != (4, 4) or fingers.shape[0] not in (25, 27):
         raise ValueError(f"{hand}_fingers must have shape (25, 4, 4), got {fingers.shape}")
     return wrist, fingers[:25]
@@ -78,8 +79,8 @@ def _app_sample(obj: dict, hand: str) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     if missing:
         raise ValueError(f"{hand}Hand lacks joints {', '.join(missing)}")
-    wrist = T_ZUP_FROM_YUP @ _mat_colmajor(h["wrist"])
-    fingers = np.stack([np.eye(4)] + [_mat_colmajor(h[n]) for n in _AVP25.names[1:]])
+    wrist = T_ZUP_FROM_YUP @ _mat_colmajor(h["wrist"], f"{hand}Hand.wrist")
+    fingers = np.stack([np.eye(4)] + [_mat_colmajor(h[n], f"{hand}Hand.{n}") for n in _AVP25.names[1:]])
     return wrist, fingers
 
 
@@ -141,7 +142,7 @@ def _read_lines(fh, hand: str, where: str, wrists: list, kps: list, stamps: list
                     f"(app recording); keys: {sorted(obj)[:12]}"
                 )
             ts = obj.get("timestamp")
-            ts = None if ts is None else float(ts)
+            ts = None if ts is None else as_number(ts, "timestamp", error=InputError, finite=False)
         except (ValueError, TypeError) as e:
             raise RecordingError(f"{where}, line {n}: {e}") from None
         if sample is None:
