@@ -56,8 +56,8 @@ def time_batch(paths, out: Path, cfg, backend: str, workers: int) -> tuple[float
 
 
 def profile_one(path: Path, cfg, top: int) -> str:
+    from dextwist.evaluation.runner import run_recording
     from dextwist.pipeline.retargeter import Retargeter
-    from dextwist.runner import run_recording
 
     rec = load_recording(path)
     rt = Retargeter(cfg)

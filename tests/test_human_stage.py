@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from dextwist import synth
+from dextwist.evaluation.runner import run_recording
 from dextwist.geometry.elementwise import matmul
 from dextwist.human.layouts import get_layout
 from dextwist.human.palm import operator_frame, palm_frame
 from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
-from dextwist.runner import run_recording
 
 
 @pytest.fixture(scope="module")

@@ -6,10 +6,10 @@ from _helpers import REAL_RECORDING, shared_data
 from conftest import SOLVERS
 
 import dextwist
+from dextwist.evaluation.runner import run_recording
 from dextwist.human import HandFrame
 from dextwist.pipeline.config import SolverConfig
 from dextwist.recording import load_recording
-from dextwist.runner import run_recording
 
 
 def _rt(solver, mode="dextwist", refine="warm", robot="allegro_right"):

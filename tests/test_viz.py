@@ -15,10 +15,10 @@ import pytest
 
 pytest.importorskip("meshcat", reason="the viz extra (meshcat) is not installed")
 
+from dextwist.evaluation.runner import run_recording, save_result
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording, save_recording
 from dextwist.robot.model import RobotHand
-from dextwist.runner import run_recording, save_result
 from dextwist.viz import (
     BACKGROUND,
     COLORS,

@@ -20,9 +20,9 @@ import numpy as np
 from dextwist.batch.backends import BACKENDS, default_workers, run_pool, run_ray, run_serial
 from dextwist.batch.tasks import BatchTask, TaskOutcome, config_digest, stats_of
 from dextwist.errors import ConfigError, RecordingError
+from dextwist.evaluation.runner import save_result
 from dextwist.pipeline.config import RetargeterConfig
 from dextwist.recording import load_result
-from dextwist.runner import save_result
 
 SUMMARY_NAME = "batch_summary.json"
 

@@ -189,7 +189,7 @@ def run_task(
 
     ``progress(index, frames_done)`` is called every ``chunk_frames`` frames (0: only at the end).
     """
-    from dextwist.runner import run_recording
+    from dextwist.evaluation.runner import run_recording
 
     _maybe_crash(task)
     t0, c0 = time.perf_counter(), time.process_time()

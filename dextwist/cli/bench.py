@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from dextwist.bench import bench_pipeline, bench_vector, default_backends
+from dextwist.evaluation.bench import bench_pipeline, bench_vector, default_backends
 from dextwist.recording import load_recording
 from dextwist.solvers import available
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from dextwist.evaluation import standard_methods
-from dextwist.metrics import format_table, tracking_metrics
+from dextwist.evaluation.metrics import format_table, tracking_metrics
+from dextwist.evaluation.runner import run_recording, save_result
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import load_recording, save_recording
-from dextwist.runner import run_recording, save_result
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -7,7 +7,7 @@ import time
 
 from dextwist.cli.common import method_config_name
 from dextwist.evaluation import ablation_methods, default_workers, evaluate, standard_methods
-from dextwist.metrics import format_table
+from dextwist.evaluation.metrics import format_table
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     if args.eval:
         from dextwist import synth
         from dextwist.evaluation import Method, evaluate
-        from dextwist.metrics import format_table
+        from dextwist.evaluation.metrics import format_table
 
         recs = synth.standard_suite("twist", n=args.eval, hands=(d.hand,))
         methods = [

@@ -7,9 +7,9 @@ import argparse
 import numpy as np
 
 from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.evaluation.runner import run_recording, save_result
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import load_recording
-from dextwist.runner import run_recording, save_result
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -1,7 +1,7 @@
 """``dextwist sim REC.npz -o RESULT.npz``: retarget a recording with PyBullet physics (docs/simulation.md).
 
-Writes the result contract of :mod:`dextwist.runner` plus the simulation's arrays (``object_angle``,
-``contact_force``, ``contact_slip``, ``q_actual``, ...; see :mod:`dextwist.sim.episode`).
+Writes the result contract of :mod:`dextwist.evaluation.runner` plus the simulation's arrays
+(``object_angle``, ``contact_force``, ``contact_slip``, ``q_actual``, ...; see :mod:`dextwist.sim.episode`).
 """
 
 from __future__ import annotations
@@ -148,9 +148,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dextwist.evaluation import apply_changes
+    from dextwist.evaluation.runner import save_result
     from dextwist.pipeline.retargeter import Retargeter
     from dextwist.recording import load_recording
-    from dextwist.runner import save_result
     from dextwist.sim.episode import run_sim
     from dextwist.sim.evaluation import format_sim_table, grips, sim_metrics
 

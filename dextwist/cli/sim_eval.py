@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     print(format_sim_table(rows, "physics diagnostics (same runs)", columns="diagnostics"))
     print(LEGEND)
     if args.save_dir:
-        from dextwist.runner import save_result
+        from dextwist.evaluation.runner import save_result
 
         for m in methods:
             for i, r in enumerate(res[m.label]):

@@ -8,7 +8,8 @@ robot palm frame to the world through the hand's actual pose); then physics runs
 round((t_{t+1} − t_t) / time_step) steps (480 Hz by default) with the joint targets ramped from q_{t−1}
 to q_t, and the state at the end is recorded.
 
-The result holds every array of :func:`dextwist.runner.run_recording` (the §5 result contract) plus:
+The result holds every array of :func:`dextwist.evaluation.runner.run_recording` (the §5 result
+contract) plus:
 
 - ``object_angle`` (T,) rad: the object's joint angle, 0 at placement, counter-clockwise positive about
   the object's axis (= a_ref, oriented along the robot palm normal, like θ_task and θ_robot); NaN before
@@ -41,10 +42,10 @@ import sys
 
 import numpy as np
 
+from dextwist.evaluation.runner import run_recording
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.retargeter import Retargeter, RetargetResult
 from dextwist.recording import Recording
-from dextwist.runner import run_recording
 from dextwist.sim.config import SimConfig
 from dextwist.sim.contacts import ContactAccumulator, sample_contacts
 from dextwist.sim.objects import SimObject, add_object

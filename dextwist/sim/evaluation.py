@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from dextwist.evaluation import Method
-from dextwist.metrics import concat, nanmean, pearson
+from dextwist.evaluation.metrics import concat, nanmean, pearson
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording
 from dextwist.sim.config import SimConfig

@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 
-from dextwist.metrics import TrackingMetrics, false_activations, tracking_metrics
+from dextwist.evaluation.metrics import TrackingMetrics, false_activations, tracking_metrics
+from dextwist.evaluation.runner import run_recording
 from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording
-from dextwist.runner import run_recording
 
 
 @dataclass(frozen=True)
