@@ -67,3 +67,29 @@ def test_hand_from_outside_the_package(tmp_path, allegro):
     hand = RobotHand.load(toml)
     q = allegro.neutral() + 0.1
     assert np.allclose(hand.tips_in_palm(q, ["thumb"]), allegro.tips_in_palm(q, ["thumb"]))
+
+
+def test_velocity_limits_from_urdf_role_file_or_default(tmp_path):
+    """v_max: the URDF's velocity (Allegro 7, LEAP 8.48 rad/s), a role-file override (one number or
+    per joint), 2π where the URDF gives none."""
+    from dextwist.robot.model import DEFAULT_VELOCITY_LIMIT
+
+    assert np.allclose(RobotHand.load("allegro_right").v_max, 7.0)
+    assert np.allclose(RobotHand.load("leap_right").v_max, 8.48)
+    src = robot_dir("allegro_right")
+    for f in src.iterdir():
+        if f.suffix in (".urdf", ".toml"):
+            shutil.copy(f, tmp_path / f.name)
+    role = tmp_path / "hand.toml"
+    text = role.read_text()
+    role.write_text(text.replace('mount_frame = "wrist"', 'mount_frame = "wrist"\nvelocity_limit = 3.0'))
+    assert np.allclose(RobotHand.load(role).v_max, 3.0)
+    role.write_text(
+        text.replace('mount_frame = "wrist"', 'mount_frame = "wrist"\nvelocity_limit = { "joint_0.0" = 2.0 }')
+    )
+    v = RobotHand.load(role).v_max
+    assert v[0] == 2.0 and np.allclose(v[1:], 7.0)
+    urdf = next(tmp_path.glob("*.urdf"))
+    urdf.write_text(urdf.read_text().replace('velocity="7"', 'velocity="0"'))
+    role.write_text(text)
+    assert np.allclose(RobotHand.load(role).v_max, DEFAULT_VELOCITY_LIMIT)

@@ -31,6 +31,7 @@ _TOP_KEYS = {
     "fingers",
     "description",
     "motor_torque",
+    "velocity_limit",
 }
 _VECTOR_KEYS = {"origin_frame", "fingers", "scaling"}
 _FINGER_KEYS = {"tip", "joints"}
@@ -60,6 +61,7 @@ class RobotDescription:
     vector_scaling: float
     fingers: dict[str, FingerRole]
     motor_torque: float | None = None
+    velocity_limit: float | dict[str, float] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
 
@@ -152,6 +154,7 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         vector_scaling=scaling,
         fingers=fingers,
         motor_torque=_motor_torque(src, raw.get("motor_torque")),
+        velocity_limit=_velocity_limit(src, raw.get("velocity_limit")),
         extra={k: raw[k] for k in ("description",) if k in raw},
         source=src,
     )
@@ -166,6 +169,22 @@ def _motor_torque(src: Path, v: Any) -> float | None:
     if isinstance(v, bool) or not isinstance(v, (int, float)) or v <= 0:
         raise _err(src, f"motor_torque must be a positive number (N·m), got {v!r}")
     return float(v)
+
+
+def _velocity_limit(src: Path, v: Any) -> float | dict[str, float] | None:
+    """``velocity_limit``: rad/s for every joint, or a table of joint name → rad/s (overrides the
+    URDF's ``velocity``)."""
+    if v is None:
+        return None
+
+    def positive(x: Any, key: str) -> float:
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not x > 0:
+            raise _err(src, f"{key} must be a positive number (rad/s), got {x!r}")
+        return float(x)
+
+    if isinstance(v, dict):
+        return {str(j): positive(x, f"velocity_limit.{j}") for j, x in v.items()}
+    return positive(v, "velocity_limit")
 
 
 def _check_against_urdf(desc: RobotDescription) -> None:

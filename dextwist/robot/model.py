@@ -17,6 +17,7 @@ from dextwist.errors import RobotDescriptionError
 from dextwist.robot.description import RobotDescription, load_description
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+DEFAULT_VELOCITY_LIMIT = 2.0 * np.pi  # rad/s, where neither the role file nor the URDF gives one
 
 
 class RobotHand:
@@ -34,6 +35,7 @@ class RobotHand:
         self.q_upper = np.asarray(self.model.upperPositionLimit, dtype=float).copy()
         if not (np.all(np.isfinite(self.q_lower)) and np.all(np.isfinite(self.q_upper))):
             raise RobotDescriptionError(f"{desc.urdf.name}: every joint needs finite limits")
+        self.v_max = self._velocity_limits(desc)
         self._fid = {f.name: i for i, f in enumerate(self.model.frames)}
         self.palm_fid = self._frame_id(desc.palm_frame)
         if self.model.frames[self.palm_fid].parentJoint != 0:
@@ -52,6 +54,23 @@ class RobotHand:
     def load(cls, name_or_path: str | os.PathLike) -> RobotHand:
         """Load a bundled robot by name (``allegro_right``) or a role file by path."""
         return cls(load_description(name_or_path))
+
+    def _velocity_limits(self, desc: RobotDescription) -> np.ndarray:
+        """(n,) joint velocity limits (rad/s): the role file's ``velocity_limit`` (a number, or per
+        joint), else the URDF's ``velocity``, else ``DEFAULT_VELOCITY_LIMIT``."""
+        v = np.asarray(self.model.velocityLimit, dtype=float).copy()
+        v[~(np.isfinite(v) & (v > 0))] = DEFAULT_VELOCITY_LIMIT
+        over = desc.velocity_limit
+        if isinstance(over, dict):
+            for name, x in over.items():
+                if name not in self.joint_names:
+                    raise RobotDescriptionError(
+                        f"velocity_limit names {name!r}, not a joint of {desc.urdf.name}"
+                    )
+                v[self.joint_names.index(name)] = x
+        elif over is not None:
+            v[:] = over
+        return v
 
     # ---- names and subsets -------------------------------------------------------------------
     @property
