@@ -85,7 +85,8 @@ def test_synth_and_hand(tmp_path, capsys):
     assert main(["synth", "-o", str(tmp_path), "-n", "1", "--kind", "gesture"]) == 0
     assert len(list(tmp_path.glob("*.npz"))) == 1
     assert main(["hand", "leap_right"]) == 0
-    assert "curl along the palm normal" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "fingers curl toward" in out and "ERROR" not in out and "WARNING" not in out
 
 
 def test_bench_runs_small(capsys):

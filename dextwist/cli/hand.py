@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
+from dextwist.robot.conventions import check_conventions
 from dextwist.robot.model import RobotHand
 
 
@@ -20,33 +19,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def conventions(hand: RobotHand) -> dict[str, object]:
-    """Numerical checks of a role file's conventions (all in the palm frame).
-
-    ``curl_along_normal``: for each finger, the share of its tip motion along ``palm_normal`` when
-    its joints after the first flex by 0.3 rad (positive: the fingers curl toward the normal);
-    ``thumb_side``: the thumb tip's offset from the index–middle midpoint, in palm coordinates.
-    """
-    q0 = hand.clip(hand.neutral() + 0.1 * (hand.q_upper - hand.q_lower))
-    roles = list(hand.desc.fingers)
-    P0 = hand.tips_in_palm(q0, roles)
-    curl = {}
-    for i, r in enumerate(roles):
-        if r == "thumb":
-            continue
-        q = q0.copy()
-        idx = hand.finger_joints([r])[1:]
-        q[idx] = np.clip(q[idx] + 0.3, hand.q_lower[idx], hand.q_upper[idx])
-        d = hand.tips_in_palm(q, [r])[0] - P0[i]
-        curl[r] = float(d @ hand.desc.palm_normal / max(np.linalg.norm(d), 1e-12))
-    mid = 0.5 * (P0[roles.index("index")] + P0[roles.index("middle")])
-    return {
-        "tips_at_q0": dict(zip(roles, P0.round(4).tolist())),
-        "curl_along_normal": curl,
-        "thumb_side": (P0[roles.index("thumb")] - mid).round(4).tolist(),
-    }
-
-
 def run(args: argparse.Namespace) -> int:
     hand = RobotHand.load(args.robot)
     d = hand.desc
@@ -56,26 +28,44 @@ def run(args: argparse.Namespace) -> int:
     print(f"  vector: {d.vector_origin!r} -> {list(d.vector_fingers)}, scaling {d.vector_scaling}")
     for r, f in d.fingers.items():
         print(f"  {r:7s} tip {f.tip!r}, joints {list(f.joints)}")
-    c = conventions(hand)
-    print(f"  tips at neutral + 10% of each range (palm frame, m): {c['tips_at_q0']}")
+    if hand.mimic:
+        rel = ", ".join(
+            f"{m.name} = {m.multiplier:g}·{hand.joint_names[m.primary]} {m.offset:+g}" for m in hand.mimic
+        )
+        print(f"  mimic joints (follow their primaries): {rel}")
+    if hand.locked:
+        print(
+            f"  locked / not driven: { {hand.joint_names[i]: round(v, 4) for i, v in hand.locked.items()} }"
+        )
+    print(f"  driven by the solvers ({len(hand.driven_index)}): {', '.join(hand.driven_names)}")
+    c = check_conventions(hand)
     print(
-        f"  fingers curl along the palm normal (1 = exactly): "
-        f"{ {k: round(v, 2) for k, v in c['curl_along_normal'].items()} }"
+        f"  fingers curl toward (palm frame): {c.curl_direction.round(3).tolist()}, share along "
+        f"palm_normal { {k: round(v, 2) for k, v in c.curl.items()} }"
     )
-    print(f"  thumb relative to the index–middle midpoint (m): {c['thumb_side']}")
-    bad = [k for k, v in c["curl_along_normal"].items() if v < 0.3]
-    if bad:
-        print(f"  warning: {bad} do not curl toward palm_normal: check palm_normal and the joint order")
+    print(
+        f"  fingers point along {c.finger_direction.round(3).tolist()}, thumb side {c.thumb_direction.round(3).tolist()}"
+    )
+    for w in c.warnings:
+        print(f"  WARNING: {w}")
+    for e in c.errors:
+        print(f"  ERROR: {e}")
+    if c.errors:
+        print(f"{d.name}: {len(c.errors)} convention error(s); the role file {d.source} needs the fix above")
+        return 2
     if args.eval:
         from dextwist import synth
-        from dextwist.evaluation import Method, evaluate
+        from dextwist.evaluation import evaluate, standard_methods
         from dextwist.metrics import format_table
+        from dextwist.pipeline import load_config
+        from dextwist.pipeline.config import bundled_configs
 
         recs = synth.standard_suite("twist", n=args.eval, hands=(d.hand,))
-        methods = [
-            Method("Vector retargeting", "default", {"robot": args.robot, "mode": "vector"}),
-            Method("DexTwist", "default", {"robot": args.robot}),
-        ]
+        # the same rows, names and config as `dextwist eval --robot NAME` (one name per method)
+        cfg = args.robot if args.robot in bundled_configs() else "default"
+        methods = standard_methods(cfg, [load_config(cfg).solver.name])
+        for m in methods:
+            m.changes["robot"] = args.robot
         rows = evaluate(methods, recs)
         print(format_table([(lbl, m) for lbl, m, _ in rows], f"{d.name}: {len(recs)} generated twists"))
     return 0

@@ -31,7 +31,9 @@ _TOP_KEYS = {
     "fingers",
     "description",
     "motor_torque",
+    "joints",
 }
+_JOINTS_KEYS = {"locked", "driven"}
 _VECTOR_KEYS = {"origin_frame", "fingers", "scaling"}
 _FINGER_KEYS = {"tip", "joints"}
 
@@ -60,6 +62,8 @@ class RobotDescription:
     vector_scaling: float
     fingers: dict[str, FingerRole]
     motor_torque: float | None = None
+    locked_joints: dict[str, float] = field(default_factory=dict)
+    driven_joints: tuple[str, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
 
@@ -99,9 +103,7 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
     for key in ("name", "urdf", "palm_frame", "fingers", "vector"):
         if key not in raw:
             raise _err(src, f"missing required key {key!r}")
-    urdf = (src.parent / raw["urdf"]).resolve()
-    if not urdf.is_file():
-        raise _err(src, f"urdf {raw['urdf']!r} not found at {urdf}")
+    urdf = _urdf_path(src, str(raw["urdf"]))
     hand = raw.get("hand", "right")
     if hand not in ("right", "left"):
         raise _err(src, f"hand must be 'right' or 'left', got {hand!r}")
@@ -139,6 +141,7 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
     scaling = float(vec.get("scaling", 1.0))
     if not scaling > 0:
         raise _err(src, f"vector.scaling must be positive, got {scaling}")
+    locked, driven = _joints_table(src, raw.get("joints", {}))
     desc = RobotDescription(
         name=str(raw["name"]),
         urdf=urdf,
@@ -152,12 +155,72 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         vector_scaling=scaling,
         fingers=fingers,
         motor_torque=_motor_torque(src, raw.get("motor_torque")),
+        locked_joints=locked,
+        driven_joints=driven,
         extra={k: raw[k] for k in ("description",) if k in raw},
         source=src,
     )
     if check:
         _check_against_urdf(desc)
     return desc
+
+
+DEX_URDF_ENV = "DEXTWIST_DEX_URDF"
+DEX_URDF_REPO = "https://github.com/dexsuite/dex-urdf"
+
+
+def dex_urdf_roots() -> list[Path]:
+    """Where a ``dex-urdf:`` URDF is looked for: ``$DEXTWIST_DEX_URDF``, then the checkout the
+    ``robot_descriptions`` package keeps in its cache (``~/.cache/robot_descriptions/dex-urdf``)."""
+    roots = [Path(os.environ[DEX_URDF_ENV]).expanduser()] if os.environ.get(DEX_URDF_ENV) else []
+    cache = Path(os.environ.get("ROBOT_DESCRIPTIONS_CACHE", "~/.cache/robot_descriptions")).expanduser()
+    return [*roots, cache / "dex-urdf"]
+
+
+def _urdf_path(src: Path, value: str) -> Path:
+    """The role file's ``urdf``: relative to the role file, or ``dex-urdf:PATH`` inside a checkout of
+    the dex-urdf collection (for hands whose description is not bundled)."""
+    if value.startswith("dex-urdf:"):
+        rel = value.split(":", 1)[1]
+        for root in dex_urdf_roots():
+            if (root / rel).is_file():
+                return (root / rel).resolve()
+        raise _err(
+            src,
+            f"the description {rel} is not bundled (its licence does not allow it) and was not found "
+            f"under {[str(r) for r in dex_urdf_roots()]}; get it with `git clone {DEX_URDF_REPO}` "
+            f"and `export {DEX_URDF_ENV}=/path/to/dex-urdf`, or copy this role file and set its urdf "
+            "to the URDF's path",
+        )
+    urdf = (src.parent / value).resolve()
+    if not urdf.is_file():
+        raise _err(src, f"urdf {value!r} not found at {urdf}")
+    return urdf
+
+
+def _joints_table(src: Path, v: Any) -> tuple[dict[str, float], tuple[str, ...]]:
+    """``[joints]``: ``locked = {name = value}`` (rad or m, held there) and ``driven = [names]`` (joints
+    outside the fingers that the solvers may move; every other such joint stays at its neutral value)."""
+    if not isinstance(v, dict):
+        raise _err(src, "joints must be a table with 'locked' and/or 'driven'")
+    bad = set(v) - _JOINTS_KEYS
+    if bad:
+        raise _err(src, f"joints: unknown keys {sorted(bad)}; known keys: {sorted(_JOINTS_KEYS)}")
+    locked = v.get("locked", {})
+    if not isinstance(locked, dict):
+        raise _err(src, f"joints.locked must be a table name = value, got {locked!r}")
+    out: dict[str, float] = {}
+    for nm, x in locked.items():
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+            raise _err(src, f"joints.locked.{nm} must be a finite number (rad or m), got {x!r}")
+        out[str(nm)] = float(x)
+    driven = v.get("driven", [])
+    if not isinstance(driven, list) or not all(isinstance(j, str) for j in driven):
+        raise _err(src, f"joints.driven must be a list of joint names, got {driven!r}")
+    both = sorted(set(out) & set(driven))
+    if both:
+        raise _err(src, f"joints {both} are both locked and driven")
+    return out, tuple(driven)
 
 
 def _motor_torque(src: Path, v: Any) -> float | None:
@@ -193,6 +256,10 @@ def _check_against_urdf(desc: RobotDescription) -> None:
                 raise _err(
                     src, f"fingers.{role}.joints names {j!r}, which is not a joint of {desc.urdf.name}"
                 )
+    for key, names in (("joints.locked", desc.locked_joints), ("joints.driven", desc.driven_joints)):
+        for j in names:
+            if j not in joints:
+                raise _err(src, f"{key} names {j!r}, which is not a joint of {desc.urdf.name}")
     used = [j for f in desc.fingers.values() for j in f.joints]
     dup = sorted({j for j in used if used.count(j) > 1})
     if dup:

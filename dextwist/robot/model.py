@@ -1,14 +1,24 @@
 """`RobotHand`: a robot hand over Pinocchio — fingertips in the palm frame, their Jacobians, limits.
 
 All positions are in the robot palm frame (metres); joint vectors ``q`` (n,) follow the Pinocchio
-model's order, named by :attr:`RobotHand.joint_names`. Only revolute/prismatic (1-DoF) joints are
-supported; the palm frame must be fixed to the model root (a hand, not a whole arm).
+model's order, named by :attr:`RobotHand.joint_names`, and always hold every joint. Only
+revolute/prismatic (1-DoF) joints are supported; the palm frame must be fixed to the model root (a hand,
+not a whole arm).
+
+Coupled joints (docs/robot_description.md): a URDF ``<mimic>`` joint follows its primary,
+q_m = multiplier · q_p + offset, as Pinocchio reads it (``buildModelFromUrdf(..., mimic=True)``); a joint
+the role file locks, or that belongs to no finger, is held at a fixed value. Only the *driven* joints
+(:attr:`RobotHand.driven_index`) are free: every kinematic function evaluates at :meth:`complete` (q)
+and returns Jacobians whose columns of coupled joints are zero (a mimic joint's motion is folded into
+its primary's column), :meth:`clip` returns a complete q, and the primaries' limits are narrowed so that
+their mimic joints stay inside their own limits.
 """
 
 from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -17,6 +27,43 @@ from dextwist.errors import RobotDescriptionError
 from dextwist.robot.description import RobotDescription, load_description
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class MimicJoint(NamedTuple):
+    """q[index] = multiplier · q[primary] + offset (indices into q; rad or m)."""
+
+    name: str
+    index: int
+    primary: int
+    multiplier: float
+    offset: float
+
+
+def read_mimic_joints(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint, ...]:
+    """The URDF's mimic relations as Pinocchio reads them (``mimic=True``: a ``JointModelMimic`` shares
+    its primary's configuration index), as indices into the full q of ``joint_names``."""
+    mm = pin.buildModelFromUrdf(urdf, mimic=True)
+    by_q = {}
+    for i in range(1, mm.njoints):
+        j = mm.joints[i]
+        if j.shortname() != "JointModelMimic":
+            by_q[int(j.idx_q)] = mm.names[i]
+    out = []
+    for i in range(1, mm.njoints):
+        j = mm.joints[i]
+        if j.shortname() == "JointModelMimic":
+            e = j.extract()
+            prim = by_q[int(j.idx_q)]
+            out.append(
+                MimicJoint(
+                    mm.names[i],
+                    joint_names.index(mm.names[i]),
+                    joint_names.index(prim),
+                    float(e.scaling),
+                    float(e.offset),
+                )
+            )
+    return tuple(out)
 
 
 class RobotHand:
@@ -34,6 +81,7 @@ class RobotHand:
         self.q_upper = np.asarray(self.model.upperPositionLimit, dtype=float).copy()
         if not (np.all(np.isfinite(self.q_lower)) and np.all(np.isfinite(self.q_upper))):
             raise RobotDescriptionError(f"{desc.urdf.name}: every joint needs finite limits")
+        self._setup_coupling()
         self._fid = {f.name: i for i, f in enumerate(self.model.frames)}
         self.palm_fid = self._frame_id(desc.palm_frame)
         if self.model.frames[self.palm_fid].parentJoint != 0:
@@ -47,6 +95,88 @@ class RobotHand:
         self.origin_fid = self._frame_id(desc.vector_origin)
         self.mount_fid = self._frame_id(desc.mount_frame)
         self._palm_is_root_aligned = bool(np.allclose(self._R_root_to_palm, np.eye(3), atol=1e-12))
+
+    def _setup_coupling(self) -> None:
+        """Mimic relations, locked joints, narrowed limits and the Jacobian map ``_M`` (n, n)."""
+        d, names, n = self.desc, self.joint_names, self.n
+        self.mimic = read_mimic_joints(str(d.urdf), names)
+        mimic_idx = {m.index for m in self.mimic}
+        in_fingers = {j for f in d.fingers.values() for j in f.joints} | set(d.driven_joints)
+        locked: dict[int, float] = {}
+        for i, nm in enumerate(names):
+            if nm in d.locked_joints:
+                locked[i] = float(d.locked_joints[nm])
+            elif nm not in in_fingers and i not in mimic_idx:
+                locked[i] = float(np.clip(0.0, self.q_lower[i], self.q_upper[i]))  # not driven: stays put
+        for i, v in locked.items():
+            if not self.q_lower[i] - 1e-9 <= v <= self.q_upper[i] + 1e-9:
+                raise RobotDescriptionError(
+                    f"{d.source}: joints.locked {names[i]} = {v} is outside its limits "
+                    f"[{self.q_lower[i]:.4g}, {self.q_upper[i]:.4g}]"
+                )
+        self.locked = locked
+        for m in self.mimic:  # narrow the primary's range so that the mimic stays inside its own
+            if m.multiplier == 0.0:
+                continue
+            a, b = sorted(
+                (
+                    (self.q_lower[m.index] - m.offset) / m.multiplier,
+                    (self.q_upper[m.index] - m.offset) / m.multiplier,
+                )
+            )
+            lo, hi = max(self.q_lower[m.primary], a), min(self.q_upper[m.primary], b)
+            if lo > hi:
+                raise RobotDescriptionError(
+                    f"{d.urdf.name}: mimic joint {m.name} cannot stay in its limits for any value of "
+                    f"{names[m.primary]}"
+                )
+            self.q_lower[m.primary], self.q_upper[m.primary] = lo, hi
+        for m in self.mimic:
+            ends = m.multiplier * np.array([self.q_lower[m.primary], self.q_upper[m.primary]]) + m.offset
+            self.q_lower[m.index], self.q_upper[m.index] = ends.min(), ends.max()
+        driven = np.ones(n, dtype=bool)
+        driven[list(mimic_idx)] = False
+        driven[list(locked)] = False
+        for m in self.mimic:
+            if m.primary in locked:
+                driven[m.primary] = False
+        self.driven = driven
+        self.driven_index = np.flatnonzero(driven)
+        self.driven_names = tuple(names[i] for i in self.driven_index)
+        self.coupled = bool(self.mimic or locked)
+        # dq_complete = M dq: J_eff = J @ M, i.e. J_eff[:, p] = J[:, p] + a J[:, m], coupled columns zero
+        M = np.diag(driven.astype(float))
+        for m in self.mimic:
+            if driven[m.primary]:
+                M[m.index, m.primary] = m.multiplier
+        self._M = M
+
+    @property
+    def coupling_key(self) -> tuple:
+        """A hashable summary of the coupling (mimic relations and locked values), for caches."""
+        return (self.mimic, tuple(sorted(self.locked.items())))
+
+    def complete(self, q: np.ndarray) -> np.ndarray:
+        """q (n,) with the locked joints at their values and each mimic joint at its primary's formula."""
+        if not self.coupled:
+            return np.asarray(q, dtype=float)
+        q = np.array(q, dtype=float)
+        for i, v in self.locked.items():
+            q[i] = v
+        for m in self.mimic:
+            q[m.index] = m.multiplier * q[m.primary] + m.offset
+        return q
+
+    def expand(self, q_driven: np.ndarray) -> np.ndarray:
+        """The full, consistent q (n,) from the driven joints' values (len(driven_index),)."""
+        q = self.neutral()
+        q[self.driven_index] = q_driven
+        return self.complete(q)
+
+    def couple_jacobian(self, J: np.ndarray) -> np.ndarray:
+        """A Jacobian (..., n) over the free coordinates q with respect to the coupled q: coupled joints'
+        columns are zero, a mimic joint's column is added to its primary's (times the multiplier)."""
+        return J @ self._M if self.coupled else J
 
     @classmethod
     def load(cls, name_or_path: str | os.PathLike) -> RobotHand:
@@ -74,22 +204,24 @@ class RobotHand:
         return np.asarray(out, dtype=int)
 
     def finger_joints(self, roles: Sequence[str]) -> np.ndarray:
-        """Indices into q of the joints of the given finger roles, in role order."""
-        return self.joint_index([j for r in roles for j in self.desc.fingers[r].joints])
+        """Indices into q of the driven joints of the given finger roles, in role order (mimic and
+        locked joints, which the solvers do not move, are left out)."""
+        idx = self.joint_index([j for r in roles for j in self.desc.fingers[r].joints])
+        return idx[self.driven[idx]]
 
     def neutral(self) -> np.ndarray:
-        """Mid-range configuration clipped to the limits (n,)."""
-        return np.clip(np.zeros(self.n), self.q_lower, self.q_upper)
+        """Zero clipped to the limits, coupled joints completed (n,)."""
+        return self.complete(np.clip(np.zeros(self.n), self.q_lower, self.q_upper))
 
     def clip(self, q: np.ndarray) -> np.ndarray:
-        """q clipped to the joint limits."""
-        return np.minimum(np.maximum(q, self.q_lower), self.q_upper)
+        """q clipped to the joint limits and completed (locked values, mimic formulas)."""
+        return self.complete(np.minimum(np.maximum(q, self.q_lower), self.q_upper))
 
     # ---- kinematics --------------------------------------------------------------------------
     def frame_positions(self, q: np.ndarray, fids: Sequence[int]) -> np.ndarray:
         """(k, 3) positions of frames ``fids`` in the palm frame."""
         m, d = self.model, self.data
-        pin.forwardKinematics(m, d, np.asarray(q, dtype=float))
+        pin.forwardKinematics(m, d, self.complete(q))
         P = np.array([pin.updateFramePlacement(m, d, f).translation for f in fids])
         if self._palm_is_root_aligned:
             return P - self._o_palm
@@ -98,9 +230,9 @@ class RobotHand:
     def frame_jacobians(self, q: np.ndarray, fids: Sequence[int]) -> tuple[np.ndarray, np.ndarray]:
         """Positions (k, 3) in the palm frame and their Jacobians (k, 3, n) with respect to q."""
         m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, np.asarray(q, dtype=float))
+        pin.computeJointJacobians(m, d, self.complete(q))
         P = np.array([pin.updateFramePlacement(m, d, f).translation for f in fids])
-        J = np.array([pin.getFrameJacobian(m, d, f, _LWA)[:3] for f in fids])
+        J = self.couple_jacobian(np.array([pin.getFrameJacobian(m, d, f, _LWA)[:3] for f in fids]))
         if self._palm_is_root_aligned:
             return P - self._o_palm, J
         R = self._R_root_to_palm
@@ -116,7 +248,7 @@ class RobotHand:
 
     def T_frame_to_palm(self, q: np.ndarray, name: str) -> np.ndarray:
         """(4, 4) pose of a named frame in the palm frame."""
-        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pin.forwardKinematics(self.model, self.data, self.complete(q))
         T = pin.updateFramePlacement(self.model, self.data, self._frame_id(name)).homogeneous
         out = np.eye(4)
         out[:3, :3] = self._R_root_to_palm @ T[:3, :3]

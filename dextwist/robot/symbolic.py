@@ -8,7 +8,10 @@ in its parent joint (``model.frames[f].placement``, ``parentJoint``). The result
 ``oMi = oMparent · jointPlacement · M_joint(q)`` recursion Pinocchio runs, as CasADi expressions of a
 symbolic q (SX or MX, (n, 1)); numeric constants stay numeric, so SX graphs lose the structural zeros.
 
-Positions are returned in the robot palm frame, like :class:`dextwist.robot.model.RobotHand`.
+Positions are returned in the robot palm frame, like :class:`dextwist.robot.model.RobotHand`. Coupled
+joints are honoured the same way: a locked joint is a constant, a mimic joint's coordinate is
+``multiplier · q[primary] + offset``, so CasADi's Jacobians have zero columns for both and the primary's
+column carries the mimic joint's motion.
 """
 
 from __future__ import annotations
@@ -80,8 +83,21 @@ class SymbolicKinematics:
             positions are returned in the palm frame. None: the root frame.
     """
 
-    def __init__(self, model: Any, T_palm_to_root: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        model: Any,
+        T_palm_to_root: np.ndarray | None = None,
+        mimic: Sequence[Any] = (),
+        locked: dict[int, float] | None = None,
+    ) -> None:
         require_casadi()
+        # coordinate i of the chain as (source index or -1, multiplier, offset): q[src]·a + b
+        self._coord = {i: (i, 1.0, 0.0) for i in range(int(model.nq))}
+        for i, v in (locked or {}).items():
+            self._coord[int(i)] = (-1, 0.0, float(v))
+        for m in mimic:
+            src, a0, b0 = self._coord[int(m.primary)]
+            self._coord[int(m.index)] = (src, a0 * m.multiplier, b0 * m.multiplier + m.offset)
         self.model = model
         self.n = int(model.nq)
         T = np.eye(4) if T_palm_to_root is None else np.asarray(T_palm_to_root, dtype=float)
@@ -111,7 +127,13 @@ class SymbolicKinematics:
     def _joint_motion(self, i: int, q: Any) -> tuple[Any, Any]:
         """(R, p) of joint i's motion at its coordinate, as expressions (p None for a revolute)."""
         kind, axis, iq = self._joints[i]
-        qi = q[iq]
+        src, a, b = self._coord[iq]
+        if src < 0:
+            qi = ca.DM(b)
+        elif a == 1.0 and b == 0.0:
+            qi = q[src]
+        else:
+            qi = a * q[src] + b
         if kind == "R":
             return _axis_rotation(axis, ca.cos(qi), ca.sin(qi)), None
         return None, qi * ca.DM(axis)
@@ -175,4 +197,6 @@ class SymbolicKinematics:
 
 def hand_kinematics(hand: Any) -> SymbolicKinematics:
     """Symbolic kinematics of a :class:`dextwist.robot.model.RobotHand` (positions in its palm frame)."""
-    return SymbolicKinematics(hand.model, hand.T_palm_to_root)
+    return SymbolicKinematics(
+        hand.model, hand.T_palm_to_root, getattr(hand, "mimic", ()), getattr(hand, "locked", None)
+    )

@@ -1,0 +1,180 @@
+"""Mimic joints, locked joints and the role file's convention checks (issue 18, parts 1-3).
+
+The test hand is examples/my_hand: three fingers whose distal joints are URDF mimic joints, and a
+camera joint that belongs to no finger (locked at 0.2 rad by the role file).
+"""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from _helpers import fd_jacobian
+
+from dextwist import Retargeter, synth
+from dextwist.cli.main import main
+from dextwist.errors import RobotDescriptionError
+from dextwist.pipeline.config import SolverConfig
+from dextwist.robot import RobotHand, load_description
+from dextwist.robot.conventions import check_conventions
+
+MY_HAND = Path(__file__).resolve().parents[1] / "examples" / "my_hand"
+ROLES = ["thumb", "index", "middle"]
+
+
+@pytest.fixture(scope="module")
+def my_hand() -> RobotHand:
+    return RobotHand.load(MY_HAND / "hand.toml")
+
+
+def _copy(tmp_path: Path) -> Path:
+    dst = tmp_path / "my_hand"
+    shutil.copytree(MY_HAND, dst)
+    return dst / "hand.toml"
+
+
+def _relations(hand: RobotHand, Q: np.ndarray) -> float:
+    """Largest |q_m − (a q_p + b)| over frames and mimic joints (rad)."""
+    return max(
+        float(np.abs(Q[:, m.index] - (m.multiplier * Q[:, m.primary] + m.offset)).max()) for m in hand.mimic
+    )
+
+
+def test_mimic_relations_read_from_the_urdf(my_hand):
+    names = my_hand.joint_names
+    rel = {m.name: (names[m.primary], m.multiplier, m.offset) for m in my_hand.mimic}
+    assert rel == {
+        "index_distal_joint": ("index_flex", 0.9, 0.1),
+        "middle_distal_joint": ("middle_flex", 1.1, 0.0),
+        "thumb_distal_joint": ("thumb_flex", 0.8, 0.0),
+    }
+    assert set(my_hand.driven_names) == {"index_flex", "middle_flex", "thumb_rotate", "thumb_flex"}
+    # the solvers' joint subsets hold only driven joints
+    assert [names[i] for i in my_hand.finger_joints(["index"])] == ["index_flex"]
+
+
+def test_primary_limits_keep_the_mimic_joint_inside_its_own(my_hand):
+    i = my_hand.joint_names.index("index_flex")
+    # index_distal = 0.9 q + 0.1 in [0, 1.5]  ->  q in [-0.111, 1.556], inside the URDF's [-0.2, 1.6]
+    assert my_hand.q_lower[i] == pytest.approx(-0.1 / 0.9)
+    assert my_hand.q_upper[i] == pytest.approx(1.4 / 0.9)
+    q = my_hand.clip(np.full(my_hand.n, 5.0))
+    assert _relations(my_hand, q[None]) < 1e-12
+    urdf = my_hand.model
+    assert np.all(q <= urdf.upperPositionLimit + 1e-12) and np.all(q >= urdf.lowerPositionLimit - 1e-12)
+
+
+def test_kinematics_follow_the_coupling(my_hand, rng):
+    q = my_hand.clip(rng.uniform(my_hand.q_lower, my_hand.q_upper))
+    wrong = q.copy()
+    wrong[[m.index for m in my_hand.mimic]] += 0.7  # stale mimic entries are ignored
+    wrong[0] = -0.4  # and so is a value of the locked joint
+    np.testing.assert_allclose(my_hand.tips_in_palm(wrong, ROLES), my_hand.tips_in_palm(q, ROLES))
+    P, J = my_hand.tips_jacobian(q, ROLES)
+    # the Jacobian is that of the coupled map q -> tips: zero columns for coupled joints
+    Jfd = fd_jacobian(lambda x: my_hand.tips_in_palm(x, ROLES).ravel(), q)
+    np.testing.assert_allclose(J.reshape(-1, my_hand.n), Jfd, atol=1e-6)
+    assert np.all(J[:, :, ~my_hand.driven] == 0.0)
+
+
+def test_symbolic_kinematics_follow_the_coupling(my_hand, rng):
+    ca = pytest.importorskip("casadi")
+    from dextwist.robot.symbolic import hand_kinematics
+
+    fids = [my_hand.tip_fids[r] for r in ROLES]
+    f = hand_kinematics(my_hand).function(fids)
+    x = ca.SX.sym("q", my_hand.n)
+    fj = ca.Function("j", [x], [ca.jacobian(ca.vec(f(x)), x)])
+    for _ in range(3):
+        q = rng.uniform(my_hand.q_lower, my_hand.q_upper)  # not completed: the graph completes it
+        np.testing.assert_allclose(np.array(f(q)).T, my_hand.tips_in_palm(q, ROLES), atol=1e-12)
+        _, J = my_hand.tips_jacobian(q, ROLES)
+        Js = np.array(fj(q)).reshape(3, 3, my_hand.n, order="F")  # (xyz, tip, n)
+        np.testing.assert_allclose(Js.transpose(1, 0, 2), J, atol=1e-10)
+
+
+@pytest.mark.parametrize("solver", ["gn_qp", "casadi"])
+def test_retargeted_frames_satisfy_the_mimic_relations(my_hand, solver):
+    if solver == "casadi":
+        pytest.importorskip("casadi")
+    rt = Retargeter.from_config("default", robot=str(MY_HAND / "hand.toml"), solver=SolverConfig(solver))
+    rec = synth.standard_suite("twist", n=1, hands=("right",))[0]
+    Q = np.array([rt.step(f).q for f in rec])
+    hand = rt.hand
+    assert Q.shape == (len(rec), hand.n) and np.all(np.isfinite(Q))
+    assert _relations(hand, Q) < 1e-6
+    assert np.all(Q[:, hand.joint_names.index("camera_tilt")] == 0.2)  # locked
+    assert np.all(Q >= hand.q_lower - 1e-12) and np.all(Q <= hand.q_upper + 1e-12)
+    assert np.ptp(Q[:, hand.driven_index], axis=0).min() > 0.05  # the driven joints do move
+    assert hand.expand(Q[5, hand.driven_index]) == pytest.approx(Q[5])
+
+
+def test_joints_not_in_a_finger_stay_put_unless_driven(tmp_path):
+    toml = _copy(tmp_path)
+    text = toml.read_text().replace("locked = { camera_tilt = 0.2 }", "")
+    toml.write_text(text)
+    hand = RobotHand.load(toml)
+    assert "camera_tilt" not in hand.driven_names and hand.neutral()[0] == 0.0
+    toml.write_text(text + '\ndriven = ["camera_tilt"]\n')
+    assert "camera_tilt" in RobotHand.load(toml).driven_names
+
+
+def test_a_locked_finger_joint_is_not_driven(tmp_path):
+    toml = _copy(tmp_path)
+    toml.write_text(toml.read_text().replace("camera_tilt = 0.2", "camera_tilt = 0.2, thumb_rotate = 0.5"))
+    hand = RobotHand.load(toml)
+    i = hand.joint_names.index("thumb_rotate")
+    assert not hand.driven[i] and hand.clip(np.zeros(hand.n))[i] == 0.5
+    assert i not in hand.finger_joints(["thumb"])
+
+
+@pytest.mark.parametrize(
+    "new,msg",
+    [
+        ("camera_tilt = 0.9", r"joints.locked camera_tilt = 0.9 is outside its limits"),
+        ("camera_tlit = 0.2", r"joints.locked names 'camera_tlit'"),
+        ('camera_tilt = "up"', r"joints.locked.camera_tilt must be a finite number"),
+    ],
+)
+def test_bad_joint_entries_name_the_field(tmp_path, new, msg):
+    toml = _copy(tmp_path)
+    toml.write_text(toml.read_text().replace("camera_tilt = 0.2", new))
+    with pytest.raises(RobotDescriptionError, match=msg):
+        RobotHand.load(toml)
+
+
+def test_an_external_description_says_how_to_get_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("DEXTWIST_DEX_URDF", str(tmp_path))
+    monkeypatch.setenv("ROBOT_DESCRIPTIONS_CACHE", str(tmp_path))
+    with pytest.raises(RobotDescriptionError, match="git clone https://github.com/dexsuite/dex-urdf"):
+        load_description("ability_right")
+
+
+# ---- convention checks (part 3) ------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["allegro_right", "allegro_left", "leap_right", str(MY_HAND / "hand.toml")])
+def test_correct_role_files_pass_without_warnings(name):
+    rep = check_conventions(RobotHand.load(name))
+    assert rep.errors == [] and rep.warnings == []
+    assert min(rep.curl.values()) > 0.9  # one-joint fingers (my_hand) included
+
+
+@pytest.mark.parametrize(
+    "old,new,fix",
+    [
+        ("palm_normal = [1.0, 0.0, 0.0]", "palm_normal = [-1.0, 0.0, 0.0]", "palm_normal = [1, 0, 0]"),
+        (  # the operator's palm normal onto the thumb side (the issue's case)
+            "R_operator_to_palm = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]",
+            "R_operator_to_palm = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]",
+            "R_operator_to_palm = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]",
+        ),
+        ('hand = "right"', 'hand = "left"', 'set hand = "right"'),
+    ],
+)
+def test_a_wrong_convention_fails_with_the_fix(tmp_path, capsys, old, new, fix):
+    toml = _copy(tmp_path)
+    text = toml.read_text()
+    assert old in text
+    toml.write_text(text.replace(old, new))
+    assert main(["hand", str(toml)]) == 2
+    out = capsys.readouterr().out
+    assert "ERROR" in out and fix in out
