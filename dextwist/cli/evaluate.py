@@ -13,7 +13,11 @@ from dextwist.metrics import format_table
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--robot", default=None, help="bundled robot or role file (default: the default config's)")
     p.add_argument("--config", default=None, help="config name or TOML path")
-    p.add_argument("--solvers", default="fd", help="comma-separated solver backends (default: fd)")
+    p.add_argument(
+        "--solvers",
+        default=None,
+        help="comma-separated solver backends (default: the config's own solver, gn_qp in the default)",
+    )
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
     p.add_argument("-n", "--recordings", type=int, default=20, help="number of twist recordings")
     p.add_argument("--seed", type=int, default=0)
@@ -39,12 +43,14 @@ def suites(n: int, seed: int, hand: str, noise_mm: float | None):
 def run(args: argparse.Namespace) -> int:
     from dextwist.robot.description import load_description
 
+    from dextwist.pipeline import load_config
+
     cfg_name = method_config_name(args)
+    solvers = args.solvers.split(",") if args.solvers else [load_config(cfg_name).solver.name]
     if args.ablation:
-        solver = args.solvers.split(",")[0] if args.solvers != "fd" else "gn_qp"
-        methods = ablation_methods(cfg_name, solver)
+        methods = ablation_methods(cfg_name, solvers[0])
     else:
-        methods = standard_methods(cfg_name, args.solvers.split(","), args.refine.split(","))
+        methods = standard_methods(cfg_name, solvers, args.refine.split(","))
     if args.robot:
         for m in methods:
             m.changes["robot"] = args.robot
