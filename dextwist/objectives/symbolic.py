@@ -90,7 +90,7 @@ def clear_cache() -> None:
 
 def _robot_key(hand: Any) -> tuple:
     d = hand.desc
-    return (str(d.urdf), d.palm_frame, hand.n)
+    return (str(d.urdf), d.palm_frame, hand.n, hand.coupling_key)
 
 
 def _finish(name: str, x: Any, p: Any, r: Any, skey: tuple) -> tuple[Any, Any, str, int, int]:
