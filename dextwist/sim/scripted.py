@@ -76,7 +76,9 @@ def points_jacobian(
     for i, r in enumerate(roles):
         fid = hand.tip_fids[r]
         R = R_rp @ d.oMf[fid].rotation  # tip_jacobian's computeJointJacobians left the placements current
-        Jw = R_rp @ pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+        Jw = R_rp @ hand.couple_jacobian(
+            pin.getFrameJacobian(m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+        )
         w = R @ offsets[i]
         P[i] += w
         J[i] -= _skew(w) @ Jw
