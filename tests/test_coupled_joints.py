@@ -70,7 +70,7 @@ def test_kinematics_follow_the_coupling(my_hand, rng):
     wrong[[m.index for m in my_hand.mimic]] += 0.7  # stale mimic entries are ignored
     wrong[0] = -0.4  # and so is a value of the locked joint
     np.testing.assert_allclose(my_hand.tips_in_palm(wrong, ROLES), my_hand.tips_in_palm(q, ROLES))
-    P, J = my_hand.tips_jacobian(q, ROLES)
+    _, J = my_hand.tips_jacobian(q, ROLES)
     # the Jacobian is that of the coupled map q -> tips: zero columns for coupled joints
     Jfd = fd_jacobian(lambda x: my_hand.tips_in_palm(x, ROLES).ravel(), q)
     np.testing.assert_allclose(J.reshape(-1, my_hand.n), Jfd, atol=1e-6)
@@ -104,7 +104,7 @@ def test_retargeted_frames_satisfy_the_mimic_relations(my_hand, solver):
     assert Q.shape == (len(rec), hand.n) and np.all(np.isfinite(Q))
     assert _relations(hand, Q) < 1e-6
     assert np.all(Q[:, hand.joint_names.index("camera_tilt")] == 0.2)  # locked
-    assert np.all(Q >= hand.q_lower - 1e-12) and np.all(Q <= hand.q_upper + 1e-12)
+    assert np.all(hand.q_lower - 1e-12 <= Q) and np.all(hand.q_upper + 1e-12 >= Q)
     assert np.ptp(Q[:, hand.driven_index], axis=0).min() > 0.05  # the driven joints do move
     assert hand.expand(Q[5, hand.driven_index]) == pytest.approx(Q[5])
 
@@ -146,7 +146,7 @@ def test_bad_joint_entries_name_the_field(tmp_path, new, msg):
 def test_an_external_description_says_how_to_get_it(tmp_path, monkeypatch):
     monkeypatch.setenv("DEXTWIST_DEX_URDF", str(tmp_path))
     monkeypatch.setenv("ROBOT_DESCRIPTIONS_CACHE", str(tmp_path))
-    with pytest.raises(RobotDescriptionError, match="git clone https://github.com/dexsuite/dex-urdf"):
+    with pytest.raises(RobotDescriptionError, match=r"git clone https://github\.com/dexsuite/dex-urdf"):
         load_description("ability_right")
 
 

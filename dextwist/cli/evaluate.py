@@ -41,9 +41,8 @@ def suites(n: int, seed: int, hand: str, noise_mm: float | None):
 
 
 def run(args: argparse.Namespace) -> int:
-    from dextwist.robot.description import load_description
-
     from dextwist.pipeline import load_config
+    from dextwist.robot.description import load_description
 
     cfg_name = method_config_name(args)
     solvers = args.solvers.split(",") if args.solvers else [load_config(cfg_name).solver.name]

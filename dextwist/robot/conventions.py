@@ -37,7 +37,7 @@ class ConventionReport(NamedTuple):
     curl_direction: np.ndarray  # (3,) where the fingers curl (the palm normal the kinematics show)
     finger_direction: np.ndarray  # (3,) palm → fingertips
     thumb_direction: np.ndarray  # (3,) middle → thumb side, across the palm
-    suggested_R: np.ndarray  # (3, 3) R_operator_to_palm the kinematics suggest
+    suggested_R: np.ndarray  # noqa: N815 (3, 3) R_operator_to_palm the kinematics suggest
     errors: list[str]
     warnings: list[str]
 
