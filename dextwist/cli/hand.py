@@ -44,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
         f"palm_normal { {k: round(v, 2) for k, v in c.curl.items()} }"
     )
     print(
-        f"  fingers point along {c.finger_direction.round(3).tolist()}, thumb side {c.thumb_direction.round(3).tolist()}"
+        f"  fingers point along {c.finger_direction.round(3).tolist()}, "
+        f"thumb side {c.thumb_direction.round(3).tolist()}"
     )
     for w in c.warnings:
         print(f"  WARNING: {w}")
