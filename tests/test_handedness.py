@@ -1,0 +1,67 @@
+"""Handedness (issue 18, part 7): a recording of the other hand is an error, or is mirrored on request."""
+
+import numpy as np
+import pytest
+
+from dextwist import Retargeter, synth
+from dextwist.cli.main import main
+from dextwist.errors import HandednessError, InputError
+from dextwist.handedness import mirror_frame, mirror_recording
+from dextwist.metrics import tracking_metrics
+from dextwist.recording import save_recording
+from dextwist.runner import run_recording
+
+
+@pytest.fixture(scope="module")
+def right_rec():
+    return synth.make_twist_recording(3, hand="right", n_grips=2)
+
+
+def test_the_other_hand_is_a_typed_error_naming_the_fix(right_rec):
+    rt = Retargeter.from_config("default", robot="allegro_left")
+    with pytest.raises(HandednessError, match=r"right hand but allegro_left is a left hand.*--mirror"):
+        run_recording(rt, right_rec)
+    with pytest.raises(InputError, match="mirror"):  # the live stream too
+        rt.step(next(iter(right_rec)))
+
+
+def test_mirroring_twice_is_the_identity(right_rec):
+    back = mirror_recording(mirror_recording(right_rec))
+    np.testing.assert_array_equal(back.keypoints, right_rec.keypoints)
+    np.testing.assert_array_equal(back.wrist, right_rec.wrist)
+    assert back.hand == "right" and mirror_recording(right_rec).hand == "left"
+    W = mirror_recording(right_rec).wrist[:, :3, :3]
+    np.testing.assert_allclose(np.linalg.det(W), 1.0)  # the mirrored wrist is still a rotation
+
+
+def test_a_mirrored_recording_drives_the_mirrored_robot_the_same(right_rec):
+    """The Allegro left description is the right one mirrored through y = 0, so the mirrored recording
+    on it must give the same metrics, and turning of the opposite sign in its own frame."""
+    a = run_recording(Retargeter.from_config("default", robot="allegro_right"), right_rec)
+    b = run_recording(Retargeter.from_config("default", robot="allegro_left", mirror=True), right_rec)
+    np.testing.assert_allclose(b["theta_robot"], -a["theta_robot"], atol=1e-9)
+    np.testing.assert_allclose(b["truth_theta"], -a["truth_theta"])
+    ma, mb = tracking_metrics([a]), tracking_metrics([b])
+    assert ma.rmse_deg == pytest.approx(mb.rmse_deg, abs=1e-6) and ma.active_frames == mb.active_frames
+
+
+def test_the_live_stream_mirrors_frame_by_frame(right_rec):
+    rt = Retargeter.from_config("default", robot="allegro_left", mirror=True)
+    ref = Retargeter.from_config("default", robot="allegro_left")
+    mirrored = mirror_recording(right_rec)
+    for k, (f, g) in enumerate(zip(right_rec, mirrored, strict=True)):
+        assert mirror_frame(f).hand == "left"
+        np.testing.assert_allclose(rt.step(f).q, ref.step(g).q, atol=1e-9)
+        if k == 60:
+            break
+
+
+def test_cli_mirror_flag(tmp_path, capsys):
+    rec = synth.make_twist_recording(1, hand="right", n_grips=1)
+    path = save_recording(tmp_path / "right.npz", rec)
+    assert main(["retarget", str(path), "--robot", "allegro_left", "-o", str(tmp_path / "out.npz")]) != 0
+    assert "--mirror" in capsys.readouterr().err
+    assert (
+        main(["retarget", str(path), "--robot", "allegro_left", "--mirror", "-o", str(tmp_path / "o.npz")])
+        == 0
+    )
