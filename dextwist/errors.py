@@ -19,6 +19,10 @@ class InputError(DexTwistError, ValueError):
     """Human-hand input that cannot be used (NaN where a value is required, wrong shape or frame)."""
 
 
+class HandednessError(InputError):
+    """The input hand (right/left) is not the robot hand's, and mirroring was not asked for."""
+
+
 class RecordingError(DexTwistError, ValueError):
     """A recording or result file that is missing, malformed or breaks the file contract."""
 
