@@ -50,6 +50,7 @@ def run_recording(
     """
     if reset:
         rt.reset()
+    rec = rt.matched(rec)  # mirrored (with its truth) when the config says so, else checked
     T, n = len(rec), rt.hand.n
     inputs = rt.prepare(rec)  # the stateless human stage of every frame, vectorised
     timestamps = rec.timestamps.tolist()

@@ -80,6 +80,7 @@ class RetargeterConfig:
     intent: IntentConfig = field(default_factory=IntentConfig)
     arm: ArmConfig = field(default_factory=ArmConfig)
     min_confidence: float = 0.3
+    mirror: bool = False  # mirror an input of the other hand (right ↔ left) instead of rejecting it
     source: str = ""
 
     def __post_init__(self) -> None:

@@ -13,6 +13,7 @@ import numpy as np
 from dextwist.errors import ConfigError, DegenerateTripodError
 from dextwist.geometry.elementwise import all_finite
 from dextwist.geometry.tripod import TRIPOD_ROLES
+from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.objectives.twist import TwistObjective
@@ -191,8 +192,18 @@ class Retargeter:
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
 
     # ---- stages ----------------------------------------------------------------------------
+    def matched(self, rec: Recording) -> Recording:
+        """``rec`` itself when its hand is the robot's, its mirror image (truth included) when the config
+        says ``mirror``; else :class:`dextwist.errors.HandednessError` naming the fix."""
+        if needs_mirror(rec.hand, self.desc.hand, self.config.mirror, self.desc.name):
+            return mirror_recording(rec)
+        return rec
+
     def prepare(self, rec: Recording) -> HumanInputs:
-        """The human stage of a whole recording in one vectorised pass (for :meth:`step_prepared`)."""
+        """The human stage of a whole recording in one vectorised pass (for :meth:`step_prepared`).
+        A recording of the other hand is mirrored when the config says ``mirror``, else rejected
+        (:class:`dextwist.errors.HandednessError`)."""
+        rec = self.matched(rec)
         return self.human_stage.convert(
             rec.keypoints,
             rec.layout,
@@ -260,6 +271,10 @@ class Retargeter:
     def step(self, frame: HandFrame) -> RetargetResult:
         """Retarget one frame (in time order)."""
         t0 = time.perf_counter()
+        if frame.hand != self.desc.hand and needs_mirror(
+            frame.hand, self.desc.hand, self.config.mirror, self.desc.name
+        ):
+            frame = mirror_frame(frame)
         inputs = self.human_stage.convert_one(
             frame.keypoints,
             frame.layout,
