@@ -43,6 +43,13 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
         help="who turns a grip: the tripod joints (fingers, the default) or the arm while the fingers "
         "hold (ratchet; twist.grip.strategy)",
     )
+    p.add_argument(
+        "--mirror",
+        action="store_true",
+        default=None,
+        help="mirror an input of the other hand (a left-hand recording onto a right robot hand, or the "
+        "reverse) instead of stopping with an error (config: mirror = true)",
+    )
     if mode:
         p.add_argument("--mode", choices=["vector", "dextwist"], default="dextwist")
 
@@ -63,6 +70,8 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     if getattr(args, "vector_solver", None):
         opts = dict(cfg.vector.solver.options)
         changes["vector"] = {"solver": SolverConfig(args.vector_solver, opts)}
+    if getattr(args, "mirror", None):
+        changes["mirror"] = True
     if args.refine:
         changes["twist"] = {"refine": args.refine}
     if getattr(args, "strategy", None):
