@@ -16,6 +16,7 @@ and |g| up to 80° (checked in tests/test_synth.py).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,7 +141,9 @@ class TwistMotion:
     q (T, 20) rad hand poses; theta (T,) rad cap angle; active (T,) bool tips on the rim;
     phase (T,) int8 (``PHASE_*``); grips (G,) rad signed grip angles; cap; tip_error (T, 3) m of
     thumb, index, middle against their targets (0 where the pose is interpolated in joint space);
-    targets (T, 3, 3) m tip targets (NaN where interpolated in joint space).
+    targets (T, 3, 3) m tip targets (NaN where interpolated in joint space); cap_pose (T, 4, 4) the
+    pose of the cap's reference wrist frame in each frame's wrist frame (identity: a cap fixed to
+    the hand); open_spans (G,) m the largest tripod distance of each release.
     """
 
     q: np.ndarray
@@ -151,6 +154,8 @@ class TwistMotion:
     cap: Cap
     tip_error: np.ndarray
     targets: np.ndarray
+    cap_pose: np.ndarray | None = None
+    open_spans: np.ndarray | None = None
 
 
 def twist_session(
@@ -161,13 +166,28 @@ def twist_session(
     cap: Cap,
     windup: float = 0.5,
     twist_speed_dps: tuple[float, float] = (70.0, 140.0),
+    *,
+    open_span_m: tuple[float, float] | None = None,
+    open_time_s: tuple[float, float] | None = None,
+    cap_motion: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> TwistMotion:
-    """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad)."""
+    """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad).
+
+    ``open_span_m``: the range (m, absolute) of the largest tripod distance each release opens to,
+    drawn per release (default ``OPEN_SPAN_M`` × scale every time). ``open_time_s``: the range of
+    the time (s) from leaving the rim to starting to close again in a re-grasp (release and return;
+    default 0.25–0.35 s of release, then a return at up to 150°/s and a 0.05–0.25 s pause).
+    ``cap_motion(phase)`` → (T, 4, 4): for a cap fixed in the world while the wrist moves, the pose
+    of the reference wrist frame (where the cap is placed) in the wrist frame of each frame; the
+    tips' targets follow it (``TwistMotion.cap_pose``).
+    """
     if skeleton.hand != "right":
         raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
     s = skeleton.scale
     base = np.array([TIP_ANGLES_DEG[f] for f in TRIPOD]) * DEG
-    offsets = release_offsets(cap, base, OPEN_SPAN_M * s, LIFT_M * s)
+    n_rel = len(grips)
+    spans = np.full(n_rel, OPEN_SPAN_M * s) if open_span_m is None else rng.uniform(*open_span_m, n_rel)
+    offsets_k = [release_offsets(cap, base, float(d), LIFT_M * s) for d in spans]
 
     def jitter() -> np.ndarray:
         return base + np.clip(rng.normal(0.0, 2.0, 3), -4.0, 4.0) * DEG
@@ -179,7 +199,11 @@ def twist_session(
     thetas: list[np.ndarray] = []
     phases: list[np.ndarray] = []
 
+    rel_ids: list[np.ndarray] = []
+    rel = [0]  # the release (index into spans) whose offsets the frames use
+
     def add(n: int, phi, b, alpha, theta, phase: int) -> None:
+        rel_ids.append(np.full(n, rel[0], int))
         phis.append(np.broadcast_to(phi, (n,)).astype(float))
         bs.append(np.broadcast_to(b, (n,)).astype(float))
         alphas.append(np.broadcast_to(alpha, (n, 3)).astype(float))
@@ -196,6 +220,7 @@ def twist_session(
     add(n_open0, phi, 1.0, alpha, theta, PHASE_OPEN)  # joint space (open hand)
     add(n_app, phi, 1.0, alpha, theta, PHASE_APPROACH)  # joint space, last frame = pre-grasp
     for k, g in enumerate(grips):
+        rel[0] = max(k - 1, 0)  # a close comes from the previous release's opening (the first: the 1st)
         n = dur(0.35, 0.45)
         add(n, phi, 1.0 - ramp(0.0, 1.0, n), alpha, theta, PHASE_CLOSE)
         phases[-1][-1] = PHASE_HOLD  # the frame the tips reach the rim
@@ -204,20 +229,28 @@ def twist_session(
         add(n, phi + ramp(0.0, g, n), 0.0, alpha, theta + ramp(0.0, g, n), PHASE_TWIST)
         phi, theta = phi + g, theta + g
         add(dur(0.1, 0.3), phi, 0.0, alpha, theta, PHASE_HOLD)
-        n = dur(0.25, 0.35)
+        rel[0] = k  # the release, its return and the next close: this opening
+        t_open = rng.uniform(*open_time_s) if open_time_s is not None else None
+        n = dur(0.25, 0.35) if t_open is None else n_frames(0.45 * t_open, rate)
         add(n, phi, ramp(0.0, 1.0, n), alpha, theta, PHASE_RELEASE)
         if k + 1 < len(grips):
             phi_next, alpha_next = -windup * grips[k + 1], jitter()
-            n = n_frames(max(0.3, abs(phi_next - phi) / (150 * DEG)), rate)
+            if t_open is None:
+                n = n_frames(max(0.3, abs(phi_next - phi) / (150 * DEG)), rate)
+                n_pause = dur(0.05, 0.25)
+            else:
+                n = n_frames(0.4 * t_open, rate)
+                n_pause = n_frames(0.15 * t_open, rate)
             add(n, ramp(phi, phi_next, n), 1.0, ramp(alpha, alpha_next, n), theta, PHASE_RETURN)
             phi, alpha = phi_next, alpha_next
-            add(dur(0.05, 0.25), phi, 1.0, alpha, theta, PHASE_RETURN)
+            add(n_pause, phi, 1.0, alpha, theta, PHASE_RETURN)
     n_back, n_end = dur(0.6, 0.8), dur(0.4, 0.7)
     add(n_back, phi, 1.0, alpha, theta, PHASE_OPEN)
     add(n_end, phi, 1.0, alpha, theta, PHASE_OPEN)
 
     phi_t, b_t, alpha_t = np.concatenate(phis), np.concatenate(bs), np.concatenate(alphas)
     theta_t, phase_t = np.concatenate(thetas), np.concatenate(phases)
+    rel_t = np.concatenate(rel_ids)
     T = len(phi_t)
     i0 = n_open0 + n_app - 1  # first Cartesian frame (the pre-grasp)
     i1 = T - n_back - n_end  # one past the last Cartesian frame
@@ -227,8 +260,13 @@ def twist_session(
     # tip targets: rim points turned with the hand angle, plus the release offsets
     targets = np.full((T, 3, 3), np.nan)
     ang = phi_t[cart, None] + alpha_t[cart]  # (Tc, 3)
-    targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets[None]
+    offsets = np.array(offsets_k)[rel_t[cart]]  # (Tc, 3, 3)
+    targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets
     on_rim = cart & (b_t == 0.0)
+    cap_pose = np.tile(np.eye(4), (T, 1, 1)) if cap_motion is None else np.asarray(cap_motion(phase_t))
+    if cap_motion is not None:  # the cap stays in the world: its targets move with the wrist
+        R, p = cap_pose[cart, :3, :3], cap_pose[cart, :3, 3]
+        targets[cart] = np.einsum("tij,tkj->tki", R, targets[cart]) + p[:, None, :]
 
     q = np.zeros((T, 20))
     err = np.zeros((T, 3))
@@ -249,4 +287,6 @@ def twist_session(
     q[i1 : i1 + n_back] = ramp(q_last, q_open, n_back)
     q[i1 + n_back :] = hold(q_open, n_end)
     active = on_rim & np.isin(phase_t, (PHASE_HOLD, PHASE_TWIST))
-    return TwistMotion(q, theta_t, active, phase_t, np.asarray(grips, float), cap, err, targets)
+    return TwistMotion(
+        q, theta_t, active, phase_t, np.asarray(grips, float), cap, err, targets, cap_pose, spans
+    )
