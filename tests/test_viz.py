@@ -34,6 +34,7 @@ from dextwist.viz import (
 from dextwist.viz.geometry import robot_visuals
 
 ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
+BUNDLED_HANDS = ("allegro_right", "allegro_left", "leap_right", "shadow_right", "shadow_left")
 
 
 def _recording(rate: float = 30.0) -> Recording:
@@ -71,24 +72,59 @@ def run(rec):
 # ---- geometry and state --------------------------------------------------------------------------
 
 
-def test_robot_visuals_come_from_the_urdf_and_ride_on_fk():
-    hand = RobotHand.load("allegro_right")
+@pytest.mark.parametrize("name", BUNDLED_HANDS)
+def test_robot_visuals_are_the_urdf_meshes_and_ride_on_fk(name):
+    import pinocchio as pin
+
+    from dextwist.viz.geometry import package_dirs
+
+    hand = RobotHand.load(name)
     root = ET.parse(hand.desc.urdf).getroot()
-    kinds = [g.tag for v in root.iter("visual") for g in v.find("geometry")]
+    files = [m.get("filename") for v in root.iter("visual") for m in v.iter("mesh")]
+    assert len(files) > 10 and all((hand.desc.urdf.parent / f).is_file() for f in files)
     vis = robot_visuals(hand.model, hand.desc.urdf)
-    assert len(vis) == len(kinds) > 10
-    assert sorted(type(v.obj.geometry).__name__ for v in vis) == sorted(
-        {"box": "Box", "sphere": "Sphere", "cylinder": "Cylinder"}[k] for k in kinds
-    )
+    n_visual = len(list(root.iter("visual")))
+    assert len(vis) == n_visual
+    assert sum(type(v.obj.geometry).__name__ == "MeshGeometry" for v in vis) == len(files)
     scene = HandScene(hand, None)
-    q = hand.neutral() + 0.3 * (hand.q_upper - hand.q_lower) * 0.5
-    q = hand.clip(q)
+    q = hand.clip(hand.neutral() + 0.15 * (hand.q_upper - hand.q_lower))
     poses = scene.visual_poses(q)
-    # the index fingertip sphere is centred on the frame link_3.0_tip (design §7: 0.0267 past link 3)
-    sphere = [v for v in vis if type(v.obj.geometry).__name__ == "Sphere"]
-    centres = np.array([poses[v.name][:3, 3] for v in sphere])
-    tip = hand.T_frame_to_palm(q, "link_3.0_tip")[:3, 3]
-    assert np.min(np.linalg.norm(centres - tip, axis=1)) < 1e-9
+    # each visual sits where Pinocchio's own visual model puts it, in the palm frame
+    gm = pin.buildGeomFromUrdf(
+        hand.model, str(hand.desc.urdf), pin.GeometryType.VISUAL, package_dirs(hand.desc.urdf)
+    )
+    gd = gm.createData()
+    pin.forwardKinematics(hand.model, hand.data, hand.complete(q))
+    pin.updateGeometryPlacements(hand.model, hand.data, gm, gd)
+    T_root_palm = np.linalg.inv(hand.T_palm_to_root)
+    for g, M in zip(gm.geometryObjects, gd.oMg, strict=True):
+        np.testing.assert_allclose(poses[g.name], T_root_palm @ M.homogeneous, atol=1e-9)
+
+
+def test_meshes_resolve_relative_and_package_paths_and_warn_when_missing(tmp_path):
+    """A URDF outside the package whose meshes are given relative to its folder, as package://, and
+    one that does not exist: the first two are drawn, the third is named in a warning."""
+    import pinocchio as pin
+
+    src = RobotHand.load("allegro_right").desc.urdf.parent / "meshes"
+    (tmp_path / "desc" / "meshes").mkdir(parents=True)
+    (tmp_path / "pkg" / "my_hand_description" / "meshes").mkdir(parents=True)
+    shutil.copy(src / "link_0.0.obj", tmp_path / "desc" / "meshes" / "a.obj")
+    shutil.copy(src / "link_1.0.obj", tmp_path / "pkg" / "my_hand_description" / "meshes" / "b.obj")
+    urdf = tmp_path / "pkg" / "my_hand.urdf"
+    urdf.write_text(
+        '<robot name="m"><link name="base">'
+        '<visual><geometry><mesh filename="../desc/meshes/a.obj"/></geometry></visual>'
+        '<visual><geometry><mesh filename="package://my_hand_description/meshes/b.obj"/></geometry></visual>'
+        '<visual><geometry><mesh filename="meshes/missing.obj"/></geometry></visual>'
+        '<visual><geometry><box size="0.01 0.01 0.01"/></geometry></visual>'
+        "</link></robot>"
+    )
+    model = pin.buildModelFromUrdf(str(urdf))
+    with pytest.warns(UserWarning, match="missing.obj"):
+        vis = robot_visuals(model, urdf)
+    kinds = sorted(type(v.obj.geometry).__name__ for v in vis)
+    assert kinds == ["Box", "MeshGeometry", "MeshGeometry"]
 
 
 def test_leap_geometry_loads():

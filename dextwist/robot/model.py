@@ -84,8 +84,13 @@ class RobotHand:
         self._setup_coupling()
         self._fid = {f.name: i for i, f in enumerate(self.model.frames)}
         self.palm_fid = self._frame_id(desc.palm_frame)
-        if self.model.frames[self.palm_fid].parentJoint != 0:
-            raise RobotDescriptionError(f"palm frame {desc.palm_frame!r} must be fixed to the root")
+        moving = self._moving_ancestors(self.model.frames[self.palm_fid].parentJoint)
+        if moving:
+            raise RobotDescriptionError(
+                f"palm frame {desc.palm_frame!r} must be fixed to the root, but joints {moving} move it; "
+                f"lock them in the role file ([joints] locked = {{ {moving[0]} = 0.0 }}) or pick a palm "
+                "frame nearer the root"
+            )
         q0 = self.neutral()
         pin.framesForwardKinematics(self.model, self.data, q0)
         self.T_palm_to_root = self.data.oMf[self.palm_fid].homogeneous.copy()
@@ -150,6 +155,15 @@ class RobotHand:
             if driven[m.primary]:
                 M[m.index, m.primary] = m.multiplier
         self._M = M
+
+    def _moving_ancestors(self, joint: int) -> list[str]:
+        """Names of the joints from ``joint`` up to the root that the solvers may move (not locked)."""
+        out = []
+        while joint > 0:
+            if self.model.idx_qs[joint] not in self.locked:
+                out.append(self.model.names[joint])
+            joint = int(self.model.parents[joint])
+        return out
 
     @property
     def coupling_key(self) -> tuple:

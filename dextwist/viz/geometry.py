@@ -2,7 +2,10 @@
 
 The robot hand is drawn from the visual geometry of its URDF, read through Pinocchio
 (``pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.VISUAL)``): boxes, cylinders, spheres, capsules
-and (when the file exists) STL/OBJ/DAE meshes. Each visual is placed by forward kinematics.
+and meshes: STL/OBJ/DAE files as meshcat reads them, any other format Pinocchio's loader reads (.glb)
+from the triangles it loaded. Relative and ``package://`` mesh paths resolve against the URDF's folder
+(:func:`package_dirs`); a visual that cannot be read is left out with a warning that names it. Each
+visual is placed by forward kinematics.
 
 Meshcat's cylinders run along their local y axis; URDF cylinders and everything this package draws
 along an axis (arrows, bones, segments) use z, so a fixed rotation ``Y_TO_Z`` is applied inside each
@@ -12,6 +15,7 @@ such node.
 from __future__ import annotations
 
 import uuid
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -157,7 +161,8 @@ def robot_visuals(model, urdf: str | Path, colors: dict[str, int] | None = None)
     """
     import pinocchio as pin
 
-    gmodel = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL)
+    text, dropped = resolved_urdf(urdf)
+    gmodel = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
     out: list[Visual] = []
     for g in gmodel.geometryObjects:
         geo = g.geometry
@@ -176,10 +181,14 @@ def robot_visuals(model, urdf: str | Path, colors: dict[str, int] | None = None)
         else:
             path = Path(str(getattr(g, "meshPath", "")))
             loaders = {".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry, ".dae": mg.DaeMeshGeometry}
-            if path.suffix.lower() not in loaders or not path.is_file():
-                continue  # an unsupported primitive is left out rather than drawn wrong
-            shape = loaders[path.suffix.lower()].from_file(str(path))
-            local = np.diag([*np.asarray(g.meshScale, float), 1.0])
+            if path.suffix.lower() in loaders and path.is_file():  # the file itself, as meshcat reads it
+                shape = loaders[path.suffix.lower()].from_file(str(path))
+                local = np.diag([*np.asarray(g.meshScale, float), 1.0])
+            elif hasattr(geo, "num_tris") and geo.num_tris > 0:  # .glb and others: Pinocchio's loaded mesh
+                shape = triangles_of(geo)  # (its vertices are scaled already)
+            else:
+                dropped.append(f"{g.name} ({path.name or kind})")
+                continue
         rgba = np.asarray(g.meshColor, float)
         role = "tip" if kind == "Sphere" else "link"
         if colors and role in colors:
@@ -200,7 +209,65 @@ def robot_visuals(model, urdf: str | Path, colors: dict[str, int] | None = None)
                 local=local,
             )
         )
+    if dropped:
+        warnings.warn(
+            f"{Path(urdf).name}: {len(dropped)} visual(s) not drawn, their mesh is missing or unreadable: "
+            f"{', '.join(dropped[:6])}{' ...' if len(dropped) > 6 else ''}",
+            stacklevel=2,
+        )
     return out
+
+
+def resolve_mesh(filename: str, urdf: str | Path) -> Path | None:
+    """A URDF mesh filename as a file: relative to the URDF's folder, ``package://NAME/...`` under one
+    of :func:`package_dirs`, ``file://`` or absolute; None when no such file exists."""
+    folder = Path(urdf).resolve().parent
+    if filename.startswith("package://"):
+        rel = filename[len("package://") :]
+        cands = [Path(d) / rel for d in package_dirs(urdf)]
+        cands.append(folder / rel.split("/", 1)[-1])  # package://NAME/x beside the URDF as x
+    elif filename.startswith("file://"):
+        cands = [Path(filename[len("file://") :])]
+    else:
+        cands = [Path(filename) if Path(filename).is_absolute() else folder / filename]
+    return next((c.resolve() for c in cands if c.is_file()), None)
+
+
+def resolved_urdf(urdf: str | Path) -> tuple[str, list[str]]:
+    """The URDF's text with every visual mesh path made absolute, and the visuals left out because
+    their file does not exist (as "link (filename)")."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(urdf)
+    dropped = []
+    for link in tree.getroot().iter("link"):
+        for vis in link.findall("visual"):
+            m = vis.find("geometry/mesh")
+            if m is None:
+                continue
+            path = resolve_mesh(m.get("filename", ""), urdf)
+            if path is None:
+                dropped.append(f"{link.get('name')} ({m.get('filename')})")
+                link.remove(vis)
+            else:
+                m.set("filename", str(path))
+    return ET.tostring(tree.getroot(), encoding="unicode"), dropped
+
+
+def package_dirs(urdf: str | Path) -> list[str]:
+    """Where Pinocchio looks for mesh files: the URDF's folder (relative paths) and its ancestors
+    (``package://NAME/...`` resolves to ``<dir>/NAME/...``)."""
+    folder = Path(urdf).resolve().parent
+    return [str(d) for d in (folder, *list(folder.parents)[:3])]
+
+
+def triangles_of(geo) -> mg.TriangularMeshGeometry:
+    """A meshcat mesh from a mesh Pinocchio loaded (a coal BVH model: vertices and triangles)."""
+    V = np.asarray(geo.vertices(), dtype=float).reshape(-1, 3)
+    F = np.array(
+        [[t[0], t[1], t[2]] for t in (geo.tri_indices(i) for i in range(geo.num_tris))], dtype=np.uint32
+    )
+    return mg.TriangularMeshGeometry(V, F)
 
 
 def _sphere_template(n_lat: int = 6, n_lon: int = 10) -> tuple[np.ndarray, np.ndarray]:
