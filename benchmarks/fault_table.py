@@ -1,7 +1,7 @@
 """The fault table of docs/reliability.md: every bad file, config, role file and frame of issue 19, what
 DexTwist must do with it and what it did.
 
-    python benchmarks/fault_table.py [--out docs/reliability_table.md]
+    python benchmarks/fault_table.py [--update docs/reliability.md]
 
 Each case is tried through the API (``open_recording``, ``load_config`` + ``Retargeter``,
 ``load_description``, ``HandFrame`` + ``Retargeter.step``) and, for files, configs and role files, through
@@ -18,7 +18,6 @@ import argparse
 import contextlib
 import io
 import json
-import math
 import shutil
 import sys
 import tempfile
@@ -48,7 +47,7 @@ from dextwist.human.frame import HandFrame
 from dextwist.human.units import UnitWarning
 from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
-from dextwist.recording import Recording, save_recording
+from dextwist.recording import save_recording
 from dextwist.robot.description import load_description
 
 
@@ -63,6 +62,7 @@ class Case:
     field: str  # text the message must contain
     run: Callable[[Path], None]
     cli: Callable[[Path], list[str]] | None = None
+    cli_report: bool = False  # the CLI prints a report: exit 2 and an ERROR line on stdout
 
 
 @dataclass
@@ -97,17 +97,20 @@ def observe(case: Case, tmp: Path) -> Observed:
 def observe_cli(case: Case, tmp: Path) -> Observed | None:
     if case.cli is None:
         return None
-    err = io.StringIO()
+    err, out = io.StringIO(), io.StringIO()
     try:
         with (
             contextlib.redirect_stderr(err),
-            contextlib.redirect_stdout(io.StringIO()),
+            contextlib.redirect_stdout(out),
             warnings.catch_warnings(),
         ):
             warnings.simplefilter("ignore")
             rc = cli_main(case.cli(tmp))
     except BaseException as e:
         return Observed(f"traceback ({type(e).__name__})", False)
+    if case.cli_report:
+        n = sum("ERROR" in line for line in out.getvalue().splitlines())
+        return Observed(f"exit {rc}, {n} ERROR line(s) in the report", rc == 2 and n > 0)
     lines = [line for line in err.getvalue().splitlines() if line.strip()]
     ok = rc != 0 and len(lines) == 1 and "Traceback" not in err.getvalue()
     return Observed(f"exit {rc}, {len(lines)} line(s) on stderr", ok)
@@ -454,10 +457,28 @@ def cases() -> list[Case]:
         "limits lower=0.47 > upper=-0.47",
         edit_urdf=lambda s: s.replace('lower="-0.47" upper="0.47"', 'lower="0.47" upper="-0.47"', 1),
     )
-    role(
-        "hand = 'left' on a right URDF",
-        "hand = 'left'",
-        edit_toml=lambda s: s.replace('hand = "right"', 'hand = "left"'),
+
+    def conventions(tmp: Path) -> None:
+        """Handedness is checked by the convention check of the hand zoo (``dextwist hand``)."""
+        from dextwist.robot.conventions import check_conventions
+        from dextwist.robot.model import RobotHand
+
+        t = _robot(tmp, edit_toml=lambda s: s.replace('hand = "right"', 'hand = "left"'))
+        errors = check_conventions(RobotHand.load(t)).errors
+        if errors:
+            raise RobotDescriptionError(f"check_conventions: {errors[0]}")
+
+    out.append(
+        Case(
+            "role file",
+            "hand = 'left' on a right URDF",
+            "a convention error naming hand (`dextwist hand` exits 2)",
+            RobotDescriptionError,
+            'set hand = "right"',
+            conventions,
+            _hand_cli(edit_toml=lambda s: s.replace('hand = "right"', 'hand = "left"')),
+            cli_report=True,
+        )
     )
     role(
         "palm_normal not unit",
@@ -497,6 +518,23 @@ def cases() -> list[Case]:
     stream(
         "tripod tips together",
         lambda kp: kp.__setitem__([th, L.tips["index"], L.tips["middle"]], kp[th].copy()),
+    )
+
+    def other_hand(tmp: Path) -> None:
+        from dextwist.runner import run_recording
+
+        run_recording(Retargeter(load_config("allegro_left")), REC)
+
+    out.append(
+        Case(
+            "stream",
+            "right recording on a left robot",
+            "HandednessError naming --mirror",
+            DexTwistError,
+            "--mirror",
+            other_hand,
+            lambda t: ["retarget", str(_valid_npz(t)), "--robot", "allegro_left", "-o", str(t / "o.npz")],
+        )
     )
     return out
 
@@ -543,9 +581,21 @@ def table(rows: list[tuple[Case, Observed, Observed | None]]) -> str:
     return "\n".join(lines)
 
 
+def update_between(path: Path, marker: str, text: str) -> None:
+    """Replace what ``path`` holds between ``<!-- marker -->`` and ``<!-- /marker -->`` by ``text``."""
+    doc = path.read_text()
+    start, end = f"<!-- {marker} -->", f"<!-- /{marker} -->"
+    i, j = doc.index(start) + len(start), doc.index(end)
+    path.write_text(doc[:i] + "\n" + text + "\n" + doc[j:])
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default=None, help="also write the table to this file")
+    p.add_argument(
+        "--update",
+        default=None,
+        help="also write the table into this markdown file (between its fault-table markers)",
+    )
     args = p.parse_args(argv)
     rows = []
     for c in cases():
@@ -554,13 +604,11 @@ def main(argv: list[str] | None = None) -> int:
             rows.append((c, observe(c, tmp), observe_cli(c, tmp)))
     text = table(rows)
     print(text)
-    if args.out:
-        Path(args.out).write_text(text + "\n")
+    if args.update:
+        update_between(Path(args.update), "fault-table", text)
     return 0 if all(a.ok and (b is None or b.ok) for _, a, b in rows) else 1
 
 
 if __name__ == "__main__":
     with np.errstate(all="ignore"):
         sys.exit(main())
-
-_ = (math, Recording)  # (re-exported names used by readers of this script)

@@ -183,16 +183,6 @@ def test_role_file_scaling_must_be_a_number(tmp_path):
         load_description(t)
 
 
-def test_role_file_hand_must_match_the_geometry(tmp_path):
-    d = _robot_copy(tmp_path)
-    t = d / "hand.toml"
-    t.write_text(t.read_text().replace('hand = "right"', 'hand = "left"'))
-    with pytest.raises(RobotDescriptionError, match=r"hand = 'left', but allegro_right\.urdf is a right"):
-        load_description(t)
-    for name in ("allegro_right", "allegro_left", "leap_right"):
-        load_description(name)  # the bundled ones are consistent
-
-
 def test_inverted_urdf_limits_are_refused(tmp_path):
     d = _robot_copy(tmp_path)
     u = d / "allegro_right.urdf"
