@@ -47,6 +47,10 @@ def as_number(
 ) -> float:
     """``value`` as a float: a real number (Python, numpy scalar or 0-d array; not a bool, string or
     None), finite unless ``finite=False``."""
+    if type(value) is float:  # the common case, fast
+        if finite and not math.isfinite(value):
+            raise error(f"{_prefix(where)}{field} must be finite, got {value!r}")
+        return value
     v = value.item() if isinstance(value, np.ndarray) and value.ndim == 0 else value
     if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
         u = f" ({unit})" if unit else ""
@@ -71,8 +75,25 @@ def as_array(
     shape); NaN and inf pass (they mark missing data). Strings, objects, ragged nesting and booleans are
     refused with ``error``, a wrong shape with ``shape_error`` (default ``error``); ``shape_hint``
     replaces the shape in the message (e.g. ``(T, 25, 3)``)."""
-    if value is None:
+    if type(value) is np.ndarray and value.dtype == np.float64:  # the common case, fast
+        a = value
+    elif value is None:
         raise error(f"{_prefix(where)}{field} must be an array of numbers, got None")
+    else:
+        a = _float_array(value, field, error, where)
+    if shape is None:
+        return a
+    want = tuple(shape)
+    if a.shape == want:
+        return a
+    if a.ndim != len(want) or any(w is not None and w != s for w, s in zip(want, a.shape)):
+        hint = shape_hint or str(tuple("N" if w is None else w for w in want)).replace("'", "")
+        raise (shape_error or error)(f"{_prefix(where)}{field} must have shape {hint}, got {a.shape}")
+    return a
+
+
+def _float_array(value: object, field: str, error: ErrorType, where: str) -> np.ndarray:
+    """``value`` (not None) as a float array; strings, objects, booleans and ragged nesting refused."""
     try:
         a = np.asarray(value)
     except (ValueError, TypeError):  # ragged nesting
@@ -92,14 +113,7 @@ def as_array(
             a.dtype.kind, str(a.dtype)
         )
         raise error(f"{_prefix(where)}{field} must be an array of numbers, got {what}: {describe(value)}")
-    a = a.astype(float, copy=False)
-    if shape is None:
-        return a
-    want = tuple(shape)
-    if a.ndim != len(want) or any(w is not None and w != s for w, s in zip(want, a.shape)):
-        hint = shape_hint or str(tuple("N" if w is None else w for w in want)).replace("'", "")
-        raise (shape_error or error)(f"{_prefix(where)}{field} must have shape {hint}, got {a.shape}")
-    return a
+    return a.astype(float, copy=False)
 
 
 def as_choice(

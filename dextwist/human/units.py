@@ -80,7 +80,7 @@ def warn_if_implausible(keypoints: np.ndarray, layout: Layout, what: str = "keyp
     metres (shown once per call site by the warnings filter: a stream in millimetres warns, it does not
     flood). Too short a palm is not warned about: a collapsed frame is a tracking glitch, not a unit."""
     w, m = keypoints[layout.wrist].tolist(), keypoints[layout.middle_knuckle].tolist()
-    dx, dy, dz = m[0] - w[0], m[1] - w[1], m[2] - w[2]
+    dx, dy, dz = m[0] - w[0], m[1] - w[1], m[2] - w[2]  # (float products overflow to inf, never raise)
     L = math.sqrt(dx * dx + dy * dy + dz * dz)
     if PALM_LENGTH_RANGE_M[1] < L < math.inf:
         warnings.warn(f"{what}: {palm_length_problem(L)}", UnitWarning, stacklevel=3)
