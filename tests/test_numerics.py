@@ -161,3 +161,25 @@ def test_a_batch_and_its_frames_agree_on_absurd_keypoints(twist_rec):
             one = rt.human_stage.convert_one(kp[k], L, "right")
             assert bool(one.usable[0]) == bool(batch.usable[k])
     assert not batch.usable[:3].any() and batch.usable[3:].all()
+
+
+def test_a_fuzzed_stream_gives_typed_errors_or_safe_commands(twist_rec):
+    """400 frames of :func:`dextwist.synth.fuzz.fuzz_frames` (what benchmarks/fuzz_frames.py runs 10^4
+    of per backend): every frame is refused with a typed error or gives a finite, in-limit, rigid
+    command, and the stream still grips."""
+    from dextwist.errors import DexTwistError
+    from dextwist.synth.fuzz import FAULTS, fuzz_frames
+
+    rt = Retargeter(load_config("allegro_right"))
+    seen, active = set(), 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for fault, args in fuzz_frames(twist_rec, 400, seed=3):
+            seen.add(fault)
+            try:
+                res = rt.step(HandFrame(**args))
+            except DexTwistError:
+                continue
+            _rigid_in_limits(rt, res)
+            active += bool(res.intent.active)
+    assert active > 50 and len(seen & set(FAULTS)) >= 8
