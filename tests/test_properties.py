@@ -97,7 +97,7 @@ def _check_command(rt: Retargeter, res) -> None:
     assert rigidity_error(res.arm_cmd) <= 1e-6
 
 
-@BUDGET
+@settings(BUDGET, max_examples=100)  # x 2 robots, 30 clean frames each first
 @given(stream=st.lists(frame_args(), min_size=1, max_size=6))
 def test_any_frame_gives_a_typed_error_or_a_safe_command(rt, stream):
     rt.reset()
