@@ -176,5 +176,7 @@ def test_a_wrong_convention_fails_with_the_fix(tmp_path, capsys, old, new, fix):
     assert old in text
     toml.write_text(text.replace(old, new))
     assert main(["hand", str(toml)]) == 2
-    out = capsys.readouterr().out
-    assert "ERROR" in out and fix in out
+    out, err = capsys.readouterr()
+    # the convention report names the fix; a handedness the geometry contradicts is refused earlier,
+    # when the role file is loaded, with a typed error that names it too
+    assert ("ERROR" in out and fix in out) or ("error:" in err and fix in err)

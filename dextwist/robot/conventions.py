@@ -23,6 +23,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from dextwist.robot.description import format_matrix, format_vector
 from dextwist.robot.model import RobotHand
 
 ERROR_COS = 0.5  # 60°
@@ -63,14 +64,6 @@ def _joint_origin(hand: RobotHand, q: np.ndarray, name: str) -> np.ndarray:
     p = d.oMi[m.getJointId(name)].translation
     T = hand.T_palm_to_root
     return T[:3, :3].T @ (p - T[:3, 3])
-
-
-def _fmt(v: np.ndarray) -> str:
-    return "[" + ", ".join(f"{x:.3g}" for x in np.asarray(v).round(3) + 0.0) + "]"
-
-
-def _fmt_R(R: np.ndarray) -> str:
-    return "[" + ", ".join(_fmt(r) for r in R) + "]"
 
 
 def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
@@ -116,31 +109,31 @@ def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
 
     judge(
         float(d.palm_normal @ n_est),
-        f"palm_normal {_fmt(d.palm_normal)} is not the side the fingers curl toward ({_fmt(n_est)})",
-        f"palm_normal = {_fmt(R_s[:, 0])}",
+        f"palm_normal {format_vector(d.palm_normal)} is not the side the fingers curl toward ({format_vector(n_est)})",
+        f"palm_normal = {format_vector(R_s[:, 0])}",
     )
-    fixR = f"R_operator_to_palm = {_fmt_R(R_s)}"
+    fixR = f"R_operator_to_palm = {format_matrix(R_s)}"
     judge(
         float(R[:, 0] @ n_est),
-        f"R_operator_to_palm maps the operator's palm-side normal x_O to {_fmt(R[:, 0])}, but the fingers "
-        f"curl toward {_fmt(n_est)}",
+        f"R_operator_to_palm maps the operator's palm-side normal x_O to {format_vector(R[:, 0])}, but the fingers "
+        f"curl toward {format_vector(n_est)}",
         fixR,
     )
     judge(
         float(R[:, 2] @ f_est),
-        f"R_operator_to_palm maps the operator's finger direction z_O to {_fmt(R[:, 2])}, but the fingers "
-        f"point along {_fmt(f_est)}",
+        f"R_operator_to_palm maps the operator's finger direction z_O to {format_vector(R[:, 2])}, but the fingers "
+        f"point along {format_vector(f_est)}",
         fixR,
     )
     side_word = "toward" if d.hand == "right" else "away from"
     cos_y = float(R[:, 1] @ y_O)
     if cos_y < ERROR_COS and float(R[:, 0] @ n_est) >= ERROR_COS and float(R[:, 2] @ f_est) >= ERROR_COS:
         errors.append(
-            f"the thumb is on the {_fmt(t_est)} side, but R_operator_to_palm maps y_O (which points "
-            f"{side_word} the thumb on a {d.hand} hand) to {_fmt(R[:, 1])}; fix: if the robot is a "
+            f"the thumb is on the {format_vector(t_est)} side, but R_operator_to_palm maps y_O (which points "
+            f"{side_word} the thumb on a {d.hand} hand) to {format_vector(R[:, 1])}; fix: if the robot is a "
             f"{'left' if d.hand == 'right' else 'right'} hand, set hand = "
             f'"{"left" if d.hand == "right" else "right"}", otherwise {fixR}'
         )
     else:
-        judge(cos_y, f"R_operator_to_palm maps y_O ({side_word} the thumb) to {_fmt(R[:, 1])}", fixR)
+        judge(cos_y, f"R_operator_to_palm maps y_O ({side_word} the thumb) to {format_vector(R[:, 1])}", fixR)
     return ConventionReport(curl, n_est, f_est, t_est, R_s, errors, warnings)

@@ -322,6 +322,16 @@ def _check_against_urdf(desc: RobotDescription) -> None:
     _check_handedness(desc, model)
 
 
+def format_vector(v: np.ndarray) -> str:
+    """A vector as a role file writes it (``[1, 0, 0]``; 3 significant digits)."""
+    return "[" + ", ".join(f"{x:.3g}" for x in np.asarray(v).round(3) + 0.0) + "]"
+
+
+def format_matrix(R: np.ndarray) -> str:
+    """A matrix as a role file writes it, row by row."""
+    return "[" + ", ".join(format_vector(r) for r in R) + "]"
+
+
 def _check_handedness(desc: RobotDescription, model) -> None:
     """``hand`` must match the geometry: with the fingers pointing along f (palm frame, base of the
     middle finger to its tip at the neutral pose) and the palm normal n, a right hand has its thumb
@@ -355,5 +365,6 @@ def _check_handedness(desc: RobotDescription, model) -> None:
             desc.source,
             f"hand = {desc.hand!r}, but {desc.urdf.name} is a {geometric} hand: with palm_normal "
             f"{desc.palm_normal.tolist()} its thumb and index are on the {geometric} hand's side of the "
-            "middle finger (is hand or palm_normal wrong?)",
+            f'middle finger; fix: set hand = "{geometric}", or, if it is a {desc.hand} hand, palm_normal = '
+            f"{format_vector(-desc.palm_normal)} (the side its fingers curl toward)",
         )
