@@ -23,7 +23,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from dextwist.robot.description import format_matrix, format_vector
+from dextwist.robot.description import format_matrix as fmt_matrix
+from dextwist.robot.description import format_vector as fmt
 from dextwist.robot.model import RobotHand
 
 ERROR_COS = 0.5  # 60°
@@ -109,31 +110,31 @@ def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
 
     judge(
         float(d.palm_normal @ n_est),
-        f"palm_normal {format_vector(d.palm_normal)} is not the side the fingers curl toward ({format_vector(n_est)})",
-        f"palm_normal = {format_vector(R_s[:, 0])}",
+        f"palm_normal {fmt(d.palm_normal)} is not the side the fingers curl toward ({fmt(n_est)})",
+        f"palm_normal = {fmt(R_s[:, 0])}",
     )
-    fixR = f"R_operator_to_palm = {format_matrix(R_s)}"
+    fixR = f"R_operator_to_palm = {fmt_matrix(R_s)}"
     judge(
         float(R[:, 0] @ n_est),
-        f"R_operator_to_palm maps the operator's palm-side normal x_O to {format_vector(R[:, 0])}, but the fingers "
-        f"curl toward {format_vector(n_est)}",
+        f"R_operator_to_palm maps the operator's palm-side normal x_O to {fmt(R[:, 0])}, but the fingers "
+        f"curl toward {fmt(n_est)}",
         fixR,
     )
     judge(
         float(R[:, 2] @ f_est),
-        f"R_operator_to_palm maps the operator's finger direction z_O to {format_vector(R[:, 2])}, but the fingers "
-        f"point along {format_vector(f_est)}",
+        f"R_operator_to_palm maps the operator's finger direction z_O to {fmt(R[:, 2])}, but the fingers "
+        f"point along {fmt(f_est)}",
         fixR,
     )
     side_word = "toward" if d.hand == "right" else "away from"
     cos_y = float(R[:, 1] @ y_O)
     if cos_y < ERROR_COS and float(R[:, 0] @ n_est) >= ERROR_COS and float(R[:, 2] @ f_est) >= ERROR_COS:
         errors.append(
-            f"the thumb is on the {format_vector(t_est)} side, but R_operator_to_palm maps y_O (which points "
-            f"{side_word} the thumb on a {d.hand} hand) to {format_vector(R[:, 1])}; fix: if the robot is a "
+            f"the thumb is on the {fmt(t_est)} side, but R_operator_to_palm maps y_O (which points "
+            f"{side_word} the thumb on a {d.hand} hand) to {fmt(R[:, 1])}; fix: if the robot is a "
             f"{'left' if d.hand == 'right' else 'right'} hand, set hand = "
             f'"{"left" if d.hand == "right" else "right"}", otherwise {fixR}'
         )
     else:
-        judge(cos_y, f"R_operator_to_palm maps y_O ({side_word} the thumb) to {format_vector(R[:, 1])}", fixR)
+        judge(cos_y, f"R_operator_to_palm maps y_O ({side_word} the thumb) to {fmt(R[:, 1])}", fixR)
     return ConventionReport(curl, n_est, f_est, t_est, R_s, errors, warnings)
