@@ -180,3 +180,15 @@ def test_a_wrong_convention_fails_with_the_fix(tmp_path, capsys, old, new, fix):
     # the convention report names the fix; a handedness the geometry contradicts is refused earlier,
     # when the role file is loaded, with a typed error that names it too
     assert ("ERROR" in out and fix in out) or ("error:" in err and fix in err)
+
+
+def test_the_library_refuses_a_role_file_its_kinematics_contradict(tmp_path):
+    # `hand = "left"` on a right hand's URDF: not only `dextwist hand`, every load refuses it (a
+    # retargeter would otherwise flip the sign of every twist), naming the fix
+    toml = _copy(tmp_path)
+    toml.write_text(toml.read_text().replace('hand = "right"', 'hand = "left"'))
+    with pytest.raises(RobotDescriptionError, match=r'set hand = "right".*dextwist hand'):
+        RobotHand.load(toml)
+    with pytest.raises(RobotDescriptionError, match='set hand = "right"'):
+        Retargeter.from_config("default", robot=str(toml))
+    assert check_conventions(RobotHand.load(toml, check=False)).errors  # the report still reads it

@@ -20,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    hand = RobotHand.load(args.robot)
+    hand = RobotHand.load(args.robot, check=False)  # the report below names every problem
     d = hand.desc
     print(f"{d.name}: {d.urdf}")
     print(f"  {hand.n} joints: {', '.join(hand.joint_names)}")

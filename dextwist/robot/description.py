@@ -319,7 +319,6 @@ def _check_against_urdf(desc: RobotDescription) -> None:
                 f"joint {j!r} of {desc.urdf.name} has limits lower={lo!r} > upper={hi!r} (inverted or "
                 "not finite): every command would leave them",
             )
-    _check_handedness(desc, model)
 
 
 def format_vector(v: np.ndarray) -> str:
@@ -330,41 +329,3 @@ def format_vector(v: np.ndarray) -> str:
 def format_matrix(R: np.ndarray) -> str:
     """A matrix as a role file writes it, row by row."""
     return "[" + ", ".join(format_vector(r) for r in R) + "]"
-
-
-def _check_handedness(desc: RobotDescription, model) -> None:
-    """``hand`` must match the geometry: with the fingers pointing along f (palm frame, base of the
-    middle finger to its tip at the neutral pose) and the palm normal n, a right hand has its thumb
-    and index base on the side f × n of the middle finger, a left hand on the other. Not decided (no
-    error) when the two disagree or the offsets are under 2 mm."""
-    import pinocchio as pin
-
-    data = model.createData()
-    q = np.clip(np.zeros(model.nq), model.lowerPositionLimit, model.upperPositionLimit)
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    T_palm = data.oMf[model.getFrameId(desc.palm_frame)]
-    R, p = T_palm.rotation, T_palm.translation
-
-    def base(role: str) -> np.ndarray:
-        return R.T @ (data.oMi[model.getJointId(desc.fingers[role].joints[0])].translation - p)
-
-    n = desc.palm_normal
-    f = R.T @ (data.oMf[model.getFrameId(desc.fingers["middle"].tip)].translation - p) - base("middle")
-    f = f - (f @ n) * n
-    if not np.linalg.norm(f) > 1e-3:
-        return
-    side = np.cross(f / np.linalg.norm(f), n)
-    s_thumb = float((base("thumb") - base("middle")) @ side)
-    s_index = float((base("index") - base("middle")) @ side)
-    if min(abs(s_thumb), abs(s_index)) < 2e-3 or (s_thumb > 0) != (s_index > 0):
-        return
-    geometric = "right" if s_thumb > 0 else "left"
-    if geometric != desc.hand:
-        raise _err(
-            desc.source,
-            f"hand = {desc.hand!r}, but {desc.urdf.name} is a {geometric} hand: with palm_normal "
-            f"{desc.palm_normal.tolist()} its thumb and index are on the {geometric} hand's side of the "
-            f'middle finger; fix: set hand = "{geometric}", or, if it is a {desc.hand} hand, palm_normal = '
-            f"{format_vector(-desc.palm_normal)} (the side its fingers curl toward)",
-        )

@@ -195,9 +195,25 @@ class RobotHand:
         return J @ self._M if self.coupled else J
 
     @classmethod
-    def load(cls, name_or_path: str | os.PathLike) -> RobotHand:
-        """Load a bundled robot by name (``allegro_right``) or a role file by path."""
-        return cls(load_description(name_or_path))
+    def load(cls, name_or_path: str | os.PathLike, *, check: bool = True) -> RobotHand:
+        """Load a bundled robot by name (``allegro_right``) or a role file by path.
+
+        With ``check`` (the default) a role file whose conventions contradict its kinematics (``hand``,
+        ``palm_normal`` or ``R_operator_to_palm``: :func:`dextwist.robot.conventions.check_conventions`)
+        is refused with a :class:`RobotDescriptionError` that names the fix; ``dextwist hand`` loads
+        with ``check=False`` to print the whole report.
+        """
+        hand = cls(load_description(name_or_path))
+        if check:
+            from dextwist.robot.conventions import check_conventions  # (it imports this module)
+
+            errors = check_conventions(hand).errors
+            if errors:
+                raise RobotDescriptionError(
+                    f"role file {hand.desc.source}: {'; '.join(errors)} (`dextwist hand "
+                    f"{hand.desc.source}` prints the whole convention report)"
+                )
+        return hand
 
     def _velocity_limits(self, desc: RobotDescription) -> np.ndarray:
         """(n,) joint velocity limits (rad/s): the role file's ``velocity_limit`` (a number, or per
