@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from dextwist.errors import ConfigError
@@ -10,7 +11,7 @@ def _run(gate, seq, dt):
 
 @pytest.mark.parametrize("rate", [30.0, 90.0])
 def test_activation_and_release_take_the_same_time_at_any_rate(rate):
-    cfg = GateConfig(d_on=0.06, d_off=0.08, t_on=0.1, t_off=0.1)
+    cfg = GateConfig(d_on=0.06, d_off=0.08, t_on=0.1, t_off=0.1, release_ratio=0.0)
     gate = TripodGate(cfg)
     dt = 1.0 / rate
     n_on = round(0.1 * rate)
@@ -47,3 +48,48 @@ def test_relative_thresholds_scale_with_palm_length():
 def test_bad_thresholds_are_refused():
     with pytest.raises(ConfigError, match="d_on"):
         GateConfig(d_on=0.09, d_off=0.08)
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+@pytest.mark.parametrize("nan_burst", [False, True])
+@pytest.mark.parametrize(("grip", "opened", "hover"), [(0.035, 0.078, 0.070), (0.025, 0.055, 0.048)])
+def test_a_regrasp_below_d_off_ends_the_episode_and_the_return_is_no_grip(
+    rate, nan_burst, grip, opened, hover
+):
+    """Issue 14: a grip that opens to 2.2x its size but below d_off = 80 mm (even below d_on) is
+    released; while the fingers hover open and turn back the gate stays off; it re-activates only
+    once they close again. NaN frames during the release change nothing."""
+    gate = TripodGate(GateConfig(d_on=0.06, d_off=0.08, t_on=0.1, t_off=0.1, v_settle=0.0))
+    dt = 1.0 / rate
+    n = round(0.3 * rate)
+    ev = _run(gate, [grip] * n, dt)
+    assert ev[-1].active
+    opening = list(np.linspace(grip, opened, n))
+    if nan_burst:
+        opening[n // 2 : n // 2 + max(2, n // 6)] = [None] * max(2, n // 6)
+    ev = _run(gate, opening + [opened] * n, dt)
+    off = [i for i, e in enumerate(ev) if e.deactivated]
+    assert len(off) == 1 and ev[off[0]].released
+    assert off[0] * dt < 0.3 + 0.1 + 2 * dt  # within t_off of crossing 1.3x / +10 mm
+    # hovering open (less than release_margin closed) while turning back: no grip
+    assert not any(e.active for e in _run(gate, list(np.linspace(opened, hover, n)) + [hover] * n, dt))
+    # closing back onto the object: one new episode
+    ev = _run(gate, list(np.linspace(hover, grip, n)) + [grip] * n, dt)
+    assert sum(e.activated for e in ev) == 1
+
+
+def test_release_threshold_is_relative_to_the_grip():
+    gate = TripodGate(GateConfig(t_on=0.0, v_settle=0.0))
+    gate.update(0.025, 0.02, 1 / 30)
+    assert gate.release_threshold() == pytest.approx(0.035)  # small grip: +10 mm
+    gate.reset()
+    gate.update(0.050, 0.02, 1 / 30)
+    assert gate.release_threshold() == pytest.approx(0.065)  # large grip: 1.3x
+    # a grip held with 6 mm of jitter stays on
+    rng = np.random.default_rng(0)
+    assert all(gate.update(0.050 + d, 0.02, 1 / 30).active for d in rng.uniform(-0.006, 0.006, 200))
+
+
+def test_release_parameters_are_checked():
+    with pytest.raises(ConfigError, match="release_ratio"):
+        GateConfig(release_ratio=0.9)

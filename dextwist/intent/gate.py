@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -15,6 +16,18 @@ class GateConfig:
     frames after which an active episode's references are re-latched. ``v_settle`` (m/s): the
     tripod must also have stopped closing (its mean tip distance changing slower than this) before
     the gate opens, so the closing motion of a grip is not taken for twist (0 disables).
+
+    Release relative to the grip (design §3.4): operators often re-grasp by opening only 15–40 mm
+    beyond their grip, below ``d_off``. So an episode also ends (after ``t_off``) when the largest
+    distance exceeds both ``release_ratio`` × and ``release_margin`` (m, or × palm length when
+    relative) more than the grip's size ``d_grip`` (its largest distance at activation, following the
+    tripod down when it closes further). After such a release the gate re-arms only once the
+    tripod has closed again by ``release_margin`` from the widest it opened, so fingers that hover
+    open or turn back for the next grip are never a grip. ``release_ratio = 0`` disables this.
+    The defaults (1.3×, 10 mm) were chosen on tuning seeds of the synth families: while held, the
+    largest distance rose at most 6.3 mm / 1.22× above the size at activation (1 mm noise);
+    re-grasps opened at least 26 mm / 1.68× beyond it; DESIGN §3.4 puts real openings at 15 mm
+    and more.
     """
 
     d_on: float = 0.060
@@ -25,6 +38,8 @@ class GateConfig:
     max_gap: float = 0.25
     relative: bool = False
     v_settle: float = 0.05
+    release_ratio: float = 1.3
+    release_margin: float = 0.010
 
     def __post_init__(self) -> None:
         from dextwist.errors import ConfigError
@@ -36,6 +51,11 @@ class GateConfig:
             )
         if self.t_on < 0 or self.t_off < 0 or self.max_gap <= 0:
             raise ConfigError("gate times t_on, t_off must be ≥ 0 and max_gap > 0")
+        if not (self.release_ratio == 0 or self.release_ratio > 1) or self.release_margin < 0:
+            raise ConfigError(
+                f"gate needs release_ratio 0 (off) or > 1 and release_margin ≥ 0, got "
+                f"release_ratio={self.release_ratio}, release_margin={self.release_margin}"
+            )
 
 
 class GateEvent(NamedTuple):
@@ -44,10 +64,12 @@ class GateEvent(NamedTuple):
     active: bool
     activated: bool
     deactivated: bool
+    released: bool = False  # the episode ended by the release relative to the grip
 
 
 class TripodGate:
-    """Hysteresis on the largest and smallest pairwise tripod distances."""
+    """Hysteresis on the largest and smallest pairwise tripod distances, plus the release relative
+    to the grip's size (see :class:`GateConfig`)."""
 
     def __init__(self, config: GateConfig | None = None) -> None:
         self.config = config or GateConfig()
@@ -56,6 +78,16 @@ class TripodGate:
     def reset(self) -> None:
         self.active = False
         self._hold = 0.0
+        self.d_grip: float | None = None  # the grip's size (largest distance, m) while active
+        self._peak: float | None = None  # widest opening since a relative release (m), until re-armed
+
+    def release_threshold(self, scale: float = 1.0) -> float:
+        """The largest distance (m) above which the active grip counts as released (inf: none)."""
+        c = self.config
+        if c.release_ratio <= 0 or self.d_grip is None:
+            return math.inf
+        k = scale if c.relative else 1.0
+        return max(c.release_ratio * self.d_grip, self.d_grip + c.release_margin * k)
 
     def update(
         self,
@@ -78,14 +110,24 @@ class TripodGate:
             ok = d_max < c.d_on * k and d_min > c.d_min * k
             if c.v_settle > 0 and abs(closure_rate) > c.v_settle * k:
                 ok = False
+            if self._peak is not None:  # after a relative release: re-armed once it closed again
+                self._peak = max(self._peak, d_max)
+                if d_max < self._peak - c.release_margin * k:
+                    self._peak = None
+                else:
+                    ok = False
             self._hold = self._hold + dt if ok else 0.0
             if ok and self._hold >= c.t_on - 1e-9:
-                self.active, self._hold = True, 0.0
+                self.active, self._hold, self.d_grip = True, 0.0, d_max
                 return GateEvent(True, True, False)
             return GateEvent(False, False, False)
-        off = d_max > c.d_off * k
+        rel = d_max > self.release_threshold(scale)
+        off = d_max > c.d_off * k or rel
+        if self.d_grip is not None and d_max < self.d_grip:  # closing further: the grip follows
+            self.d_grip += 0.2 * (d_max - self.d_grip)
         self._hold = self._hold + dt if off else 0.0
         if off and self._hold >= c.t_off - 1e-9:
-            self.active, self._hold = False, 0.0
-            return GateEvent(False, False, True)
+            self.active, self._hold, self.d_grip = False, 0.0, None
+            self._peak = d_max if rel and d_max <= c.d_off * k else None
+            return GateEvent(False, False, True, released=self._peak is not None)
         return GateEvent(True, False, False)
