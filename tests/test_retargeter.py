@@ -64,11 +64,15 @@ def test_missing_frames_hold_the_last_command():
     held = rt.step(HandFrame(kp, "mano21", rec.timestamps[11], frame="wrist"))
     assert held.held and np.array_equal(held.q, out.q)
     conf = np.ones(21)
-    conf[4] = 0.05  # thumb tip below the confidence threshold
+    conf[4] = 0.0  # thumb tip not seen (a tracker's 0)
     held2 = rt.step(
         HandFrame(rec.keypoints[12], "mano21", rec.timestamps[12], frame="wrist", confidence=conf)
     )
     assert held2.held
+    conf[4] = 0.05  # a low confidence is still a measurement (docs/intent.md): not held
+    assert not rt.step(
+        HandFrame(rec.keypoints[13], "mano21", rec.timestamps[13], frame="wrist", confidence=conf)
+    ).held
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

@@ -79,7 +79,9 @@ class RetargeterConfig:
     twist: TwistConfig = field(default_factory=TwistConfig)
     intent: IntentConfig = field(default_factory=IntentConfig)
     arm: ArmConfig = field(default_factory=ArmConfig)
-    min_confidence: float = 0.3
+    # a tracker's 0 means 'not seen' (the Vision Pro repeats the last position); any positive value is
+    # a measurement (docs/intent.md: EgoDex tip confidences have medians 0.2-0.9 in normal tracking)
+    min_confidence: float = 0.01
     mirror: bool = False  # mirror an input of the other hand (right ↔ left) instead of rejecting it
     source: str = ""
 
