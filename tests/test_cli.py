@@ -69,10 +69,19 @@ def test_errors_name_the_problem(tmp_path, capsys):
 
 
 def test_eval_prints_table_one(capsys):
-    assert main(["eval", "-n", "2", "--workers", "1", "--solvers", "gn_qp"]) == 0
+    assert main(["eval", "--suite", "standard", "-n", "2", "--workers", "1", "--solvers", "gn_qp"]) == 0
     out = capsys.readouterr().out
     assert "Vector retargeting" in out and "DexTwist [gn_qp]" in out and "RMSE°" in out
     assert "false activations" in out
+
+
+def test_eval_per_family_against_the_truth(capsys):
+    args = ["eval", "-n", "1", "--workers", "1", "--families", "regrasp_quick,gestures"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "[regrasp_quick]" in out and "[gestures]" in out and "report seeds 1000-1000" in out
+    assert "truth RMSE°" in out and "merged" in out and "> v lim %" in out
+    assert "false activations (frames): Vector retargeting" in out
 
 
 def test_demo_runs(tmp_path, capsys):

@@ -1,4 +1,9 @@
-"""``dextwist eval``: Table I (vector baseline vs DexTwist per solver) on fixed generated recordings."""
+"""``dextwist eval``: Table I (vector baseline vs DexTwist per solver) on generated recordings.
+
+By default, one table per scenario family of :mod:`dextwist.synth.families` on its **report seeds**
+(never used for a choice), with the columns against the generator's truth: θ_robot vs the true twist,
+merged and missed grips, and the share of frames whose joint command is faster than the velocity
+limit; gestures report their false activations. ``--suite standard`` runs the older fixed suite."""
 
 from __future__ import annotations
 
@@ -19,9 +24,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="comma-separated solver backends (default: the config's own solver, gn_qp in the default)",
     )
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
-    p.add_argument("-n", "--recordings", type=int, default=20, help="number of twist recordings")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
+    p.add_argument(
+        "-n", "--recordings", type=int, default=None, help="recordings per family (default 6; standard: 20)"
+    )
+    p.add_argument("--suite", default="families", choices=("families", "standard"))
+    p.add_argument(
+        "--families",
+        default=None,
+        help="comma-separated scenario families (default: all; see dextwist synth)",
+    )
+    p.add_argument(
+        "--seeds",
+        default="report",
+        choices=("report", "tuning"),
+        help="the families' report seeds (default) or tuning seeds (the only ones to choose parameters on)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="first seed (offset into the report/tuning seeds)")
+    p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the standard suite (mm)")
     p.add_argument("--workers", type=int, default=default_workers())
     p.add_argument(
         "--ablation",
@@ -53,9 +72,11 @@ def run(args: argparse.Namespace) -> int:
     if args.robot:
         for m in methods:
             m.changes["robot"] = args.robot
+    if args.suite == "families":
+        return run_families(args, methods)
     hand = load_description(args.robot or methods[0].build().robot).hand
     t0 = time.perf_counter()
-    twist, gestures = suites(args.recordings, args.seed, hand, args.noise_mm)
+    twist, gestures = suites(args.recordings or 20, args.seed, hand, args.noise_mm)
     rows = evaluate(methods, twist, args.workers)
     g_rows = evaluate(methods[:1], gestures, args.workers)
     robot = args.robot or methods[0].build().robot
@@ -70,5 +91,33 @@ def run(args: argparse.Namespace) -> int:
         f"active frames, {m0.episodes} grips; false activations on {len(gestures)} gesture "
         f"recordings: {g_rows[0][2]} frames"
     )
+    print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
+    return 0
+
+
+def run_families(args: argparse.Namespace, methods) -> int:
+    """Table I per scenario family (report seeds unless ``--seeds tuning``)."""
+    from dextwist.synth.families import FAMILIES, get_family, report_seeds, tuning_seeds
+
+    names = args.families.split(",") if args.families else list(FAMILIES)
+    fams = [get_family(n) for n in names]
+    n = args.recordings or 6
+    seeds = (report_seeds if args.seeds == "report" else tuning_seeds)(n, start=args.seed)
+    robot = args.robot or methods[0].build().robot
+    t0 = time.perf_counter()
+    print(
+        f"Table I per scenario family: {robot} (left hands on its left counterpart), {args.seeds} seeds "
+        f"{seeds[0]}-{seeds[-1]}; RMSE/MAE/rho: theta_robot vs theta_task while active; truth RMSE: "
+        f"theta_robot vs the true twist over each true grip; > v lim %: frames with a joint command "
+        f"faster than its velocity limit"
+    )
+    for fam in fams:
+        recs = [fam.make(s) for s in seeds]
+        frames = sum(len(r) for r in recs)
+        rows = evaluate(methods, recs, args.workers)
+        title = f"\n[{fam.name}] {fam.description}: {len(recs)} recordings, {frames} frames"
+        print(format_table([(lbl, m) for lbl, m, _ in rows], title, truth=True))
+        if not fam.twist:
+            print("false activations (frames): " + ", ".join(f"{lbl} {fa}" for lbl, _, fa in rows))
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0

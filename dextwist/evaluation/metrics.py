@@ -35,6 +35,12 @@ class TrackingMetrics:
     episodes: int
     solve_ms_median: float
     solve_ms_p95: float
+    truth_rmse_deg: float = float("nan")
+    true_grips: int = 0
+    merged_grips: int = 0
+    missed_grips: int = 0
+    vel_over_pct: float = float("nan")
+    held_pct: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -60,8 +66,14 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
     ``closure_mm``: mean over active frames of the largest
     change of a pairwise tip distance; ``drift_mm``: mean centroid drift; ``intent_rmse``: θ_task
     against the recording's true object angle (``truth_theta``), offset-free at each activation.
+    Against the generator's truth (:func:`truth_error`, :func:`grip_counts`): ``truth_rmse``
+    θ_robot vs the true twist over each true grip; ``true/merged/missed_grips``. Limits:
+    ``vel_over_pct`` the share of frames whose command moves a joint faster than its limit
+    (:func:`velocity_over`); ``held_pct`` the share of frames held.
     """
-    e, g, ax, cl, dr, lim, it, tm = [], [], [], [], [], [], [], []
+    e, g, ax, cl, dr, lim, it, tm, tr = [], [], [], [], [], [], [], [], []
+    grips = [0, 0, 0]  # true grips, merged, missed
+    over, frames, held = 0, 0, 0
     arm_abs, rob_abs = 0.0, 0.0
     th_r, th_t = [], []
     episodes = 0
@@ -83,6 +95,13 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         tm.append(r["solve_time"])
         if "truth_theta" in r:
             it.append(_intent_error(r))
+            tr.append(truth_error(r))
+            for k, v in enumerate(grip_counts(r)):
+                grips[k] += v
+        if "q" in r and "timestamps" in r:
+            over += int(velocity_over(r).sum())
+        frames += len(a)
+        held += int(np.sum(r.get("held", np.zeros(len(a), bool))))
         if "episode" in r and len(r["episode"]):
             episodes += int(np.max(r["episode"]))
 
@@ -105,6 +124,12 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         episodes=episodes,
         solve_ms_median=float(np.median(t_all)) if len(t_all) else float("nan"),
         solve_ms_p95=float(np.percentile(t_all, 95)) if len(t_all) else float("nan"),
+        truth_rmse_deg=float(deg(np.sqrt(np.mean(cat(tr) ** 2)))) if len(cat(tr)) else float("nan"),
+        true_grips=grips[0],
+        merged_grips=grips[1],
+        missed_grips=grips[2],
+        vel_over_pct=100.0 * over / frames if frames else float("nan"),
+        held_pct=100.0 * held / frames if frames else float("nan"),
     )
 
 
@@ -139,6 +164,67 @@ def _intent_error(r: dict[str, np.ndarray]) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0)
 
 
+def _true_grips(r: dict[str, np.ndarray]) -> np.ndarray:
+    """(T,) the true grip of each frame (0, 1, ...; −1 outside grips): ``truth_grip`` when the
+    recording has it, else the runs of ``truth_active``."""
+    if "truth_grip" in r:
+        return np.asarray(r["truth_grip"], int)
+    a = np.asarray(r["truth_active"], bool)
+    starts = a & ~np.concatenate([[False], a[:-1]])
+    return np.where(a, np.cumsum(starts) - 1, -1)
+
+
+def truth_error(r: dict[str, np.ndarray]) -> np.ndarray:
+    """θ_robot − truth over the frames of every true grip, both as increments from the grip's first
+    frame: the robot's turning against what the operator really did (design §6), charged for a late
+    or missing activation too (θ_robot does not move while the gate is off)."""
+    gid = _true_grips(r)
+    th, tr = np.asarray(r["theta_robot"]), np.asarray(r["truth_theta"])
+    out = []
+    for k in np.unique(gid[gid >= 0]):
+        sel = np.flatnonzero(gid == k)
+        i0 = sel[0]
+        out.append((th[sel] - th[i0]) - (tr[sel] - tr[i0]))
+    return np.concatenate(out) if out else np.zeros(0)
+
+
+def grip_counts(r: dict[str, np.ndarray]) -> tuple[int, int, int]:
+    """(true grips, merged, missed): a true grip is merged when the gate's episode that covers it
+    also covers an earlier true grip (the gate did not end between them); missed when the gate is
+    never on during it."""
+    gid = _true_grips(r)
+    a = np.asarray(r["active"], bool)
+    ep = np.asarray(r["episode"], int)
+    n = int(gid.max(initial=-1)) + 1
+    merged = missed = 0
+    seen: dict[int, int] = {}  # episode → the first true grip it covered
+    for k in range(n):
+        sel = (gid == k) & a
+        if not sel.any():
+            missed += 1
+            continue
+        for e in np.unique(ep[sel]):
+            if int(e) in seen and seen[int(e)] != k:
+                merged += 1
+                break
+            seen.setdefault(int(e), k)
+    return n, merged, missed
+
+
+def velocity_over(r: dict[str, np.ndarray]) -> np.ndarray:
+    """(T,) bool: the frame's command moves some joint faster than its limit (``v_limit`` (n,)
+    rad/s of the result, else 2π) since the previous frame's command."""
+    q = np.asarray(r["q"], float)
+    t = np.asarray(r["timestamps"], float)
+    v_lim = np.asarray(r.get("v_limit", np.full(q.shape[1], 2.0 * np.pi)), float)
+    out = np.zeros(len(q), bool)
+    if len(q) < 2:
+        return out
+    dt = np.maximum(np.diff(t), 1e-9)[:, None]
+    out[1:] = (np.abs(np.diff(q, axis=0)) > v_lim * dt * (1.0 + 1e-6) + 1e-9).any(axis=1)
+    return out
+
+
 def false_activations(results: list[dict[str, np.ndarray]]) -> int:
     """Frames where the gate is on although the recording's truth says no grip."""
     return int(
@@ -150,8 +236,10 @@ def false_activations(results: list[dict[str, np.ndarray]]) -> int:
     )
 
 
-def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "") -> str:
-    """A plain-text table of Table I figures, one row per method."""
+def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "", truth: bool = False) -> str:
+    """A plain-text table of Table I figures, one row per method; ``truth`` adds the columns against
+    the generator's truth (θ_robot vs the true twist, merged and missed grips) and the share of frames
+    faster than the joint velocity limits."""
     cols = [
         ("RMSE°", "rmse_deg", "{:.1f}"),
         ("MAE°", "mae_deg", "{:.1f}"),
@@ -165,6 +253,13 @@ def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "") -> st
         ("ms med", "solve_ms_median", "{:.3f}"),
         ("ms p95", "solve_ms_p95", "{:.3f}"),
     ]
+    if truth:
+        cols[5:5] = [
+            ("truth RMSE°", "truth_rmse_deg", "{:.1f}"),
+            ("merged", "merged_grips", "{:d}"),
+            ("missed", "missed_grips", "{:d}"),
+            ("> v lim %", "vel_over_pct", "{:.2f}"),
+        ]
     name_w = max([len("method")] + [len(n) for n, _ in rows])
     head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
     lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]

@@ -109,14 +109,32 @@ def ablation_methods(config: str = "default", solver: str = "gn_qp") -> list[Met
     ]
 
 
+def robot_for_hand(cfg: RetargeterConfig, hand: str) -> RetargeterConfig:
+    """The config for a recording of ``hand``: the robot itself when it is of that hand; else its
+    bundled counterpart (``*_right`` ↔ ``*_left``) when there is one; else the robot with the input
+    mirrored (``mirror = True``)."""
+    from dextwist.robot.description import load_description
+    from dextwist.robots import bundled_robots
+
+    if load_description(cfg.robot, check=False).hand == hand:
+        return cfg
+    other = {"right": "left", "left": "right"}[hand]
+    name = str(cfg.robot)
+    twin = name[: -len(other)] + hand if name.endswith("_" + other) else None
+    if twin in bundled_robots():
+        return cfg.replace(robot=twin)
+    return cfg.replace(mirror=True)
+
+
 _cache: dict[str, Retargeter] = {}
 
 
 def _run(task: tuple[Method, Recording]) -> dict[str, np.ndarray]:
     method, rec = task
-    key = repr(method)
+    cfg = robot_for_hand(method.build(), rec.hand)
+    key = repr(cfg)
     if key not in _cache:
-        _cache[key] = Retargeter(method.build())
+        _cache[key] = Retargeter(cfg)
     return run_recording(_cache[key], rec)
 
 

@@ -46,7 +46,8 @@ def run_recording(
     Extra arrays beyond the contract: ``theta_arm`` (the arm-assisted part of ``theta_robot``),
     ``theta_target``, ``closure_change``, ``centroid_drift`` (m, NaN
     when inactive), ``at_limit``, ``held``, ``vector_cost``, ``twist_cost``, ``episode``, ``q_vector``,
-    ``timestamps`` and the recording's truth arrays.
+    ``timestamps``, ``v_limit`` (n,) the joints' velocity limits (rad/s) and the recording's truth
+    arrays.
     """
     if reset:
         rt.reset()
@@ -90,6 +91,7 @@ def run_recording(
         out[name] = np.array(col, dtype=dtype).reshape(T, *[n if d == "n" else d for d in shape])
     out["joint_names"] = np.array(rt.joint_names)
     out["timestamps"] = rec.timestamps.copy()
+    out["v_limit"] = np.asarray(rt.hand.v_max, float).copy()
     out["robot"] = np.array(rt.desc.name)
     out["solver"] = np.array(rt.config.solver.name)
     out["vector_solver"] = np.array(rt.config.vector.solver.name)
