@@ -335,3 +335,108 @@ def test_browser_shows_the_live_viewer_page(run, tmp_path):
         px = screenshot(v.url, ARTIFACTS / "viewer_live.png", tmp_path, budget_ms=4000)
     check_hand_visible(px)
     assert COLORS["link"] == 0x3B6BB5  # the colour check above assumes it
+
+
+def _robot_only_html(hand: RobotHand, path: Path) -> Path:
+    scene = HandScene(hand, None, show_targets=False, show_object=False)
+    q = hand.clip(hand.neutral() + 0.15 * (hand.q_upper - hand.q_lower))
+    return export_html(path, scene, [VizFrame(0.0, q), VizFrame(0.1, q)], fps=10, title=hand.name)
+
+
+def _robot_pixels(px: np.ndarray) -> tuple[int, int]:
+    """Pixels of the robot's blue (0x3B6BB5 under Phong shading), and those of them on a shading edge."""
+    r, g, b = px[..., 0], px[..., 1], px[..., 2]
+    robot = (b > r + 40) & (b > g + 15)
+    grad = np.abs(np.diff(px, axis=0)).sum(axis=2)[:, :-1] + np.abs(np.diff(px, axis=1)).sum(axis=2)[:-1]
+    return int(robot.sum()), int(((grad > 24) & robot[:-1, :-1]).sum())
+
+
+@needs_chromium
+@pytest.mark.parametrize("name", ["allegro_right", "leap_right"])
+def test_browser_draws_the_robot_meshes_not_boxes(name, tmp_path):
+    """The bundled hand drawn with its meshes covers far more of the picture than the same hand with
+    the generator's primitive visuals (boxes and spheres), at the same pose and camera."""
+    from dextwist.robots import _generate, robot_dir
+
+    prim = tmp_path / "prim"
+    shutil.copytree(robot_dir(name), prim)
+    text = (
+        _generate.leap_right(meshes=False)
+        if name == "leap_right"
+        else _generate.allegro(name[8:], meshes=False)
+    )
+    (prim / f"{name}.urdf").write_text(text)
+    hand_prim = RobotHand.load(prim / "hand.toml")
+    assert not list(ET.parse(prim / f"{name}.urdf").getroot().iter("mesh"))
+    mesh_html = _robot_only_html(RobotHand.load(name), tmp_path / "mesh.html")
+    prim_html = _robot_only_html(hand_prim, tmp_path / "prim.html")
+    n_mesh, e_mesh = _robot_pixels(screenshot(mesh_html.as_uri(), ARTIFACTS / f"{name}_meshes.png", tmp_path))
+    n_prim, e_prim = _robot_pixels(
+        screenshot(prim_html.as_uri(), ARTIFACTS / f"{name}_primitives.png", tmp_path)
+    )
+    print(
+        f"{name}: robot pixels {n_mesh} (edges {e_mesh}) with meshes, "
+        f"{n_prim} (edges {e_prim}) with primitives"
+    )
+    # the primitives are the meshes' envelopes, so the drawn areas are alike (measured: Allegro 74120 vs
+    # 79016 px, LEAP 63408 vs 52390); the meshes' shape detail shows in the shading edges inside the
+    # hand (measured 8738 vs 6378 and 15042 vs 6180)
+    assert n_mesh > 0.8 * n_prim > 20_000
+    assert e_mesh > 1.25 * e_prim
+
+
+def _write_glb(path: Path, V: np.ndarray, F: np.ndarray) -> None:
+    """A minimal glTF 2.0 binary file: one mesh, float32 positions and uint32 triangle indices."""
+    import json
+    import struct
+
+    bv, bi = np.asarray(V, np.float32).tobytes(), np.asarray(F, np.uint32).tobytes()
+    V = np.asarray(V, np.float32)
+    gltf = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [{"byteLength": len(bv) + len(bi)}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": len(bv), "target": 34962},
+            {"buffer": 0, "byteOffset": len(bv), "byteLength": len(bi), "target": 34963},
+        ],
+        "accessors": [
+            {
+                "bufferView": 0,
+                "componentType": 5126,
+                "count": len(V),
+                "type": "VEC3",
+                "min": V.min(0).tolist(),
+                "max": V.max(0).tolist(),
+            },
+            {"bufferView": 1, "componentType": 5125, "count": int(np.size(F)), "type": "SCALAR"},
+        ],
+    }
+    js = json.dumps(gltf).encode()
+    js += b" " * (-len(js) % 4)
+    binc = bv + bi + b"\0" * (-(len(bv) + len(bi)) % 4)
+    body = struct.pack("<II", len(js), 0x4E4F534A) + js + struct.pack("<II", len(binc), 0x004E4942) + binc
+    path.write_bytes(struct.pack("<III", 0x46546C67, 2, 12 + len(body)) + body)
+
+
+def test_glb_visuals_are_drawn_from_pinocchios_loaded_mesh(tmp_path):
+    """meshcat reads no .glb: the viewer draws the triangles Pinocchio's loader read (scale applied)."""
+    import pinocchio as pin
+
+    V = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    _write_glb(tmp_path / "tet.glb", V, F)
+    urdf = tmp_path / "m.urdf"
+    urdf.write_text(
+        '<robot name="m"><link name="base"><visual><geometry>'
+        '<mesh filename="tet.glb" scale="0.05 0.05 0.05"/></geometry></visual></link></robot>'
+    )
+    vis = robot_visuals(pin.buildModelFromUrdf(str(urdf)), urdf)
+    assert [type(v.obj.geometry).__name__ for v in vis] == ["TriangularMeshGeometry"]
+    np.testing.assert_allclose(
+        np.sort(vis[0].obj.geometry.vertices, axis=0), np.sort(0.05 * V, axis=0), atol=1e-7
+    )
+    assert vis[0].obj.geometry.faces.shape == (4, 3)
