@@ -173,10 +173,8 @@ def rewrite_visuals(urdf_in: Path, urdf_out: Path, manifest: dict) -> None:
             mat = ET.SubElement(el, "material", name=f"{link.get('name')}_material_{i}")
             ET.SubElement(mat, "color", rgba=" ".join(f"{x:.3g}" for x in vis["rgba"]))
             link.insert(1, el)
-    for m in tree.getroot().iter("mesh"):  # the collision meshes are copied as they are
+    for m in tree.getroot().iterfind(".//collision/geometry/mesh"):  # collision meshes: copied as they are
         fn = m.get("filename")
-        if not fn or "collision" not in fn:
-            continue
         dst = urdf_out.parent / fn
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy(urdf_in.parent / fn, dst)

@@ -178,3 +178,22 @@ def test_a_wrong_convention_fails_with_the_fix(tmp_path, capsys, old, new, fix):
     assert main(["hand", str(toml)]) == 2
     out = capsys.readouterr().out
     assert "ERROR" in out and fix in out
+
+
+def test_pybullet_moves_the_coupled_joints_together():
+    """In the simulation the mimic joints follow their primaries through gear constraints, also when
+    the fingertips press on the object (measured on examples/my_hand, 2 grips: median error about
+    0.005 rad, largest 0.07 rad; without the gears 0.03-0.09 rad median, up to 0.72 rad)."""
+    pytest.importorskip("pybullet")
+    from dextwist.sim.episode import run_sim
+
+    rt = Retargeter.from_config("default", robot=str(MY_HAND / "hand.toml"))
+    rec = synth.make_twist_recording(0, n_grips=2)
+    res = run_sim(rt, rec, progress=False)
+    Qa, Qt, hand = np.asarray(res["q_actual"]), np.asarray(res["q_target"]), rt.hand
+    assert _relations(hand, Qt) < 1e-9  # the targets are coupled exactly
+    err = np.concatenate(
+        [np.abs(Qa[:, m.index] - (m.multiplier * Qa[:, m.primary] + m.offset)) for m in hand.mimic]
+    )
+    assert np.median(err) < 0.02 and err.max() < 0.15
+    assert np.ptp(Qa[:, hand.driven_index], axis=0).max() > 0.3  # and the joints did move

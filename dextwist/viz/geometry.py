@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from dextwist.geometry.tripod import cross
+from dextwist.robot.meshes import package_dirs, resolved_urdf  # noqa: F401 (package_dirs re-exported)
 
 try:
     import meshcat.geometry as mg
@@ -216,49 +217,6 @@ def robot_visuals(model, urdf: str | Path, colors: dict[str, int] | None = None)
             stacklevel=2,
         )
     return out
-
-
-def resolve_mesh(filename: str, urdf: str | Path) -> Path | None:
-    """A URDF mesh filename as a file: relative to the URDF's folder, ``package://NAME/...`` under one
-    of :func:`package_dirs`, ``file://`` or absolute; None when no such file exists."""
-    folder = Path(urdf).resolve().parent
-    if filename.startswith("package://"):
-        rel = filename[len("package://") :]
-        cands = [Path(d) / rel for d in package_dirs(urdf)]
-        cands.append(folder / rel.split("/", 1)[-1])  # package://NAME/x beside the URDF as x
-    elif filename.startswith("file://"):
-        cands = [Path(filename[len("file://") :])]
-    else:
-        cands = [Path(filename) if Path(filename).is_absolute() else folder / filename]
-    return next((c.resolve() for c in cands if c.is_file()), None)
-
-
-def resolved_urdf(urdf: str | Path) -> tuple[str, list[str]]:
-    """The URDF's text with every visual mesh path made absolute, and the visuals left out because
-    their file does not exist (as "link (filename)")."""
-    import xml.etree.ElementTree as ET
-
-    tree = ET.parse(urdf)
-    dropped = []
-    for link in tree.getroot().iter("link"):
-        for vis in link.findall("visual"):
-            m = vis.find("geometry/mesh")
-            if m is None:
-                continue
-            path = resolve_mesh(m.get("filename", ""), urdf)
-            if path is None:
-                dropped.append(f"{link.get('name')} ({m.get('filename')})")
-                link.remove(vis)
-            else:
-                m.set("filename", str(path))
-    return ET.tostring(tree.getroot(), encoding="unicode"), dropped
-
-
-def package_dirs(urdf: str | Path) -> list[str]:
-    """Where Pinocchio looks for mesh files: the URDF's folder (relative paths) and its ancestors
-    (``package://NAME/...`` resolves to ``<dir>/NAME/...``)."""
-    folder = Path(urdf).resolve().parent
-    return [str(d) for d in (folder, *list(folder.parents)[:3])]
 
 
 def triangles_of(geo) -> mg.TriangularMeshGeometry:
