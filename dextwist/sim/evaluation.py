@@ -253,7 +253,7 @@ def _tripod_columns(r: dict[str, np.ndarray]) -> np.ndarray:
     if robot not in _TRIPOD_COLS:
         from dextwist.robot.description import load_description
 
-        desc = load_description(robot)
+        desc = load_description(str(np.asarray(r["robot_source"])) if "robot_source" in r else robot)
         names = [str(x) for x in np.asarray(r["joint_names"])]
         _TRIPOD_COLS[robot] = np.array([names.index(j) for j in desc.tripod_joints])
     return _TRIPOD_COLS[robot]

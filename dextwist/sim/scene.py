@@ -21,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
@@ -30,6 +31,7 @@ from scipy.spatial.transform import Rotation
 from dextwist.errors import RobotDescriptionError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
+from dextwist.robot.meshes import pybullet_urdf
 from dextwist.robot.model import RobotHand
 from dextwist.sim.config import PadContact, SimConfig
 from dextwist.sim.servo import PDServo
@@ -143,8 +145,17 @@ class SimScene:
         flags = p.URDF_USE_INERTIA_FROM_FILE
         if cfg.hand.self_collision:
             flags |= p.URDF_USE_SELF_COLLISION | p.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
-        self.body = bc.loadURDF(str(desc.urdf), useFixedBase=False, flags=flags)
+        urdf, dropped = pybullet_urdf(desc.urdf)  # .glb visuals (PyBullet reads none) left out
+        if dropped:
+            warnings.warn(
+                f"{desc.urdf.name}: PyBullet cannot read {len(dropped)} visual mesh(es) "
+                f"({dropped[0]}, ...); they are left out of the simulation (its contacts use the "
+                "collision geometry)",
+                stacklevel=2,
+            )
+        self.body = bc.loadURDF(str(urdf), useFixedBase=False, flags=flags)
         self._index_joints()
+        self._couple_mimic_joints()
         self._init_frames()
         self._init_dynamics()
         self.constraint: int | None = None
@@ -187,6 +198,34 @@ class SimScene:
                     k = self.parent[k]
             self.finger_links[role] = links
         self.link_role: dict[int, str] = {j: r for r, ls in self.finger_links.items() for j in ls}
+
+    def _couple_mimic_joints(self, max_force: float = 100.0) -> None:
+        """A gear constraint per URDF mimic joint, q_m = a q_p + b, so that the coupled joints move
+        together under contact as the hand's linkage makes them (their motors get the same, coupled
+        targets); PyBullet's gear keeps q_p − q_m / a at −b / a."""
+        name_to_pb = dict(zip(self.hand.joint_names, self.pb_joints.tolist(), strict=True))
+        self.gears: list[int] = []
+        for m in self.hand.mimic:
+            if m.multiplier == 0.0:
+                continue
+            c = self.bc.createConstraint(
+                self.body,
+                name_to_pb[self.hand.joint_names[m.primary]],
+                self.body,
+                name_to_pb[m.name],
+                self.p.JOINT_GEAR,
+                [0, 1, 0],
+                [0, 0, 0],
+                [0, 0, 0],
+            )
+            self.bc.changeConstraint(
+                c,
+                gearRatio=-1.0 / m.multiplier,
+                relativePositionTarget=-m.offset / m.multiplier,
+                maxForce=max_force,
+                erp=0.8,
+            )
+            self.gears.append(c)
 
     def _init_frames(self) -> None:
         bc, b, hand = self.bc, self.body, self.hand
