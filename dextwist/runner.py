@@ -91,6 +91,7 @@ def run_recording(
     out["joint_names"] = np.array(rt.joint_names)
     out["timestamps"] = rec.timestamps.copy()
     out["robot"] = np.array(rt.desc.name)
+    out["robot_source"] = np.array(str(rt.desc.source))  # the role file (a robot need not be bundled)
     out["solver"] = np.array(rt.config.solver.name)
     out["vector_solver"] = np.array(rt.config.vector.solver.name)
     out["mode"] = np.array(rt.config.mode)
