@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -41,8 +42,13 @@ class MimicJoint(NamedTuple):
 
 def read_mimic_joints(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint, ...]:
     """The URDF's mimic relations as Pinocchio reads them (``mimic=True``: a ``JointModelMimic`` shares
-    its primary's configuration index), as indices into the full q of ``joint_names``."""
-    mm = pin.buildModelFromUrdf(urdf, mimic=True)
+    its primary's configuration index), as indices into the full q of ``joint_names``. Pinocchio
+    refuses a mimic joint that comes before its primary in the tree (the Schunk SVH's finger spread);
+    then the URDF's ``<mimic>`` elements are read directly, with the same meaning."""
+    try:
+        mm = pin.buildModelFromUrdf(urdf, mimic=True)
+    except ValueError:
+        return _mimic_from_xml(urdf, joint_names)
     by_q = {}
     for i in range(1, mm.njoints):
         j = mm.joints[i]
@@ -63,6 +69,37 @@ def read_mimic_joints(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint
                     float(e.offset),
                 )
             )
+    return tuple(out)
+
+
+def _mimic_from_xml(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint, ...]:
+    """``<mimic joint= multiplier= offset=>`` of the URDF (defaults 1, 0), chains folded onto the
+    first joint that is not itself a mimic."""
+    import xml.etree.ElementTree as ET
+
+    raw: dict[str, tuple[str, float, float]] = {}
+    for j in ET.parse(urdf).getroot().iter("joint"):
+        m = j.find("mimic")
+        if m is not None and j.get("name") in joint_names:
+            raw[j.get("name")] = (
+                m.get("joint"),
+                float(m.get("multiplier", 1.0)),
+                float(m.get("offset", 0.0)),
+            )
+    out = []
+    for name, (prim, a, b) in raw.items():
+        seen = {name}
+        while prim in raw:  # q = a (a2 q2 + b2) + b
+            if prim in seen:
+                raise RobotDescriptionError(f"{Path(urdf).name}: mimic joints {sorted(seen)} form a loop")
+            seen.add(prim)
+            p2, a2, b2 = raw[prim]
+            prim, a, b = p2, a * a2, a * b2 + b
+        if prim not in joint_names:
+            raise RobotDescriptionError(
+                f"{Path(urdf).name}: mimic joint {name} follows unknown joint {prim!r}"
+            )
+        out.append(MimicJoint(name, joint_names.index(name), joint_names.index(prim), a, b))
     return tuple(out)
 
 
