@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from dextwist.robot.conventions import check_conventions
 from dextwist.robot.model import RobotHand
@@ -67,6 +68,6 @@ def run(args: argparse.Namespace) -> int:
         methods = standard_methods(cfg, [load_config(cfg).solver.name])
         for m in methods:
             m.changes["robot"] = args.robot
-        rows = evaluate(methods, recs)
+        rows = evaluate(methods, recs, progress=sys.stderr.isatty())
         print(format_table([(lbl, m) for lbl, m, _ in rows], f"{d.name}: {len(recs)} generated twists"))
     return 0

@@ -67,6 +67,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="live: quit when playback ends (default: keep the last frame on screen until Ctrl-C)",
     )
     p.add_argument("--zmq-url", default=None, help="live: draw into a running meshcat server")
+    p.add_argument("--no-progress", action="store_true", help="HTML: no progress bar (shown on a terminal)")
 
 
 def _kind(path: str) -> tuple[str, dict[str, np.ndarray]]:
@@ -164,10 +165,13 @@ def run(args: argparse.Namespace) -> int:
                     yield f
 
     if args.html:
+        from dextwist.evaluation import progress_bar
         from dextwist.viz import export_html
 
         t0 = time.perf_counter()
-        out = export_html(args.html, scene, list(frames()), fps=args.fps, title=label)
+        bar = not args.no_progress and sys.stderr.isatty()
+        drawn = list(progress_bar(frames(), sl.stop - sl.start, bar, "frames"))
+        out = export_html(args.html, scene, drawn, fps=args.fps, title=label)
         print(
             f"wrote {out} ({out.stat().st_size / 1e6:.1f} MB, {sl.stop - sl.start} frames, "
             f"{time.perf_counter() - t0:.1f} s); open it in a browser, no server needed"
