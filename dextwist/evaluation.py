@@ -120,16 +120,29 @@ def _run(task: tuple[Method, Recording]) -> dict[str, np.ndarray]:
     return run_recording(_cache[key], rec)
 
 
+def progress_bar(items, total: int, enabled: bool, desc: str = ""):
+    """``items`` under a tqdm bar (on stderr) when ``enabled`` and tqdm is installed, else as they are."""
+    if not enabled:
+        return items
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm comes with the sim and datasets extras
+        return items
+    return tqdm(items, total=total, desc=desc, unit="run", leave=False)
+
+
 def run_methods(
-    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1
+    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1, progress: bool = False
 ) -> dict[str, list[dict[str, np.ndarray]]]:
-    """Run every method on every recording; ``workers`` > 1 spreads the runs over processes."""
+    """Run every method on every recording; ``workers`` > 1 spreads the runs over processes;
+    ``progress`` shows a bar of the (method, recording) runs."""
     tasks = [(m, r) for m in methods for r in recordings]
     if workers > 1:
         with ProcessPoolExecutor(max_workers=workers) as ex:
-            outs = list(ex.map(_run, tasks, chunksize=max(1, len(tasks) // (4 * workers))))
+            it = ex.map(_run, tasks, chunksize=max(1, len(tasks) // (4 * workers)))
+            outs = list(progress_bar(it, len(tasks), progress, "recordings"))
     else:
-        outs = [_run(t) for t in tasks]
+        outs = [_run(t) for t in progress_bar(tasks, len(tasks), progress, "recordings")]
     res: dict[str, list[dict[str, np.ndarray]]] = {m.label: [] for m in methods}
     for (m, _), o in zip(tasks, outs):
         res[m.label].append(o)
@@ -137,10 +150,10 @@ def run_methods(
 
 
 def evaluate(
-    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1
+    methods: Sequence[Method], recordings: Sequence[Recording], workers: int = 1, progress: bool = False
 ) -> list[tuple[str, TrackingMetrics, int]]:
     """Table I rows: (label, metrics, false activations) per method."""
-    res = run_methods(methods, recordings, workers)
+    res = run_methods(methods, recordings, workers, progress)
     return [(m.label, tracking_metrics(res[m.label]), false_activations(res[m.label])) for m in methods]
 
 

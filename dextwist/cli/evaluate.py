@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 from dextwist.cli.common import method_config_name
@@ -23,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=default_workers())
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (shown on a terminal)")
     p.add_argument(
         "--ablation",
         action="store_true",
@@ -56,8 +58,9 @@ def run(args: argparse.Namespace) -> int:
     hand = load_description(args.robot or methods[0].build().robot).hand
     t0 = time.perf_counter()
     twist, gestures = suites(args.recordings, args.seed, hand, args.noise_mm)
-    rows = evaluate(methods, twist, args.workers)
-    g_rows = evaluate(methods[:1], gestures, args.workers)
+    bar = not args.no_progress and sys.stderr.isatty()
+    rows = evaluate(methods, twist, args.workers, progress=bar)
+    g_rows = evaluate(methods[:1], gestures, args.workers, progress=bar)
     robot = args.robot or methods[0].build().robot
     title = (
         f"Table I analog: {robot}, {len(twist)} generated twist recordings "
