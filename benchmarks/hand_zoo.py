@@ -19,7 +19,7 @@ import numpy as np
 from dextwist import synth
 from dextwist.errors import RobotDescriptionError
 from dextwist.evaluation import run_methods, standard_methods
-from dextwist.metrics import tracking_metrics
+from dextwist.evaluation.metrics import tracking_metrics
 from dextwist.pipeline import load_config
 from dextwist.pipeline.config import bundled_configs
 from dextwist.robot.model import RobotHand

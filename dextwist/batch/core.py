@@ -20,9 +20,9 @@ import numpy as np
 from dextwist.batch.backends import BACKENDS, default_workers, run_pool, run_ray, run_serial
 from dextwist.batch.tasks import BatchTask, TaskOutcome, config_digest, stats_of
 from dextwist.errors import ConfigError, RecordingError
+from dextwist.evaluation.runner import save_result
 from dextwist.pipeline.config import RetargeterConfig
 from dextwist.recording import load_result
-from dextwist.runner import save_result
 
 SUMMARY_NAME = "batch_summary.json"
 
@@ -331,6 +331,9 @@ def run_batch(
             bar.set_postfix_str(f"{len(outcomes)}/{len(tasks)} recordings", refresh=False)
     finally:
         bar.close()
+        close = getattr(stream, "close", None)
+        if close is not None:  # interrupted: the backend stops its workers now, not when garbage-collected
+            close()
     summary = BatchSummary(
         [outcomes[t.index] for t in tasks if t.index in outcomes],
         wall_time=time.perf_counter() - t0,

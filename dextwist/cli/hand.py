@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     if args.eval:
         from dextwist import synth
         from dextwist.evaluation import evaluate, standard_methods
-        from dextwist.metrics import format_table
+        from dextwist.evaluation.metrics import format_table
         from dextwist.pipeline import load_config
         from dextwist.pipeline.config import bundled_configs
 

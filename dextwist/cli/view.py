@@ -165,7 +165,7 @@ def run(args: argparse.Namespace) -> int:
                     yield f
 
     if args.html:
-        from dextwist.evaluation import progress_bar
+        from dextwist.evaluation.protocol import progress_bar
         from dextwist.viz import export_html
 
         t0 = time.perf_counter()
