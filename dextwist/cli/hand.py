@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from dextwist.robot.conventions import check_conventions
+from dextwist.robot.description import load_description
 from dextwist.robot.model import RobotHand
 
 
@@ -21,7 +22,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    hand = RobotHand.load(args.robot)
+    # the load-time hand/geometry check is left to check_conventions, which also gives the fix
+    hand = RobotHand(load_description(args.robot, handedness_check=False))
     d = hand.desc
     print(f"{d.name}: {d.urdf}")
     print(f"  {hand.n} joints: {', '.join(hand.joint_names)}")
