@@ -94,7 +94,9 @@ def _resolve(name_or_path: str | os.PathLike) -> Path:
     return robot_dir(str(name_or_path)) / "hand.toml"
 
 
-def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> RobotDescription:
+def load_description(
+    name_or_path: str | os.PathLike, *, check: bool = True, handedness_check: bool = True
+) -> RobotDescription:
     """Load a role file by bundled robot name or by path; ``check`` validates it against the URDF."""
     src = _resolve(name_or_path)
     w = f"role file {src}"
@@ -189,7 +191,7 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         source=src,
     )
     if check:
-        _check_against_urdf(desc)
+        _check_against_urdf(desc, handedness_check)
     return desc
 
 
@@ -275,7 +277,7 @@ def _velocity_limit(src: Path, v: Any) -> float | dict[str, float] | None:
     return positive(v, "velocity_limit")
 
 
-def _check_against_urdf(desc: RobotDescription) -> None:
+def _check_against_urdf(desc: RobotDescription, handedness: bool = True) -> None:
     import pinocchio as pin
 
     src = desc.source
@@ -319,7 +321,8 @@ def _check_against_urdf(desc: RobotDescription) -> None:
                 f"joint {j!r} of {desc.urdf.name} has limits lower={lo!r} > upper={hi!r} (inverted or "
                 "not finite): every command would leave them",
             )
-    _check_handedness(desc, model)
+    if handedness:
+        _check_handedness(desc, model)
 
 
 def _check_handedness(desc: RobotDescription, model) -> None:
@@ -355,5 +358,6 @@ def _check_handedness(desc: RobotDescription, model) -> None:
             desc.source,
             f"hand = {desc.hand!r}, but {desc.urdf.name} is a {geometric} hand: with palm_normal "
             f"{desc.palm_normal.tolist()} its thumb and index are on the {geometric} hand's side of the "
-            "middle finger (is hand or palm_normal wrong?)",
+            "middle finger (is hand or palm_normal wrong?); `dextwist hand ROLE_FILE` measures both and "
+            "prints the values to write",
         )
