@@ -22,9 +22,9 @@ from scipy.optimize import least_squares
 
 import dextwist
 from dextwist import synth
-from dextwist.metrics import tracking_metrics
+from dextwist.evaluation.metrics import tracking_metrics
+from dextwist.evaluation.runner import run_recording
 from dextwist.pipeline.config import SolverConfig
-from dextwist.runner import run_recording
 
 
 class ScipyTRF(Solver):

@@ -319,3 +319,13 @@ def _check_against_urdf(desc: RobotDescription) -> None:
                 f"joint {j!r} of {desc.urdf.name} has limits lower={lo!r} > upper={hi!r} (inverted or "
                 "not finite): every command would leave them",
             )
+
+
+def format_vector(v: np.ndarray) -> str:
+    """A vector as a role file writes it (``[1, 0, 0]``; 3 significant digits)."""
+    return "[" + ", ".join(f"{x:.3g}" for x in np.asarray(v).round(3) + 0.0) + "]"
+
+
+def format_matrix(R: np.ndarray) -> str:
+    """A matrix as a role file writes it, row by row."""
+    return "[" + ", ".join(format_vector(r) for r in R) + "]"
