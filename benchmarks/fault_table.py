@@ -459,20 +459,16 @@ def cases() -> list[Case]:
     )
 
     def conventions(tmp: Path) -> None:
-        """Handedness is checked by the convention check of the hand zoo (``dextwist hand``)."""
-        from dextwist.robot.conventions import check_conventions
+        """Handedness: the hand zoo's convention check, run by ``RobotHand.load`` (and ``dextwist hand``)."""
         from dextwist.robot.model import RobotHand
 
-        t = _robot(tmp, edit_toml=lambda s: s.replace('hand = "right"', 'hand = "left"'))
-        errors = check_conventions(RobotHand.load(t)).errors
-        if errors:
-            raise RobotDescriptionError(f"check_conventions: {errors[0]}")
+        RobotHand.load(_robot(tmp, edit_toml=lambda s: s.replace('hand = "right"', 'hand = "left"')))
 
     out.append(
         Case(
             "role file",
             "hand = 'left' on a right URDF",
-            "a convention error naming hand (`dextwist hand` exits 2)",
+            "RobotDescriptionError naming the fix (RobotHand.load); `dextwist hand` exits 2",
             RobotDescriptionError,
             'set hand = "right"',
             conventions,
