@@ -135,10 +135,11 @@ class _Slot:
 
     def kill(self) -> None:
         """Stop the worker now (the batch was interrupted): terminate its process, then shut down."""
-        for p in list(getattr(self.executor, "_processes", {}).values()):
+        procs = list((getattr(self.executor, "_processes", None) or {}).values())
+        for p in procs:
             with contextlib.suppress(Exception):
                 p.terminate()
-        for p in list(getattr(self.executor, "_processes", {}).values()):
+        for p in procs:
             with contextlib.suppress(Exception):
                 p.join(2.0)
                 if p.is_alive():
