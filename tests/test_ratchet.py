@@ -1,4 +1,5 @@
-"""The wrist ratchet's geometry (dextwist.pipeline.ratchet): grip, phases, tip IK."""
+"""The wrist ratchet's geometry (dextwist.pipeline.strategies.ratchet_grip): grip, phases; the tip IK
+(dextwist.robot.tip_ik)."""
 
 import numpy as np
 import pytest
@@ -6,7 +7,8 @@ import pytest
 from dextwist.errors import ConfigError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.grip import GripConfig, T_rotation_about_line
-from dextwist.pipeline.ratchet import RatchetGrip, blend_about_point, solve_tips
+from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, blend_about_point
+from dextwist.robot.tip_ik import solve_tips
 
 DEG = np.pi / 180.0
 

@@ -1,4 +1,4 @@
-"""The wrist ratchet over a stream (dextwist.pipeline.ratchet_control), driven by the retargeter."""
+"""The ratchet strategy (dextwist.pipeline.strategies.ratchet) over a stream and alone."""
 
 import numpy as np
 import pytest
@@ -26,8 +26,8 @@ def ratchet_run():
     for f in rec:
         r = rt.step(f)
         rs.append(r)
-        if r.intent.activated and rt.ratchet.engaged:
-            grips.append(rt.ratchet.grip)
+        if r.intent.activated and rt.strategy.engaged:
+            grips.append(rt.strategy.grip)
     return rt, rs, grips
 
 
@@ -96,7 +96,7 @@ def test_ratchet_survives_lost_and_wild_frames_mid_grip():
             kp += rng.normal(scale=0.05, size=kp.shape)
         out = rt.step(dextwist.HandFrame(kp, f.layout, f.timestamp, hand=f.hand, frame=f.frame))
         n_active += bool(out.intent.active)
-        engaged = engaged or rt.ratchet.engaged
+        engaged = engaged or rt.strategy.engaged
         assert np.all(np.isfinite(out.q)) and np.all(np.isfinite(out.arm_cmd))
         assert np.all(out.q >= rt.hand.q_lower) and np.all(out.q <= rt.hand.q_upper)
         R = out.arm_cmd[:3, :3]
@@ -107,15 +107,19 @@ def test_ratchet_survives_lost_and_wild_frames_mid_grip():
 
 
 def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(allegro):
-    """RatchetControl alone, on the Allegro: the held pose eases into the relief (tips 0.6 mm out),
+    """RatchetStrategy alone, on the Allegro: the held pose eases into the relief (tips 0.6 mm out),
     the pause keeps the arm at the turned grip while the tips retreat, the re-grasp closes onto the
     latched contact points as the pinch holds, and past ``memory_time`` the ratchet lets go."""
     from dextwist.pipeline.grip import GripConfig
-    from dextwist.pipeline.ratchet_control import RatchetControl
+    from dextwist.pipeline.pinch import PinchConfig
+    from dextwist.pipeline.regrasp import RegraspLevers
+    from dextwist.pipeline.strategies import EpisodeEnd, LatchedGrip, StrategyFrame
+    from dextwist.pipeline.strategies.ratchet import RatchetStrategy
 
     g = GripConfig(strategy="ratchet")
     idx = allegro.finger_joints(TRIPOD_ROLES)
-    ctl = RatchetControl(allegro, idx, g, t_ramp=0.2, T_mount_palm=np.eye(4))
+    levers = RegraspLevers(g, PinchConfig())
+    ctl = RatchetStrategy(allegro, idx, g, t_ramp=0.2, T_mount_palm=np.eye(4), levers=levers)
     q = allegro.neutral()
     q[idx] += 0.3
     tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
@@ -123,9 +127,15 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
     n = np.cross(tips[1] - tips[0], tips[2] - tips[0])
     axis = n / np.linalg.norm(n)
     T_arm = np.eye(4)
-    ctl.begin(T_arm, np.eye(4), axis, point, q, tips)
+
+    def frame(q_vector, q_last, T_live=T_arm, T_sent=T_arm, theta=0.0):
+        return StrategyFrame(q_vector, q_last, 1.0 / 30.0, theta, T_live, T_sent, np.eye(4), True)
+
+    grip = LatchedGrip(axis, point, None, tips, q, np.eye(4))
+    levers.remember(grip)
+    ctl.begin(frame(q, q), grip)
     assert ctl.engaged
-    q_latch = ctl.latch_pose(allegro.neutral(), q, np.eye(4))  # docked: the closed re-grasp pose
+    q_latch = ctl.latch_pose(frame(allegro.neutral(), q))  # docked: the closed re-grasp pose
     assert np.abs(allegro.tips_in_palm(q_latch, TRIPOD_ROLES) - tips).max() < 5e-4
     q_held = q.copy()
     for _ in range(10):
@@ -134,12 +144,17 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
     _, rho1 = radial_offsets(allegro.tips_in_palm(q_held, TRIPOD_ROLES), axis, point)
     assert np.allclose(rho1 - rho0, g.ratchet_relief, atol=5e-5)
     theta = 0.6
-    T_turned = ctl.arm_turned(theta)
+    turn = ctl.turn(frame(q, q_held, theta=theta), grip, 0.0)
+    T_turned = turn.arm_cmd
+    assert turn.theta_arm == theta
     assert np.allclose(T_turned, T_rotation_about_line(axis, point, theta) @ T_arm)
-    # the release: the tips retreat to q_ret (the retargeter gives the radial retreat's IK)
+    # the release: the tips retreat radially from the remembered grip axis
+    ctl.end(frame(q, q_held), EpisodeEnd(0.0, theta))
+    _, rho_ret = radial_offsets(allegro.tips_in_palm(q_held, TRIPOD_ROLES), axis, point)
     q_ret = q_held.copy()
-    q_ret[idx] += 0.05
-    ctl.end(theta, (q_held[idx].copy(), q_ret[idx].copy(), 0.0))
+    q_ret[idx] = ctl.retreat.q_to
+    _, rho_out = radial_offsets(allegro.tips_in_palm(q_ret, TRIPOD_ROLES), axis, point)
+    assert np.all(rho_out > rho_ret + 0.25 * g.retreat)  # out (as far as the joint limits let them)
     q_cmd, t, T_sent = q_held, 0.0, T_turned
     while t < 1.5:  # the operator stays put (live = the grip's own pose) and pinches again
         q_cmd, T_sent = ctl.pause(q, q_cmd, 1.0 / 30.0, T_arm, T_sent, pinch_engaged=t > 0.6)

@@ -106,9 +106,8 @@ def test_arm_command_scales_translation_from_the_first_frame():
 def test_a_hand_from_outside_the_package_runs_the_pipeline(tmp_path):
     import shutil
 
-    from dextwist.robots import robot_dir
-
     from dextwist import synth
+    from dextwist.robots import robot_dir
 
     shutil.copytree(robot_dir("leap_right"), tmp_path / "myhand")
     toml = tmp_path / "myhand" / "hand.toml"
@@ -192,7 +191,7 @@ def _grip_axis_distance(rt, q, mem):
     """Distance (m) of each commanded tripod tip from the remembered grip axis (robot palm frame)."""
     from dextwist.geometry.tripod import TRIPOD_ROLES
 
-    a, o = mem.in_palm(rt._T_base_palm)
+    a, o = mem.in_palm(rt.T_base_palm)
     v = rt.hand.tips_in_palm(q, TRIPOD_ROLES) - o
     return np.linalg.norm(v - np.outer(v @ a, a), axis=1)
 
@@ -216,7 +215,7 @@ def test_release_retreat_moves_the_tips_away_from_the_grip_axis():
         rt2 = dextwist.Retargeter(cfg)  # replay up to the retreat's end, to read the grip memory
         for f in frames[: end + 1 + n]:
             r = rt2.step(f)
-        mem = rt2._grip_mem
+        mem = rt2.levers.memory
         rise = _grip_axis_distance(rt2, r.q, mem) - _grip_axis_distance(rt2, rs[end].q, mem)
         if retreat > 0:
             # every tip has moved out of the grip's circle by about the retreat (the IK reaches it)
@@ -238,18 +237,18 @@ def test_vector_stage_resumes_from_the_retreat_pose():
         cfg = apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"resume_from_retreat": resume}}})
         rt = dextwist.Retargeter(cfg)
         for f in rec:
-            was_latched, q_grip = rt._latched, rt._q_cmd.copy()
+            was_latched, q_grip = rt.grip is not None, rt.safety.last.copy()
             r = rt.step(f)
-            if was_latched and not rt._latched:  # the grip ended in this frame
+            if was_latched and rt.grip is None:  # the grip ended in this frame
                 break
-        start = rt._q_vec_raw
+        start = rt.vector.q_start
         if resume:
-            assert np.array_equal(start[rt.tripod_idx], rt._retreat[1])
+            assert np.array_equal(start[rt.tripod_idx], rt.strategy.retreat.q_to)
             others = np.setdiff1d(np.arange(rt.hand.n), rt.tripod_idx)
             assert np.array_equal(start[others], q_grip[others])  # the grip's last command
         else:
             assert np.array_equal(start, r.q_vector)
-            assert not np.allclose(start[rt.tripod_idx], rt._retreat[1], atol=1e-3)
+            assert not np.allclose(start[rt.tripod_idx], rt.strategy.retreat.q_to, atol=1e-3)
 
 
 @pytest.mark.parametrize("key", ["resume_from_retreat", "clear_hold"])
@@ -275,17 +274,17 @@ def test_clear_hold_keeps_the_clearance_until_the_pinch_is_full():
         seen_ramp = False
         ended = False
         for f in rec:
-            was_latched = rt._latched
+            was_latched = rt.grip is not None
             rt.step(f)
-            ended = ended or (was_latched and not rt._latched)
+            ended = ended or (was_latched and rt.grip is None)
             w_pinch = rt.pinch.weight
             if ended and rt.pinch.engaged and 0.0 < w_pinch < cfg.vector.pinch.weight:
                 seen_ramp = True  # the operator closes again, the pinch weight is ramping up
                 if hold:
-                    assert rt._w_clear == pytest.approx(full)
+                    assert rt.levers.w_clear == pytest.approx(full)
                 else:
-                    assert rt._w_clear < full
-            if ended and rt._latched:
+                    assert rt.levers.w_clear < full
+            if ended and rt.grip is not None:
                 break
         assert seen_ramp
 
@@ -306,10 +305,10 @@ def test_regrasp_place_closes_about_the_last_grip_axis():
         rt = dextwist.Retargeter(cfg)
         errs = []
         for k in range(len(rec)):
-            mem_before = rt._grip_mem
+            mem_before = rt.levers.memory
             r = rt.step(frames[k])
             if r.intent.activated and mem_before is not None:
-                a, o = mem_before.in_palm(rt._T_base_palm)
+                a, o = mem_before.in_palm(rt.T_base_palm)
                 c = circumcentre(rt.hand.tips_in_palm(r.q_vector, TRIPOD_ROLES))
                 v = c - o
                 errs.append(float(np.linalg.norm(v - (v @ a) * a)))

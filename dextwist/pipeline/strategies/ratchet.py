@@ -1,10 +1,11 @@
-"""The wrist ratchet over a stream (``twist.grip.strategy = "ratchet"``): what the retargeter's tripod
-joints and arm command do in each phase of :mod:`dextwist.pipeline.ratchet`.
+"""The ``ratchet`` strategy (``twist.grip.strategy = "ratchet"``): the arm turns the grip, the fingers
+hold it, and the robot re-grasps where its last grip was; the phases of one grip are
+:class:`~dextwist.pipeline.strategies.ratchet_grip.RatchetGrip`'s.
 
-The retargeter asks it, frame by frame: which pose to latch at activation (:meth:`RatchetControl.
-latch_pose`), the held tripod joints while the gate is on (:meth:`hold`), the turned arm command
-(:meth:`arm_turned`), and the joint and arm commands between grips (:meth:`pause`). Frames: the robot
-base frame for arm commands (4, 4), the palm frame for tips (m); joints in rad, times in s.
+Frame by frame: which pose to latch at activation (:meth:`RatchetStrategy.latch_pose`), the held
+tripod joints while the gate is on (:meth:`RatchetStrategy.hold`), the turned arm command, and the
+joint and arm commands between grips (:meth:`RatchetStrategy.pause`). Frames: the robot base frame
+for arm commands (4, 4), the palm frame for tips (m); joints in rad, times in s.
 """
 
 from __future__ import annotations
@@ -13,11 +14,14 @@ import numpy as np
 
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.grip import GripConfig, radial_offsets
-from dextwist.pipeline.ratchet import RatchetGrip, grip_in_base, solve_tips
+from dextwist.pipeline.regrasp import RegraspLevers, Retreat
+from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
+from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
+from dextwist.robot.tip_ik import solve_tips
 
 
-class RatchetControl:
+class RatchetStrategy:
     """The ratchet's state between the retargeter's frames.
 
     Args:
@@ -26,7 +30,10 @@ class RatchetControl:
         grip: the grip configuration (``retreat``, ``retreat_time``, ``ratchet_*``, ``memory_time``).
         t_ramp: the pinch ramp time (s): the re-grasp closes over it.
         T_mount_palm: (4, 4) the palm in the mount frame (the arm commands the mount).
+        levers: the grip memory (the release retreat moves away from its axis); None: no retreat.
     """
+
+    name = "ratchet"
 
     def __init__(
         self,
@@ -35,8 +42,10 @@ class RatchetControl:
         grip: GripConfig,
         t_ramp: float,
         T_mount_palm: np.ndarray,
+        levers: RegraspLevers | None = None,
     ) -> None:
         self.hand, self.tripod_idx, self.g, self.t_ramp = hand, tripod_idx, grip, t_ramp
+        self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
         self.reset()
@@ -45,7 +54,7 @@ class RatchetControl:
         self.grip: RatchetGrip | None = None  # the grip being held or returned to
         self.closing = 0.0  # the re-grasp's closing fraction
         # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
-        self.retreat: tuple[np.ndarray, np.ndarray, float] | None = None
+        self.retreat: Retreat | None = None
 
     @property
     def engaged(self) -> bool:
@@ -58,16 +67,49 @@ class RatchetControl:
         goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
         return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
 
-    def latch_pose(self, q_vec: np.ndarray, q_cmd: np.ndarray, T_base_palm: np.ndarray) -> np.ndarray:
-        """The pose (n,) an activation latches: the vector stage's ``q_vec``, or while a re-grasp is
-        under way its closed pose (the remembered contact points; IK from the last command ``q_cmd``)."""
+    # ---- the GripStrategy protocol -----------------------------------------------------------
+    def latch_pose(self, f: StrategyFrame) -> np.ndarray:
+        """The pose (n,) an activation latches: the vector stage's, or while a re-grasp is under way
+        its closed pose (the remembered contact points; IK from the last command)."""
         if self.grip is None or not self.grip.docked:
-            return q_vec
-        q = q_vec.copy()
-        q[self.tripod_idx] = self.regrasp_pose(q_cmd, T_base_palm, 1.0)[self.tripod_idx]
+            return f.q_vector
+        q = f.q_vector.copy()
+        q[self.tripod_idx] = self.regrasp_pose(f.q_last, f.T_base_palm, 1.0)[self.tripod_idx]
         return q
 
-    def begin(
+    def begin(self, f: StrategyFrame, grip: LatchedGrip) -> None:
+        self.grip_latched(f.T_sent, grip.T_base_palm, grip.axis, grip.centre, grip.q, grip.tips)
+
+    def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
+        q = f.q_vector.copy()
+        q[self.tripod_idx] = self.hold(f.dt)
+        return JointCommand(q)
+
+    def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
+        theta_arm = f.theta_target - theta_fingers  # the arm turns what the held fingers do not
+        return ArmTurn(theta_arm, self.grip.arm_turned(theta_arm))
+
+    def end(self, f: StrategyFrame, episode: EpisodeEnd) -> None:
+        if not self.engaged:
+            return
+        idx = self.tripod_idx
+        if self.levers is not None and self.levers.memory is not None:
+            retreat = self.levers.retreat(self.hand, idx, f.q_last, f.T_base_palm, adaptive=True)
+        else:
+            retreat = Retreat(f.q_last[idx].copy(), f.q_last[idx].copy())
+        self.grip.end(episode.theta_arm, docked=self.g.ratchet_dock > 0.0)
+        self.retreat = retreat
+
+    def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
+        if not self.engaged:
+            return f.q_vector, f.T_live
+        return self.pause(f.q_vector, f.q_last, f.dt, f.T_live, f.T_sent, f.pinch_engaged)
+
+    def arm_command(self, T_live: np.ndarray) -> np.ndarray:
+        return T_live
+
+    # ---- the phases ----------------------------------------------------------------------------
+    def grip_latched(
         self,
         T_arm: np.ndarray,
         T_base_palm: np.ndarray,
@@ -100,15 +142,6 @@ class RatchetControl:
         T = self.g.retreat_time
         s = min(1.0, rg.t_held / T) if T > 0 else 1.0
         return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
-
-    def arm_turned(self, theta: float) -> np.ndarray:
-        """(4, 4) the grip's arm command turned by ``theta`` (rad) about its screw axis."""
-        return self.grip.arm_turned(theta)
-
-    def end(self, theta_arm: float, retreat: tuple[np.ndarray, np.ndarray, float]) -> None:
-        """The grip ended with the arm turned by ``theta_arm`` (rad); the tips go to ``retreat``."""
-        self.grip.end(theta_arm, docked=self.g.ratchet_dock > 0.0)
-        self.retreat = retreat
 
     def pause(
         self,
@@ -147,19 +180,19 @@ class RatchetControl:
         if phase == "retreat" or (phase == "return" and rg.docked):
             s = min(1.0, rg.t_since_end / T) if T > 0 else 1.0
             q_tri = q_end + s * (q_ret - q_end)
-            self.retreat = (q_end, q_ret, 0.0)
+            self.retreat = Retreat(q_end, q_ret, 0.0)
         elif rg.docked:  # the re-grasp
             step = dt / self.t_ramp if self.t_ramp > 0 else 1.0
             self.closing = min(1.0, self.closing + step) if pinch_engaged else self.closing
             arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * g.ratchet_lift)
             T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
             q_tri = self.regrasp_pose(q_cmd, T_palm, self.closing)[idx]
-            self.retreat = (q_end, q_tri, 0.0)
+            self.retreat = Retreat(q_end, q_tri, 0.0)
         else:  # let go: the tripod joints blend from where they were into the vector stage's pose
             t_off += dt
             b = min(1.0, t_off / T) if T > 0 else 1.0
             q_tri = (1.0 - b) * q_ret + b * q[idx]
-            self.retreat = (q_end, q_ret, t_off)
+            self.retreat = Retreat(q_end, q_ret, t_off)
             if b >= 1.0 and phase == "undocked":
                 self.reset()
         q[idx] = q_tri

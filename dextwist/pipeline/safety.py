@@ -1,0 +1,30 @@
+"""The safety stage: the last word on every joint command before it leaves the retargeter.
+
+Today it guarantees what the library promises: never a NaN, never outside the joint limits; a command
+that is not finite is replaced by the last one sent (the stream holds). This is the one place where
+glitch rejection and joint-velocity limits belong (issue 14).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dextwist.geometry.elementwise import all_finite
+from dextwist.robot.model import RobotHand
+
+
+class CommandSafety:
+    """Filters joint commands (n,) (rad) and remembers the last one sent (:attr:`last`)."""
+
+    def __init__(self, hand: RobotHand) -> None:
+        self.hand = hand
+        self.reset()
+
+    def reset(self) -> None:
+        self.last = self.hand.neutral()
+
+    def filter(self, q: np.ndarray) -> np.ndarray:
+        """The command to send for the proposed ``q`` (n,); it becomes :attr:`last`."""
+        q = self.last.copy() if not all_finite(q) else self.hand.clip(q)
+        self.last = q
+        return q

@@ -1,0 +1,125 @@
+"""What a grip strategy is: who turns the object once the tripod gate has latched a grip.
+
+The retargeter runs the same straight line every frame (human stage → vector stage → gate and intent
+→ strategy → safety → result) and hands the strategy one :class:`StrategyFrame`. A strategy keeps its
+own state between frames and is called at four moments of a grip:
+
+- :meth:`GripStrategy.begin` when the gate latches a grip (after :meth:`GripStrategy.latch_pose`
+  chose the pose to latch);
+- :meth:`GripStrategy.during` and :meth:`GripStrategy.turn` on every frame of the grip (joints, then
+  the arm once the retargeter has measured the robot tripod's turn);
+- :meth:`GripStrategy.end` when the grip ends;
+- :meth:`GripStrategy.between` on every frame outside a grip.
+
+A new strategy is one module implementing this protocol and one name in
+:data:`dextwist.pipeline.strategies.STRATEGIES`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from dextwist.objectives.twist import TwistReference
+
+
+class StrategyFrame(NamedTuple):
+    """What a strategy sees of one usable frame.
+
+    Attributes:
+        q_vector: (n,) the vector stage's (nominal) pose of this frame (rad).
+        q_last: (n,) the last joint command sent (rad).
+        dt: time since the previous frame (s).
+        theta_target: the intent's target angle of the grip (rad).
+        T_live: (4, 4) the operator's arm command of this frame (robot base frame).
+        T_sent: (4, 4) the last arm command sent.
+        T_base_palm: (4, 4) the commanded palm pose of the previous frame (robot base frame).
+        pinch_engaged: the operator's thumb–index–middle pinch is closed (hysteresis switch).
+    """
+
+    q_vector: np.ndarray
+    q_last: np.ndarray
+    dt: float
+    theta_target: float
+    T_live: np.ndarray
+    T_sent: np.ndarray
+    T_base_palm: np.ndarray
+    pinch_engaged: bool
+
+
+@dataclass(frozen=True)
+class LatchedGrip:
+    """The grip the gate latched (robot palm frame at activation, metres).
+
+    Attributes:
+        axis: (3,) unit screw axis a_ref (the tripod's oriented normal at activation).
+        centre: (3,) where the axis passes: the circumcentre of the tripod tips.
+        reference: the twist objective's latched reference (R_ref, a_ref, e_ref, c_ref, sign).
+        tips: (3, 3) thumb, index, middle tips at activation.
+        q: (n,) the latched joint configuration (rad).
+        T_base_palm: (4, 4) the commanded palm pose in the robot base frame at activation.
+    """
+
+    axis: np.ndarray
+    centre: np.ndarray
+    reference: TwistReference
+    tips: np.ndarray
+    q: np.ndarray
+    T_base_palm: np.ndarray
+
+
+class JointCommand(NamedTuple):
+    """A strategy's joint command (n,) (rad, before the safety stage) and the refinement's final cost
+    (NaN when it did not refine)."""
+
+    q: np.ndarray
+    twist_cost: float = float("nan")
+
+
+class ArmTurn(NamedTuple):
+    """The arm's part of a grip's turn (rad, accumulated over the grip) and the arm command (4, 4)."""
+
+    theta_arm: float
+    arm_cmd: np.ndarray
+
+
+class EpisodeEnd(NamedTuple):
+    """How a grip ended: the turn of the fingers and of the arm over it (rad). (The grip's last joint
+    command and palm pose are the frame's ``q_last`` and ``T_base_palm``.)"""
+
+    theta_fingers: float
+    theta_arm: float
+
+
+class GripStrategy(Protocol):
+    """Who turns a latched grip; see the module docstring for when each method is called."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget everything (a new stream)."""
+
+    def latch_pose(self, f: StrategyFrame) -> np.ndarray:
+        """The pose (n,) the gate latches when it opens in this frame."""
+
+    def begin(self, f: StrategyFrame, grip: LatchedGrip) -> None:
+        """A grip was latched."""
+
+    def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
+        """The joint command of a frame of the grip."""
+
+    def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
+        """The arm's part of the turn, given the robot tripod's measured turn ``theta_fingers`` (rad)
+        of the safe joint command."""
+
+    def end(self, f: StrategyFrame, episode: EpisodeEnd) -> None:
+        """The grip ended (also called when the gate closes on a grip that failed to latch)."""
+
+    def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
+        """Joint (n,) and arm (4, 4) commands of a frame outside a grip."""
+
+    def arm_command(self, T_live: np.ndarray) -> np.ndarray:
+        """The arm command (4, 4) for the operator's ``T_live`` when nothing else decides it (a held
+        frame)."""
