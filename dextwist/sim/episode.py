@@ -122,7 +122,7 @@ def run_sim(
         hold = cfg.hand.hold_base
         if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and obj is None):
             scene.set_base_target(r.arm_cmd)
-        ref = rt.twist_objective.ref
+        ref = r.grip.reference if r.grip is not None else None
         if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
             T_wp = scene.T_world_palm()
             a_world = T_wp[:3, :3] @ ref.a_ref

@@ -115,7 +115,7 @@ class LiveSim:
             or (hold == "object" and self.obj is None)
         ):
             self.scene.set_base_target(r.arm_cmd)
-        ref = self.rt.twist_objective.ref
+        ref = r.grip.reference if r.grip is not None else None
         if self.obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
             from dextwist.sim.objects import add_object
 
@@ -197,7 +197,7 @@ def run_teleop(
     def show(frame, r, status: str) -> None:
         if viewer is None or builder is None:
             return
-        ref = rt.twist_objective.ref
+        ref = r.grip.reference if r.grip is not None else None
         obj = sim.object_state() if sim is not None else None
 
         def make():

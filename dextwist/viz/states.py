@@ -85,11 +85,12 @@ class FrameBuilder:
         self, frame: HandFrame, result, rt=None, status: str = "", *, ref: TwistReference | None = None
     ) -> VizFrame:
         """The state after ``Retargeter.step(frame)`` returned ``result``. The latched reference (robot
-        axis, virtual object) is ``ref``, or read from ``rt.twist_objective.ref``."""
+        axis, virtual object) is ``ref``, or the result's latched grip (``rt`` is not needed)."""
         H, targets, R_P = self.human(frame)
         it = result.intent
-        if ref is None and rt is not None:
-            ref = rt.twist_objective.ref
+        grip = getattr(result, "grip", None)
+        if ref is None and grip is not None:
+            ref = grip.reference
         latched = bool(it.active and ref is not None and np.isfinite(result.axis_dev))
         f = VizFrame(
             t=frame.timestamp,
