@@ -3,10 +3,10 @@ import shutil
 import numpy as np
 import pytest
 from _helpers import fd_jacobian, random_q
-from dextwist.robots import robot_dir
 
 from dextwist.errors import RobotDescriptionError
 from dextwist.robot import RobotHand, load_description
+from dextwist.robots import robot_dir
 
 
 def test_tip_jacobians_match_finite_differences(any_robot, rng):
