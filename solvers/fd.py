@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+
 from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 

@@ -14,9 +14,9 @@ from typing import Any, ClassVar
 import numpy as np
 import qpsolvers
 import scipy.sparse
-from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 from dextwist.errors import SolverError
+from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 # QP solvers whose qpsolvers interface accepts an initial guess
 _WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}

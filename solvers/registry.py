@@ -9,9 +9,8 @@ from __future__ import annotations
 from importlib.metadata import entry_points
 from typing import Any
 
-from dextwist.solvers.base import Solver
-
 from dextwist.errors import UnknownSolverError
+from dextwist.solvers.base import Solver
 
 GROUP = "dextwist.solvers"
 _runtime: dict[str, type[Solver]] = {}

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from dextwist.solvers import available
 
 from dextwist.robot import RobotHand
+from dextwist.solvers import available
 
 BUNDLED = ("allegro_right", "allegro_left", "leap_right")
 SOLVERS = tuple(available())

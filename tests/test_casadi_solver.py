@@ -14,13 +14,12 @@ import pytest
 ca = pytest.importorskip("casadi")
 
 import dextwist.solvers.casadi_solver as mod  # noqa: E402
-from dextwist.solvers import LeastSquaresProblem, available, get_solver_class, make_solver  # noqa: E402
-
 from dextwist.errors import DegenerateTripodError, SolverError  # noqa: E402
 from dextwist.geometry.tripod import TRIPOD_ROLES  # noqa: E402
 from dextwist.objectives import TwistObjective, TwistWeights, VectorObjective  # noqa: E402
 from dextwist.objectives.symbolic import SymbolicResidual  # noqa: E402
 from dextwist.robot.model import RobotHand  # noqa: E402
+from dextwist.solvers import LeastSquaresProblem, available, get_solver_class, make_solver  # noqa: E402
 
 # well-conditioned twist weights for the comparison with plain gradient descent (fd)
 FD_WEIGHTS = TwistWeights(w_rot=1.0, w_conn=20.0, w_axis=1.0, w_pos=20.0, w_reg=0.1)

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from _helpers import grip_q, random_q
 from conftest import SOLVERS
-from dextwist.solvers import LeastSquaresProblem, Solver, SolveResult, available, make_solver, register
-from dextwist.solvers.registry import unregister
 
 from dextwist.errors import UnknownSolverError
 from dextwist.objectives import TwistObjective, VectorObjective
+from dextwist.solvers import LeastSquaresProblem, Solver, SolveResult, available, make_solver, register
+from dextwist.solvers.registry import unregister
 
 OPTIONS = {
     "fd": {"iterations": 300, "lr": 1.0},
