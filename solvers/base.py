@@ -7,12 +7,17 @@ minimise ‖r(x)‖² subject to lower ≤ x ≤ upper, starting at x0, each ite
 
 from __future__ import annotations
 
+import inspect
+import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, ClassVar
 
 import numpy as np
+
+from dextwist.errors import ConfigError
 
 
 @dataclass
@@ -44,15 +49,52 @@ class LeastSquaresProblem:
         return float(r @ r)
 
 
+class SolveStatus(str, Enum):
+    """How a solve ended (compares equal to its value: ``SolveStatus.CONVERGED == "converged"``).
+
+    ``OK`` (no criterion reported), ``CONVERGED`` (step or decrease under tol), ``MAX_ITER`` (the
+    iteration budget ran out), ``STALLED`` (no step lowered the cost), ``NONFINITE`` (the residual was
+    not finite: ``x`` is the clipped start), ``FAILED`` (the backend gave up; ``x`` must not be used).
+    """
+
+    OK = "ok"
+    CONVERGED = "converged"
+    MAX_ITER = "max_iter"
+    STALLED = "stalled"
+    NONFINITE = "nonfinite"
+    FAILED = "failed"
+
+    @property
+    def usable(self) -> bool:
+        """The result's ``x`` may be used (every status but FAILED: the others return a feasible
+        iterate, at worst the start)."""
+        return self is not SolveStatus.FAILED
+
+
 @dataclass
 class SolveResult:
-    """What a backend returns: solution x (n,), cost ‖r(x)‖², iterations used, and a status word."""
+    """What a backend returns: solution x (n,), cost ‖r(x)‖², iterations used, and a
+    :class:`SolveStatus` (a status word is converted; an unknown word becomes FAILED, kept in
+    ``info["status_detail"]``)."""
 
     x: np.ndarray
     cost: float
     iterations: int
-    status: str = "ok"
+    status: SolveStatus = SolveStatus.OK
     info: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.status, SolveStatus):
+            try:
+                self.status = SolveStatus(self.status)
+            except ValueError:
+                self.info["status_detail"] = self.status
+                self.status = SolveStatus.FAILED
+
+    @property
+    def usable(self) -> bool:
+        """``x`` may be used: the status allows it and x is finite."""
+        return self.status.usable and bool(np.isfinite(self.x).all())
 
 
 class Solver(ABC):
@@ -64,9 +106,36 @@ class Solver(ABC):
     name: ClassVar[str] = ""
     needs_jacobian: ClassVar[bool] = False
     needs_symbolic: ClassVar[bool] = False
+    # option → (lowest, highest) allowed value (None: unbounded); checked by :meth:`check_options`
+    option_ranges: ClassVar[dict[str, tuple[float | None, float | None]]] = {}
 
     def __init__(self, **options: Any) -> None:
         self.options = options
+
+    @classmethod
+    def option_defaults(cls) -> dict[str, Any] | None:
+        """The options the backend's constructor takes, with their defaults (None: a backend that
+        does not declare them, taking any keyword)."""
+        if cls.__init__ is Solver.__init__:
+            return None
+        sig = inspect.signature(cls.__init__)
+        kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+        return {n: p.default for n, p in sig.parameters.items() if n != "self" and p.kind in kinds}
+
+    @classmethod
+    def check_options(cls, options: Mapping[str, Any]) -> None:
+        """A ConfigError naming the option unless every one is known (the valid ones are listed), of
+        its default's type (bool, int, number, string) and within :attr:`option_ranges`."""
+        known = cls.option_defaults()
+        if known is None:
+            return
+        bad = sorted(set(options) - set(known))
+        if bad:
+            raise ConfigError(
+                f"unknown option(s) {bad} for solver {cls.name!r}; valid options: {sorted(known)}"
+            )
+        for k, v in options.items():
+            _check_option(cls.name, k, v, known[k], cls.option_ranges.get(k))
 
     @abstractmethod
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:
@@ -79,3 +148,24 @@ class Solver(ABC):
 def clip_box(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     """x clipped into [lower, upper]."""
     return np.minimum(np.maximum(x, lower), upper)
+
+
+def _check_option(solver: str, k: str, v: Any, default: Any, span: tuple | None) -> None:
+    where = f"option {k} of solver {solver!r}"
+    number = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
+    if isinstance(default, bool):
+        if not isinstance(v, bool):
+            raise ConfigError(f"{where} must be true or false, got {v!r}")
+    elif isinstance(default, int):
+        if not number or not float(v).is_integer():
+            raise ConfigError(f"{where} must be an integer, got {v!r}")
+    elif isinstance(default, float):
+        if not number or not math.isfinite(v):
+            raise ConfigError(f"{where} must be a finite number, got {v!r}")
+    elif isinstance(default, str) and not isinstance(v, str) and not (k == "codegen" and isinstance(v, bool)):
+        raise ConfigError(f"{where} must be a string, got {v!r}")
+    if span is not None and number:
+        lo, hi = span
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            span = f"[{lo}, {'inf)' if hi is None else f'{hi}]'}"
+            raise ConfigError(f"{where} must be in {span}, got {v!r}")

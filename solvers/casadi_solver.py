@@ -227,6 +227,7 @@ class CasadiSolver(Solver):
 
     name: ClassVar[str] = "casadi"
     needs_symbolic: ClassVar[bool] = True
+    option_ranges: ClassVar[dict] = {"max_iter": (1, None), "tol": (0.0, None), "damping": (0.0, None)}
 
     def __init__(
         self,
@@ -483,7 +484,8 @@ class CasadiSolver(Solver):
         sol = nlp(x0=x0, p=sym.params, lbx=lbx, ubx=ubx)
         st = nlp.stats()
         x = np.asarray(sol["x"]).ravel()
-        status = "converged" if st.get("success", False) else str(st.get("return_status", "failed"))
+        detail = str(st.get("return_status", "failed"))
+        status = "converged" if st.get("success", False) else "max_iter" if "Maximum" in detail else "failed"
         if not np.isfinite(x).all():
             x, status = x0, "nonfinite"
         x = clip_box(x, problem.lower, problem.upper)

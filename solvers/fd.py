@@ -23,6 +23,12 @@ class FiniteDifferenceSolver(Solver):
     max_halvings."""
 
     name: ClassVar[str] = "fd"
+    option_ranges: ClassVar[dict] = {
+        "iterations": (1, None),
+        "lr": (0.0, None),
+        "eps": (1e-12, 1.0),
+        "max_halvings": (0, 64),
+    }
 
     def __init__(
         self,

@@ -16,7 +16,7 @@ import qpsolvers
 import scipy.sparse
 
 from dextwist.errors import SolverError
-from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
+from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, SolveStatus, clip_box
 
 # QP solvers whose qpsolvers interface accepts an initial guess
 _WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
@@ -29,6 +29,7 @@ class GaussNewtonQPSolver(Solver):
 
     name: ClassVar[str] = "gn_qp"
     needs_jacobian: ClassVar[bool] = True
+    option_ranges: ClassVar[dict] = {"max_iter": (1, None), "tol": (0.0, None), "damping": (0.0, None)}
 
     def __init__(
         self,
@@ -127,7 +128,7 @@ class GaussNewtonQPSolver(Solver):
         cost = float(r @ r)
         lam = self.damping
         it = 0
-        status = "max_iter"
+        status = SolveStatus.MAX_ITER
         for it in range(1, self.max_iter + 1):  # noqa: B007
             lb = np.maximum(problem.lower - x, -step_max)
             ub = np.minimum(problem.upper - x, step_max)
@@ -150,13 +151,13 @@ class GaussNewtonQPSolver(Solver):
                     break
                 lam = max(10.0 * lam, 1e-4)
             if not accepted:
-                status = "converged" if tiny else "stalled"
+                status = SolveStatus.CONVERGED if tiny else SolveStatus.STALLED
                 break
             decrease = cost - c_new
             x, r, J, cost = x_new, r_new, J_new, c_new
             self._last_step[problem.key] = d
             lam = max(lam * 0.3, self.damping)
             if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
-                status = "converged"
+                status = SolveStatus.CONVERGED
                 break
         return SolveResult(x=x, cost=cost, iterations=it, status=status)

@@ -51,5 +51,7 @@ def get_solver_class(name: str) -> type[Solver]:
 
 
 def make_solver(name: str, **options: Any) -> Solver:
-    """An instance of backend ``name`` with its options."""
-    return get_solver_class(name)(**options)
+    """An instance of backend ``name`` with its options (checked: :meth:`Solver.check_options`)."""
+    cls = get_solver_class(name)
+    cls.check_options(options)
+    return cls(**options)

@@ -67,3 +67,113 @@ def test_pinch_tip_offset_enlarges_the_pinch_about_its_circumcentre():
     np.testing.assert_allclose(PinchConfig(tip_offset=0.012).size_factor(tips), 1.0 + 0.012 / rho)
     collinear = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.03, 0, 0]])
     assert PinchConfig(tip_offset=0.012).size_factor(collinear) == 1.0
+
+
+NAN, INF = float("nan"), float("inf")
+_SKEW = [[2.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+
+
+@pytest.mark.parametrize(
+    "data,msg",
+    [
+        (
+            {"solver": {"options": {"max_iter": "many"}}},
+            "option max_iter of solver 'gn_qp' must be an integer",
+        ),
+        ({"solver": {"options": {"max_iter": -3}}}, r"option max_iter .* must be in \[1, inf\)"),
+        (
+            {"solver": {"options": {"max_itr": 3}}},
+            r"unknown option\(s\) \['max_itr'\].*valid options: .*max_iter",
+        ),
+        ({"solver": {"name": "fd", "options": {"max_iter": 3}}}, r"valid options: \['backtrack', 'eps'"),
+        ({"vector": {"solver": {"options": {"tol": NAN}}}}, r"\[vector.solver\]: option tol"),
+        ({"solver": {"options": 3}}, "solver.options must be a table"),
+        ({"vector": {"beta": -1}}, r"vector.beta must be in \[0.0, inf\), got -1"),
+        ({"vector": {"huber_delta": -0.01}}, r"vector.huber_delta must be in \(0.0, inf\)"),
+        ({"vector": {"step_max": 0}}, r"vector.step_max must be in \(0.0"),
+        ({"vector": {"step_max": NAN}}, "vector.step_max must be finite, got nan"),
+        ({"twist": {"delta_max": INF}}, "twist.delta_max must be finite, got inf"),
+        ({"arm": {"translation_scale": NAN}}, "arm.translation_scale must be finite"),
+        ({"arm": {"translation_scale": -1.0}}, "arm.translation_scale must be in"),
+        ({"twist": {"weights": {"w_rot": -1.0}}}, r"twist.weights.w_rot must be a finite number ≥ 0, got -1"),
+        ({"twist": {"weights": {"w_conn": INF}}}, "twist.weights.w_conn must be finite"),
+        ({"arm": {"T_headset_to_base": _SKEW}}, "arm.T_headset_to_base must be a rigid transform"),
+        ({"min_confidence": 2}, r"min_confidence must be in \[0.0, 1.0\], got 2"),
+        ({"bogus": 1}, r"unknown key\(s\) \['bogus'\] in the top level; valid keys: \['arm', 'intent'"),
+        ({"twist": {"ratchet": {"dock": 0.5}}}, r"ratchet.dock must be in \[0.0, 0.2\]"),
+        ({"twist": {"fingers": {"arm_assist": 1}}}, "twist.fingers.arm_assist must be true or false"),
+        ({"intent": {"glitch_frames": 2.5}}, "intent.glitch_frames must be an integer"),
+        ({"twist": "strong"}, r"\[twist\] must be a table"),
+    ],
+)
+def test_every_section_checks_types_and_ranges(data, msg):
+    """Issue 19: bad values are a ConfigError naming the key and the value (never a traceback or a
+    silently wrong result)."""
+    with pytest.raises(ConfigError, match=msg):
+        config_from_dict(data)
+
+
+def test_a_config_with_only_a_solver_section_works(tmp_path):
+    import dextwist
+
+    p = tmp_path / "only_solver.toml"
+    p.write_text('[solver]\nname = "fd"\n')
+    cfg = load_config(p)
+    assert cfg.robot == "allegro_right" and cfg.solver.name == "fd"
+    assert dextwist.Retargeter(cfg).hand.desc.name.startswith("allegro")
+
+
+def test_one_nested_replace():
+    """Nested tables and dotted keys change nested fields; everything else is kept; the result is
+    checked like a file."""
+    from dextwist.pipeline.config import SolverConfig, replace
+
+    cfg = load_config("default")
+    a = replace(cfg, {"twist": {"grip": {"retreat": 0.0}, "refine": "restart"}, "mode": "vector"})
+    b = replace(cfg, {"twist.grip.retreat": 0.0, "twist.refine": "restart"}, mode="vector")
+    assert a == b or repr(a) == repr(b)
+    assert a.twist.grip.retreat == 0.0 and a.twist.refine == "restart" and a.mode == "vector"
+    assert a.twist.grip.place_weight == cfg.twist.grip.place_weight and a.vector == cfg.vector
+    assert cfg.replace(solver=SolverConfig("fd")).solver.name == "fd"  # the method is the same function
+    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['retreet'\] in \[twist.grip\]"):
+        replace(cfg, {"twist": {"grip": {"retreet": 0.0}}})
+    with pytest.raises(ConfigError, match=r"grip\.retreat must be in"):
+        replace(cfg, {"twist.grip.retreat": 1.0})
+    with pytest.raises(ConfigError, match=r"twist\.delta_max must be a number"):
+        replace(cfg, {"twist": {"delta_max": "wide"}})
+
+
+def test_strategy_settings_have_their_own_sections_and_old_keys_still_read():
+    from dextwist.pipeline.config import replace
+
+    new = config_from_dict({"twist": {"fingers": {"arm_assist": False}, "ratchet": {"dock": 0.0}}})
+    old = config_from_dict({"twist": {"grip": {"arm_assist": False, "ratchet_dock": 0.0}}})
+    assert new.twist.fingers == old.twist.fingers and new.twist.ratchet == old.twist.ratchet
+    assert not new.twist.fingers.arm_assist and new.twist.ratchet.dock == 0.0
+    cfg = replace(load_config("default"), {"twist": {"grip": {"ratchet_relief": 0.001, "retreat": 0.01}}})
+    assert cfg.twist.ratchet.relief == 0.001 and cfg.twist.grip.retreat == 0.01
+
+
+def test_nested_section_types_come_from_the_fields():
+    import dataclasses
+
+    from dextwist.pipeline.config import RetargeterConfig
+    from dextwist.pipeline.sections import section_type
+
+    cfg = RetargeterConfig()
+    for f in dataclasses.fields(RetargeterConfig):
+        value = getattr(cfg, f.name)
+        assert section_type(RetargeterConfig, f.name) is (
+            type(value) if dataclasses.is_dataclass(value) else None
+        )
+    assert section_type(type(cfg.twist), "ratchet").__name__ == "RatchetConfig"
+
+
+def test_solvers_check_their_options_when_built():
+    from dextwist.solvers import make_solver
+
+    with pytest.raises(ConfigError, match=r"unknown option\(s\) \['max_itr'\] for solver 'gn_qp'"):
+        make_solver("gn_qp", max_itr=3)
+    with pytest.raises(ConfigError, match="lr of solver 'fd' must be a finite number"):
+        make_solver("fd", lr="fast")
+    assert make_solver("fd", iterations=2).iterations == 2

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from dextwist.errors import ConfigError
+from dextwist.geometry.se3 import T_rotation_about_line
 from dextwist.geometry.tripod import TRIPOD_ROLES
-from dextwist.pipeline.grip import GripConfig, T_rotation_about_line
+from dextwist.pipeline.grip import GripConfig, RatchetConfig
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, blend_about_point
 from dextwist.robot.tip_ik import solve_tips
 
@@ -115,5 +116,5 @@ def test_solve_tips_reaches_reachable_tips(allegro):
 def test_bad_strategy_and_dock_are_config_errors():
     with pytest.raises(ConfigError, match="strategy"):
         GripConfig(strategy="wrist")
-    with pytest.raises(ConfigError, match="ratchet_dock"):
-        GripConfig(ratchet_dock=-0.01)
+    with pytest.raises(ConfigError, match=r"ratchet\.dock"):
+        RatchetConfig(dock=-0.01)

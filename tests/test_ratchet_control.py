@@ -6,9 +6,10 @@ import pytest
 import dextwist
 from dextwist import synth
 from dextwist.evaluation import apply_changes
+from dextwist.geometry.se3 import T_rotation_about_line, radial_offsets
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.config import SolverConfig
-from dextwist.pipeline.grip import T_rotation_about_line, circumcentre, radial_offsets
+from dextwist.pipeline.grip import circumcentre
 
 DEG = np.pi / 180.0
 
@@ -42,8 +43,8 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
         assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.arm_cmd))
         assert np.all(r.q >= rt.hand.q_lower) and np.all(r.q <= rt.hand.q_upper)
     # in every grip the tripod joints go from the latched pose to the relieved one (the tips eased out
-    # radially by ratchet_relief) and then hold; the arm turns about the grip's axis by theta_arm
-    relief = rt.config.twist.grip.ratchet_relief
+    # radially by ratchet.relief) and then hold; the arm turns about the grip's axis by theta_arm
+    relief = rt.config.twist.ratchet.relief
     n_ease = round(rt.config.twist.grip.retreat_time * 30.0)
     starts = np.flatnonzero(active[1:] & ~active[:-1]) + 1
     for s, g in zip(starts, grips, strict=True):
@@ -51,7 +52,7 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
         f = float((rs[s].q[rt.tripod_idx] - g.q_tripod) @ d / (d @ d))
         assert 0.0 < f < 1.0
         np.testing.assert_allclose(rs[s].q[rt.tripod_idx], g.q_tripod + f * d, atol=1e-12)
-        # the relieved tips lie ratchet_relief further out from the grip's axis (palm frame)
+        # the relieved tips lie ratchet.relief further out from the grip's axis (palm frame)
         q0, q1 = rs[s].q.copy(), rs[s].q.copy()
         q0[rt.tripod_idx], q1[rt.tripod_idx] = g.q_tripod, g.q_relieved
         P0, P1 = rt.hand.tips_in_palm(q0, TRIPOD_ROLES), rt.hand.tips_in_palm(q1, TRIPOD_ROLES)
@@ -73,7 +74,7 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
 
 def test_ratchet_regrasps_at_the_last_grips_contact_points(ratchet_run):
     """Each re-grasp closes the tips onto where the previous grip held (robot base frame), with the arm
-    docked at that grip's pose (the operator's hand stays within ratchet_dock between grips)."""
+    docked at that grip's pose (the operator's hand stays within ratchet.dock between grips)."""
     grips = ratchet_run[2]
     for prev, nxt in zip(grips[:-1], grips[1:], strict=True):
         assert np.abs(nxt.tips - prev.tips).max() < 1e-3
@@ -110,16 +111,16 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
     """RatchetStrategy alone, on the Allegro: the held pose eases into the relief (tips 0.6 mm out),
     the pause keeps the arm at the turned grip while the tips retreat, the re-grasp closes onto the
     latched contact points as the pinch holds, and past ``memory_time`` the ratchet lets go."""
-    from dextwist.pipeline.grip import GripConfig
+    from dextwist.pipeline.grip import GripConfig, RatchetConfig
     from dextwist.pipeline.pinch import PinchConfig
     from dextwist.pipeline.regrasp import RegraspLevers
     from dextwist.pipeline.strategies import EpisodeEnd, LatchedGrip, StrategyFrame
     from dextwist.pipeline.strategies.ratchet import RatchetStrategy
 
-    g = GripConfig(strategy="ratchet")
+    g, r = GripConfig(strategy="ratchet"), RatchetConfig()
     idx = allegro.finger_joints(TRIPOD_ROLES)
     levers = RegraspLevers(g, PinchConfig())
-    ctl = RatchetStrategy(allegro, idx, g, t_ramp=0.2, T_mount_palm=np.eye(4), levers=levers)
+    ctl = RatchetStrategy(allegro, idx, g, r, t_ramp=0.2, T_mount_palm=np.eye(4), levers=levers)
     q = allegro.neutral()
     q[idx] += 0.3
     tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
@@ -142,7 +143,7 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
         q_held[idx] = ctl.hold(1.0 / 30.0)
     _, rho0 = radial_offsets(tips, axis, point)
     _, rho1 = radial_offsets(allegro.tips_in_palm(q_held, TRIPOD_ROLES), axis, point)
-    assert np.allclose(rho1 - rho0, g.ratchet_relief, atol=5e-5)
+    assert np.allclose(rho1 - rho0, r.relief, atol=5e-5)
     theta = 0.6
     turn = ctl.turn(frame(q, q_held, theta=theta), grip, 0.0)
     T_turned = turn.arm_cmd

@@ -157,13 +157,13 @@ def test_centroid_offset_is_the_float_twin_of_the_circumcentre():
 
 
 def test_rotations_about_a_line_and_of_pair_vectors():
-    from dextwist.arm_math import rotation_about
-    from dextwist.pipeline.grip import (
-        GripMemory,
+    from dextwist.geometry.se3 import (
         T_rotation_about_line,
         rotate_pair_vectors,
+        rotation_about,
         then_rotate_about_line,
     )
+    from dextwist.pipeline.grip import GripMemory
 
     rng = np.random.default_rng(4)
     a = rng.normal(size=3)
@@ -234,7 +234,7 @@ def test_vector_stage_resumes_from_the_retreat_pose():
 
     rec = synth.make_twist_recording(2, n_grips=2)
     for resume in (True, False):
-        cfg = apply_changes(_rt("gn_qp").config, {"twist": {"grip": {"resume_from_retreat": resume}}})
+        cfg = apply_changes(_rt("gn_qp").config, {"twist": {"fingers": {"resume_from_retreat": resume}}})
         rt = dextwist.Retargeter(cfg)
         for f in rec:
             was_latched, q_grip = rt.grip is not None, rt.safety.last.copy()
@@ -251,13 +251,15 @@ def test_vector_stage_resumes_from_the_retreat_pose():
             assert not np.allclose(start[rt.tripod_idx], rt.strategy.retreat.q_to, atol=1e-3)
 
 
-@pytest.mark.parametrize("key", ["resume_from_retreat", "clear_hold"])
+@pytest.mark.parametrize("key", ["fingers.resume_from_retreat", "fingers.arm_assist", "grip.clear_hold"])
 def test_grip_switches_must_be_bools(key):
     from dextwist.errors import ConfigError
-    from dextwist.pipeline.grip import GripConfig
+    from dextwist.pipeline.grip import FingersConfig, GripConfig
 
+    section, name = key.split(".")
+    cls = FingersConfig if section == "fingers" else GripConfig
     with pytest.raises(ConfigError, match=key):
-        GripConfig(**{key: 1})
+        cls(**{name: 1})
 
 
 def test_clear_hold_keeps_the_clearance_until_the_pinch_is_full():

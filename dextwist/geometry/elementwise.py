@@ -1,11 +1,18 @@
 """Element-wise 3-vector algebra over leading batch axes (..., 3), for stages that run on one frame or on
 a whole recording with bit-for-bit the same result: only element-wise ufuncs in a fixed order (no BLAS
 matrix products, no reductions whose summation order could depend on the batch size).
+
+Each batched form has a float twin (``*_one``) beside it, on 3-tuples and nested lists of Python
+floats: the same operations in the same order, so a single frame converted on floats (where numpy's
+per-call overhead would dominate) is bit for bit the frame converted in its recording
+(``tests/test_geometry_twins.py``).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import operator
 
 import numpy as np
 
@@ -15,6 +22,21 @@ MIN_LENGTH = 1e-9  # m: shorter knuckle vectors cannot orient a frame
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Σ_k a[..., k] b[..., k] over the last axis of length 3, in a fixed order."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
+def dot_one(a, b) -> float:
+    """:func:`dot` of two 3-sequences of floats."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def sub_one(a, b) -> tuple[float, float, float]:
+    """a − b of two 3-sequences of floats."""
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale_one(s: float, v) -> tuple[float, float, float]:
+    """s v of a 3-sequence of floats."""
+    return (s * v[0], s * v[1], s * v[2])
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -29,12 +51,25 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
+def cross_one(a, b) -> tuple[float, float, float]:
+    """:func:`cross` of two 3-sequences of floats."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
 def unit(v: np.ndarray) -> np.ndarray:
     """v / ‖v‖ over the last axis; NaN where ‖v‖ is below :data:`MIN_LENGTH` or not finite."""
     n = np.sqrt(dot(v, v))
     bad = ~(n >= MIN_LENGTH)  # NaN compares False
     n = np.where(bad, np.nan, n)
     return v / n[..., None]
+
+
+def unit_one(v) -> tuple[float, float, float]:
+    """:func:`unit` of a 3-sequence of floats (NaNs where it is too short)."""
+    n = math.sqrt(dot_one(v, v))
+    if not n >= MIN_LENGTH:  # NaN compares False
+        n = math.nan
+    return (v[0] / n, v[1] / n, v[2] / n)
 
 
 def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -45,6 +80,29 @@ def matmul(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     for j in range(1, m):
         C = C + A[..., :, j, None] * B[..., None, j, :]
     return C
+
+
+def vecmat_one(u, R) -> tuple[float, float, float]:
+    """:func:`matmul` of a row 3-vector and a 3×3 matrix (rows of floats): u @ R, summed in index
+    order."""
+    return tuple(u[0] * R[0][j] + u[1] * R[1][j] + u[2] * R[2][j] for j in range(3))
+
+
+def matmul_one(A, B) -> list[list[float]]:
+    """:func:`matmul` of nested lists of floats, summed in index order."""
+    n = len(B)
+    return [[sum_in_order(row[k] * B[k][j] for k in range(n)) for j in range(len(B[0]))] for row in A]
+
+
+def columns_one(x, y, z) -> list[list[float]]:
+    """Rows of the 3×3 matrix with columns x, y, z (3-sequences of floats)."""
+    return [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]]
+
+
+def sum_in_order(terms) -> float:
+    """Σ terms, left to right from the first term, as :func:`matmul` sums (the built-in ``sum``
+    starts from 0, which turns a −0.0 into 0.0, and compensates its rounding from Python 3.12 on)."""
+    return functools.reduce(operator.add, terms)
 
 
 def pose(x: np.ndarray, y: np.ndarray, z: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -1,7 +1,8 @@
 """What an objective is: a residual vector r(x) (m,) with Jacobian J(x) (m, n), so J = ‖r‖².
 
 Objectives know the robot and the targets; they know nothing of solvers. They hand a solver a
-:class:`dextwist.solvers.LeastSquaresProblem` through :meth:`Objective.problem`.
+:class:`dextwist.solvers.LeastSquaresProblem` (the solver contract) through :func:`build_problem`
+(or :meth:`Objective.problem`): the one place that problem is made.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ from abc import ABC, abstractmethod
 from typing import Any
 
 import numpy as np
+
+from dextwist.solvers.base import LeastSquaresProblem
 
 _symbolic_form: Any = None
 
@@ -27,6 +30,13 @@ class Objective(ABC):
     def residual_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """r(x) (m,) and its Jacobian (m, n)."""
 
+    def problem(
+        self, x0: np.ndarray, lower: np.ndarray, upper: np.ndarray, step_max: float | np.ndarray, key: str
+    ) -> LeastSquaresProblem:
+        """The bounded least-squares problem of this objective in its current state: see
+        :func:`build_problem`."""
+        return build_problem(self, x0, lower, upper, step_max, key)
+
     def cost(self, x: np.ndarray) -> float:
         """‖r(x)‖²."""
         r = self.residual(x)
@@ -43,3 +53,28 @@ class Objective(ABC):
 
             _symbolic_form = symbolic_form
         return _symbolic_form(self)
+
+
+def build_problem(
+    objective: Objective,
+    x0: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    step_max: float | np.ndarray,
+    key: str,
+) -> LeastSquaresProblem:
+    """The :class:`LeastSquaresProblem` of ``objective`` (its residual, Jacobian, symbolic form and,
+    when it has one, batched residual) from ``x0`` (n,) within ``lower``/``upper`` (n,), each
+    iteration's step bounded by ``step_max``; ``key`` names the problem stream (backends cache and
+    warm-start per key)."""
+    return LeastSquaresProblem(
+        residual=objective.residual,
+        residual_jacobian=objective.residual_jacobian,
+        x0=x0,
+        lower=lower,
+        upper=upper,
+        step_max=step_max,
+        symbolic=objective.symbolic,
+        key=key,
+        residual_batch=getattr(objective, "residual_batch", None),
+    )

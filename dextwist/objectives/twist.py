@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dextwist.errors import DegenerateTripodError
+from dextwist.errors import ConfigError, DegenerateTripodError
 from dextwist.geometry.batch import log3_batch, tripod_batch
 from dextwist.geometry.so3 import Jlog3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES, Tripod, cross, tripod_from_stack
@@ -33,6 +33,15 @@ class TwistWeights:
     w_pos: float = 2000.0
     w_reg: float = 1e-3
     squeeze: float = 1.0
+
+    def __post_init__(self) -> None:
+        for k in ("w_rot", "w_conn", "w_axis", "w_pos", "w_reg"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0.0 <= v < math.inf:
+                raise ConfigError(f"twist.weights.{k} must be a finite number ≥ 0, got {v!r}")
+        s = self.squeeze
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0.0 < s < math.inf:
+            raise ConfigError(f"twist.weights.squeeze must be a finite number > 0, got {s!r}")
 
 
 @dataclass

@@ -1,7 +1,9 @@
 """Configuration of a :class:`~dextwist.pipeline.retargeter.Retargeter`, read from TOML.
 
 Every parameter has a default (documented in docs/config.md); a file needs only what it changes.
-Unknown keys fail with their name and the known keys of their section.
+Unknown keys fail with their name and the valid keys of their section; every value is checked for
+its type and range (:mod:`dextwist.pipeline.sections`). Change a config with :func:`replace`
+(nested tables or dotted keys).
 """
 
 from __future__ import annotations
@@ -15,24 +17,51 @@ from typing import Any
 import numpy as np
 
 from dextwist._toml import load_toml
-from dextwist.errors import ConfigError
+from dextwist.errors import ConfigError, UnknownSolverError
 from dextwist.intent.estimator import IntentConfig
-from dextwist.intent.gate import GateConfig
 from dextwist.objectives.twist import TwistWeights
-from dextwist.pipeline.grip import GripConfig
+from dextwist.pipeline.grip import FingersConfig, GripConfig, RatchetConfig
 from dextwist.pipeline.pinch import PinchConfig
+from dextwist.pipeline.sections import build, check_choice, check_range, replace
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 MODES = ("vector", "dextwist")
 REFINE_MODES = ("restart", "warm")
+DEFAULT_ROBOT = "allegro_right"
+
+__all__ = [
+    "ArmConfig",
+    "RetargeterConfig",
+    "SolverConfig",
+    "TwistConfig",
+    "VectorConfig",
+    "bundled_configs",
+    "config_from_dict",
+    "load_config",
+    "replace",
+]
 
 
 @dataclass(frozen=True)
 class SolverConfig:
-    """A backend by registered name, with its options (passed to the backend's constructor)."""
+    """A backend by registered name, with its options (passed to the backend's constructor; checked
+    against the options the backend takes when it is installed)."""
 
     name: str = "gn_qp"
     options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"solver name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.options, dict):
+            raise ConfigError(f"solver options must be a table, got {self.options!r}")
+        from dextwist.solvers.registry import get_solver_class
+
+        try:
+            cls = get_solver_class(self.name)
+        except UnknownSolverError:
+            return  # (a backend registered later, or a typo reported when the retargeter is built)
+        cls.check_options(self.options)
 
 
 @dataclass(frozen=True)
@@ -46,33 +75,63 @@ class VectorConfig:
     solver: SolverConfig = field(default_factory=lambda: SolverConfig("gn_qp", {"max_iter": 5, "tol": 1e-4}))
     pinch: PinchConfig = field(default_factory=PinchConfig)
 
+    def __post_init__(self) -> None:
+        check_range("vector", "huber_delta", self.huber_delta, 0.0, lo_open=True)
+        check_range("vector", "beta", self.beta, 0.0)
+        check_range("vector", "low_pass_alpha", self.low_pass_alpha, 0.0, 1.0, lo_open=True)
+        check_range("vector", "step_max", self.step_max, 0.0, lo_open=True)
+
 
 @dataclass(frozen=True)
 class TwistConfig:
-    """The residual refinement (§3.9): weights, residual bound (rad), per-iteration step bound (rad)."""
+    """The residual refinement (§3.9): weights, residual bound (rad), per-iteration step bound (rad);
+    the grip levers (``grip``) and each strategy's own settings (``fingers``, ``ratchet``)."""
 
     weights: TwistWeights = field(default_factory=TwistWeights)
     delta_max: float = 0.6
     step_max: float = 0.25
     refine: str = "warm"
     grip: GripConfig = field(default_factory=GripConfig)
+    fingers: FingersConfig = field(default_factory=FingersConfig)
+    ratchet: RatchetConfig = field(default_factory=RatchetConfig)
+
+    def __post_init__(self) -> None:
+        check_range("twist", "delta_max", self.delta_max, 0.0, lo_open=True)
+        check_range("twist", "step_max", self.step_max, 0.0, lo_open=True)
+        check_choice("twist", "refine", self.refine, REFINE_MODES)
 
 
 @dataclass(frozen=True)
 class ArmConfig:
-    """Arm command (§3.10): T_cmd = T_headset_to_base · T_scale · T_palm_to_headset · T_palm_to_mount."""
+    """Arm command (§3.10): T_cmd = T_headset_to_base · T_scale · T_palm_to_headset · T_palm_to_mount.
+    Both transforms must be rigid; ``translation_scale`` > 0."""
 
     T_headset_to_base: np.ndarray = field(default_factory=lambda: np.eye(4))
     T_palm_to_mount: np.ndarray = field(default_factory=lambda: np.eye(4))
     translation_scale: float = 1.0
 
+    def __post_init__(self) -> None:
+        for k in ("T_headset_to_base", "T_palm_to_mount"):
+            _check_rigid(f"arm.{k}", getattr(self, k))
+        check_range("arm", "translation_scale", self.translation_scale, 0.0, lo_open=True)
+
+
+def _check_rigid(key: str, T: Any) -> None:
+    T = np.asarray(T, dtype=float)
+    if T.shape != (4, 4) or not np.isfinite(T).all():
+        raise ConfigError(f"{key} must be a finite 4x4 matrix, got {T.tolist()}")
+    R = T[:3, :3]
+    rigid = np.allclose(R @ R.T, np.eye(3), atol=1e-6) and np.linalg.det(R) > 0
+    if not rigid or not np.array_equal(T[3], [0.0, 0.0, 0.0, 1.0]):
+        raise ConfigError(f"{key} must be a rigid transform (rotation, translation, last row 0 0 0 1)")
+
 
 @dataclass(frozen=True)
 class RetargeterConfig:
-    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path (required:
-    ``load_config("default")`` gives the bundled default)."""
+    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path (default: the
+    Allegro, right)."""
 
-    robot: str = ""
+    robot: str = DEFAULT_ROBOT
     mode: str = "dextwist"
     solver: SolverConfig = field(default_factory=SolverConfig)
     vector: VectorConfig = field(default_factory=VectorConfig)
@@ -83,68 +142,19 @@ class RetargeterConfig:
     source: str = ""
 
     def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise ConfigError(f"mode must be one of {MODES}, got {self.mode!r}")
-        if self.twist.refine not in REFINE_MODES:
-            raise ConfigError(f"twist.refine must be one of {REFINE_MODES}, got {self.twist.refine!r}")
-        if not 0 < self.vector.low_pass_alpha <= 1:
-            raise ConfigError(f"vector.low_pass_alpha must be in (0, 1], got {self.vector.low_pass_alpha}")
-        if self.twist.delta_max <= 0 or self.twist.step_max <= 0:
-            raise ConfigError("twist.delta_max and twist.step_max must be positive")
+        check_choice("", "mode", self.mode, MODES)
+        check_range("", "min_confidence", self.min_confidence, 0.0, 1.0)
 
-    def replace(self, **changes: Any) -> RetargeterConfig:
-        """A copy with top-level fields changed."""
-        return dataclasses.replace(self, **changes)
+    def replace(self, changes: dict[str, Any] | None = None, /, **kw: Any) -> RetargeterConfig:
+        """A copy with fields changed (nested tables or dotted keys): see :func:`replace`."""
+        return replace(self, changes, **kw)
 
 
 # ---- reading ------------------------------------------------------------------------------------
-def _build(cls: type, data: dict[str, Any], where: str) -> Any:
-    if not isinstance(data, dict):
-        raise ConfigError(f"{where} must be a table, got {type(data).__name__}")
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.name != "source"}
-    unknown = set(data) - set(fields)
-    if unknown:
-        raise ConfigError(f"unknown key(s) {sorted(unknown)} in [{where}]; known keys: {sorted(fields)}")
-    kw: dict[str, Any] = {}
-    nested = {
-        "solver": SolverConfig,
-        "vector": VectorConfig,
-        "twist": TwistConfig,
-        "intent": IntentConfig,
-        "arm": ArmConfig,
-        "weights": TwistWeights,
-        "gate": GateConfig,
-        "pinch": PinchConfig,
-        "grip": GripConfig,
-    }
-    for k, v in data.items():
-        if k in nested and dataclasses.is_dataclass(nested[k]) and k != "options":
-            kw[k] = _build(nested[k], v, f"{where}.{k}" if where else k)
-        elif k.startswith("T_"):
-            T = np.asarray(v, dtype=float)
-            if T.shape != (4, 4):
-                raise ConfigError(f"{where}.{k} must be a 4x4 matrix")
-            kw[k] = T
-        else:
-            default = fields[k].default
-            if isinstance(default, bool) and not isinstance(v, bool):
-                raise ConfigError(f"{where}.{k} must be true or false, got {v!r}")
-            number = isinstance(default, (int, float)) and not isinstance(default, bool)
-            if number and (not isinstance(v, (int, float)) or isinstance(v, bool)):
-                raise ConfigError(f"{where}.{k} must be a number, got {v!r}")
-            kw[k] = v
-    try:
-        return cls(**kw)
-    except ConfigError as e:
-        raise ConfigError(f"[{where or 'top'}]: {e}") from None
-    except TypeError as e:
-        raise ConfigError(f"[{where or 'top'}]: {e}") from None
-
-
 def config_from_dict(data: dict[str, Any], source: str = "") -> RetargeterConfig:
     """Build a config from a parsed TOML table; errors name the bad key."""
     try:
-        cfg = _build(RetargeterConfig, data, "")
+        cfg = build(RetargeterConfig, data, "")
     except ConfigError as e:
         raise ConfigError(f"config {source}: {e}" if source else str(e)) from None
     return dataclasses.replace(cfg, source=source)

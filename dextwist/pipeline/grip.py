@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dextwist.arm_math import rotation_rows
 from dextwist.errors import ConfigError
 from dextwist.geometry.elementwise import circumcentre_offset, circumcentre_offset_one
+from dextwist.pipeline.sections import check_choice, check_range
 
 CLOSURE_REFS = ("robot", "human")
 STRATEGIES = ("fingers", "ratchet")
@@ -28,20 +28,21 @@ DIRECTIONS = ("previous", "none")
 
 @dataclass(frozen=True)
 class GripConfig:
-    """Levers 2–4. Angles in radians, times in seconds.
+    """Levers 2–4, for every strategy (``[twist.grip]``). Angles in radians, times in seconds.
 
     Attributes:
+        strategy: who turns the grip: ``fingers`` (the refinement turns the tripod joints, the arm
+            takes what they cannot reach; settings in ``[twist.fingers]``) or ``ratchet``
+            (:mod:`dextwist.pipeline.strategies.ratchet`: the tripod joints hold, the arm turns the
+            whole grip about its screw axis, and the robot re-grasps where its last grip was;
+            settings in ``[twist.ratchet]``).
         closure_ref: ``robot`` (the robot tripod's closure at activation, the paper) or ``human``
             (the operator's tripod at activation, times ``vector.pinch.scaling``: a pinch sized for
             the object).
         prerotate: pre-rotation of the grip against the expected direction (0 = off).
         direction: how the expected direction is predicted: ``previous`` (sign of the previous grip's
             twist) or ``none``.
-        arm_assist: hand the twist the tripod cannot make to the arm.
-        arm_deadband: shortfall (rad) the fingers may leave before the arm takes over.
         arm_return_time: after a grip the arm's extra rotation returns to zero over this time.
-        release_time: after a grip the refinement's correction of the tripod joints fades out over
-            this time instead of vanishing in one frame (which would flick the object back).
         place_weight: re-grasp place (per m²; 0 = off): while the operator pinches, the vector stage
             closes the tripod about the screw axis of the last grip (latched at its activation, robot
             palm frame, carried through the arm command's motion since), so a re-grasp meets the
@@ -58,41 +59,15 @@ class GripConfig:
             grip left them radially away from the grip's screw axis (first out to the grip's largest
             tip radius, then by this distance, and ``retreat_lift`` toward the palm, along −a_ref) over
             ``retreat_time``, then the tripod joints blend into the vector stage's pose over as long
-            again. It replaces the ``release_time`` fade.
+            again. It replaces the ``fingers.release_time`` fade.
         retreat_lift: the retreat's part along the screw axis, toward the palm (m).
         retreat_time: the retreat's duration (s).
-        resume_from_retreat: with a retreat, the vector stage's solves after the grip start (warm start
-            and smoothing anchor) from the retreat pose (the tripod joints where the retreat goes, the
-            other joints where the command was) instead of its own pose beside the grip. Mostly it is
-            back there within a frame or two; where the operator's open hand fits two poses (the
-            Allegro thumb beyond the object or on the hand's side of it) it settles in the one on the
-            hand's side, which the clearance keeps off the object, and the straight joint path of the
-            blend no longer runs the thumb into the object.
-        strategy: who turns the grip: ``fingers`` (the refinement turns the tripod joints, the arm
-            takes what they cannot reach) or ``ratchet`` (:mod:`dextwist.pipeline.ratchet`: the
-            tripod joints hold, the arm turns the whole grip about its screw axis, and the robot
-            re-grasps where its last grip was).
-        ratchet_lift: the ratchet's release lifts the hand this far (m) along −a_ref, off the object's
-            palm-side face, while the arm returns; the re-grasp lowers it again as the tips close.
-        ratchet_dock: after a ratchet grip the arm returns to the grip's own pose (where the fingers
-            re-grasp exactly as they held), not to the operator's, while the operator's live command
-            would carry the grip's centre less than this far (m) from it; beyond that, or
-            ``memory_time`` after the grip, the ratchet lets go and the arm follows the operator (0:
-            never docked).
-        ratchet_relief: the ratchet's held grip eases every tip this far (m) radially out of the
-            latched contact circle over the grip's first ``retreat_time``: a position-servoed tip
-            pressed into a rigid object presses with the hand's stiffness, not a chosen force (the
-            Allegro thumb, pressing along its own length in some grips, at 40–110 N in simulation);
-            the re-grasp still closes onto the latched contact points.
     """
 
     closure_ref: str = "robot"
     prerotate: float = 0.35
     direction: str = "previous"
-    arm_assist: bool = True
-    arm_deadband: float = 0.02
     arm_return_time: float = 0.4
-    release_time: float = 0.3
     place_weight: float = 30.0
     clear_margin: float = 0.01
     clear_weight: float = 300.0
@@ -101,49 +76,79 @@ class GripConfig:
     retreat: float = 0.02
     retreat_lift: float = 0.0
     retreat_time: float = 0.15
-    resume_from_retreat: bool = True
     strategy: str = "fingers"
-    ratchet_lift: float = 0.01
-    ratchet_dock: float = 0.03
-    ratchet_relief: float = 0.0006
 
     def __post_init__(self) -> None:
-        if self.strategy not in STRATEGIES:
-            raise ConfigError(f"grip.strategy must be one of {STRATEGIES}, got {self.strategy!r}")
-        if self.closure_ref not in CLOSURE_REFS:
-            raise ConfigError(f"grip.closure_ref must be one of {CLOSURE_REFS}, got {self.closure_ref!r}")
-        if self.direction not in DIRECTIONS:
-            raise ConfigError(f"grip.direction must be one of {DIRECTIONS}, got {self.direction!r}")
-        if (
-            self.arm_deadband < 0
-            or self.arm_return_time < 0
-            or self.release_time < 0
-            or abs(self.prerotate) > np.pi / 2
-        ):
-            raise ConfigError(
-                "grip: need arm_deadband, arm_return_time, release_time ≥ 0 and |prerotate| ≤ π/2"
-            )
-        nonneg = (
-            "place_weight",
-            "clear_margin",
-            "clear_weight",
-            "memory_time",
-            "retreat_lift",
-            "retreat_time",
-        )
-        for k in nonneg:
-            if not getattr(self, k) >= 0:
-                raise ConfigError(f"grip.{k} must be ≥ 0, got {getattr(self, k)!r}")
-        for k in ("resume_from_retreat", "clear_hold"):
+        check_choice("grip", "strategy", self.strategy, STRATEGIES)
+        check_choice("grip", "closure_ref", self.closure_ref, CLOSURE_REFS)
+        check_choice("grip", "direction", self.direction, DIRECTIONS)
+        check_range("grip", "prerotate", self.prerotate, -np.pi / 2, np.pi / 2)
+        for k in ("arm_return_time", "place_weight", "clear_weight", "memory_time", "retreat_time"):
+            check_range("grip", k, getattr(self, k), 0.0)
+        if not isinstance(self.clear_hold, bool):
+            raise ConfigError(f"grip.clear_hold must be true or false, got {self.clear_hold!r}")
+        for k in ("clear_margin", "retreat", "retreat_lift"):
+            check_range("grip", k, getattr(self, k), 0.0, 0.05)
+
+
+@dataclass(frozen=True)
+class FingersConfig:
+    """The ``fingers`` strategy's own settings (``[twist.fingers]``). Angles in rad, times in s.
+
+    Attributes:
+        arm_assist: hand the twist the tripod cannot make to the arm.
+        arm_deadband: shortfall (rad) the fingers may leave before the arm takes over.
+        release_time: without a retreat, the refinement's correction of the tripod joints fades out
+            over this time after a grip instead of vanishing in one frame (which would flick the
+            object back).
+        resume_from_retreat: with a retreat, the vector stage's solves after the grip start (warm start
+            and smoothing anchor) from the retreat pose (the tripod joints where the retreat goes, the
+            other joints where the command was) instead of its own pose beside the grip. Mostly it is
+            back there within a frame or two; where the operator's open hand fits two poses (the
+            Allegro thumb beyond the object or on the hand's side of it) it settles in the one on the
+            hand's side, which the clearance keeps off the object, and the straight joint path of the
+            blend does not run the thumb into the object.
+    """
+
+    arm_assist: bool = True
+    arm_deadband: float = 0.02
+    release_time: float = 0.3
+    resume_from_retreat: bool = True
+
+    def __post_init__(self) -> None:
+        for k in ("arm_assist", "resume_from_retreat"):
             if not isinstance(getattr(self, k), bool):
-                raise ConfigError(f"grip.{k} must be true or false, got {getattr(self, k)!r}")
-        if not 0.0 <= self.ratchet_relief <= 0.005:
-            raise ConfigError(f"grip.ratchet_relief must be in [0, 0.005] m, got {self.ratchet_relief!r}")
-        if not 0.0 <= self.ratchet_dock <= 0.2:
-            raise ConfigError(f"grip.ratchet_dock must be in [0, 0.2] m, got {self.ratchet_dock!r}")
-        for k in ("clear_margin", "retreat", "retreat_lift", "ratchet_lift"):
-            if not 0.0 <= getattr(self, k) <= 0.05:
-                raise ConfigError(f"grip.{k} must be in [0, 0.05] m, got {getattr(self, k)!r}")
+                raise ConfigError(f"fingers.{k} must be true or false, got {getattr(self, k)!r}")
+        check_range("fingers", "arm_deadband", self.arm_deadband, 0.0)
+        check_range("fingers", "release_time", self.release_time, 0.0)
+
+
+@dataclass(frozen=True)
+class RatchetConfig:
+    """The ``ratchet`` strategy's own settings (``[twist.ratchet]``), in metres.
+
+    Attributes:
+        lift: the release lifts the hand this far along −a_ref, off the object's palm-side face, while
+            the arm returns; the re-grasp lowers it again as the tips close.
+        dock: after a grip the arm returns to the grip's own pose (where the fingers re-grasp exactly
+            as they held), not to the operator's, while the operator's live command would carry the
+            grip's centre less than this far from it; beyond that, or ``grip.memory_time`` after the
+            grip, the ratchet lets go and the arm follows the operator (0: never docked).
+        relief: the held grip eases every tip this far radially out of the latched contact circle over
+            the grip's first ``grip.retreat_time``: a position-servoed tip pressed into a rigid object
+            presses with the hand's stiffness, not a chosen force (the Allegro thumb, pressing along
+            its own length in some grips, at 40–110 N in simulation); the re-grasp still closes onto
+            the latched contact points.
+    """
+
+    lift: float = 0.01
+    dock: float = 0.03
+    relief: float = 0.0006
+
+    def __post_init__(self) -> None:
+        check_range("ratchet", "lift", self.lift, 0.0, 0.05)
+        check_range("ratchet", "dock", self.dock, 0.0, 0.2)
+        check_range("ratchet", "relief", self.relief, 0.0, 0.005)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:
@@ -161,58 +166,6 @@ def circumcentre(P: np.ndarray) -> np.ndarray:
     for collinear points."""
     P = np.asarray(P, dtype=float)
     return P[0] + circumcentre_offset(P)
-
-
-def radial_offsets(P: np.ndarray, axis: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Offsets (k, 3) of points P (k, 3) from the line through ``point`` along unit ``axis``, taken
-    across the axis, and their lengths (k,) (m)."""
-    d = P - point
-    radial = d - np.outer(d @ axis, axis)
-    return radial, np.linalg.norm(radial, axis=1)
-
-
-def T_rotation_about_line(axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:
-    """(4, 4) rotation by ``angle`` about the line through ``point`` along unit ``axis``."""
-    return then_rotate_about_line(_EYE4, axis, point, angle)
-
-
-def then_rotate_about_line(T: np.ndarray, axis: np.ndarray, point: np.ndarray, angle: float) -> np.ndarray:
-    """``T @ T_rotation_about_line(axis, point, angle)`` (4, 4) for ``T`` (4, 4) with last row
-    (0, 0, 0, 1): the rotation about the line (given in T's moving frame) applied after T. On Python
-    floats (it runs every frame of a grip, where numpy's per-call overhead would dominate)."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(axis, angle)
-    px, py, pz = point.tolist()
-    tx = px - (r00 * px + r01 * py + r02 * pz)  # the rotation's translation p − R p
-    ty = py - (r10 * px + r11 * py + r12 * pz)
-    tz = pz - (r20 * px + r21 * py + r22 * pz)
-    out = []
-    for a0, a1, a2, a3 in T.tolist()[:3]:
-        out.append(
-            (
-                a0 * r00 + a1 * r10 + a2 * r20,
-                a0 * r01 + a1 * r11 + a2 * r21,
-                a0 * r02 + a1 * r12 + a2 * r22,
-                a0 * tx + a1 * ty + a2 * tz + a3,
-            )
-        )
-    out.append((0.0, 0.0, 0.0, 1.0))
-    return np.array(out)
-
-
-def rotate_pair_vectors(u: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    """Tip-to-tip vectors (k, 3) turned by ``angle`` about ``axis`` (the grip's pre-rotation)."""
-    if angle == 0.0:
-        return u
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation_rows(axis, angle)
-    return np.array(
-        [
-            (r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z, r20 * x + r21 * y + r22 * z)
-            for x, y, z in u.tolist()
-        ]
-    ).reshape(u.shape)
-
-
-_EYE4 = np.eye(4)
 
 
 @dataclass

@@ -9,20 +9,25 @@ whether it is converted alone (`Retargeter.step`, live) or inside its recording 
 
 from __future__ import annotations
 
-import functools
 import math
-import operator
 from typing import NamedTuple
 
 import numpy as np
 
 from dextwist.geometry.elementwise import (
-    MIN_LENGTH,
     circumcentre_offset_one,
+    columns_one,
     cross,
+    cross_one,
     dot,
+    dot_one,
     matmul,
+    matmul_one,
     pair_distances,
+    scale_one,
+    sub_one,
+    unit_one,
+    vecmat_one,
 )
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.layouts import Layout
@@ -194,41 +199,43 @@ class HumanStage:
         K = kp.tolist()
         p_w = K[layout.wrist]
         # palm frame
-        x = _unit(_sub(K[layout.index_knuckle], p_w))
-        v = _sub(K[layout.little_knuckle], p_w)
-        z = _unit(_cross(x, v) if hand == "right" else _cross(v, x))
-        R_P = _columns(x, _cross(z, x), z)
+        x = unit_one(sub_one(K[layout.index_knuckle], p_w))
+        v = sub_one(K[layout.little_knuckle], p_w)
+        z = unit_one(cross_one(x, v) if hand == "right" else cross_one(v, x))
+        R_P = columns_one(x, cross_one(z, x), z)
         # operator frame
-        u_i, u_m = _sub(K[layout.index_knuckle], p_w), _sub(K[layout.middle_knuckle], p_w)
-        xo = _unit(_cross(u_i, u_m) if hand == "right" else _cross(u_m, u_i))
-        k = _dot(xo, u_m)
-        zo = _unit((u_m[0] - k * xo[0], u_m[1] - k * xo[1], u_m[2] - k * xo[2]))
-        R_O = _columns(xo, _cross(zo, xo), zo)
+        u_i, u_m = sub_one(K[layout.index_knuckle], p_w), sub_one(K[layout.middle_knuckle], p_w)
+        xo = unit_one(cross_one(u_i, u_m) if hand == "right" else cross_one(u_m, u_i))
+        k = dot_one(xo, u_m)
+        zo = unit_one((u_m[0] - k * xo[0], u_m[1] - k * xo[1], u_m[2] - k * xo[2]))
+        R_O = columns_one(xo, cross_one(zo, xo), zo)
         finite = all(math.isfinite(c) for c in (*x, *z, *xo, *zo))
         ok = ok and finite
         tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
-        tips_in_palm = [_vecmat(_sub(t, p_w), R_P) for t in tips]
-        R_o2p = [_vecmat(row, self._M_rows) for row in R_O]
+        tips_in_palm = [vecmat_one(sub_one(t, p_w), R_P) for t in tips]
+        R_o2p = [vecmat_one(row, self._M_rows) for row in R_O]
         P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
         s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
-        v_target = [_scale(s, _vecmat(_sub(p, K[layout.wrist]), R_o2p)) for p in P_vec]
-        pinch = [_scale(sp, _vecmat(_sub(P_vec[j], P_vec[i]), R_o2p)) for i, j in self._pairs]
-        t_rob = [_vecmat(t, R_o2p) for t in tips]
-        n = _cross(_sub(t_rob[1], t_rob[0]), _sub(t_rob[2], t_rob[0]))
-        nn = math.sqrt(_dot(n, n))
+        v_target = [scale_one(s, vecmat_one(sub_one(p, K[layout.wrist]), R_o2p)) for p in P_vec]
+        pinch = [scale_one(sp, vecmat_one(sub_one(P_vec[j], P_vec[i]), R_o2p)) for i, j in self._pairs]
+        t_rob = [vecmat_one(t, R_o2p) for t in tips]
+        n = cross_one(sub_one(t_rob[1], t_rob[0]), sub_one(t_rob[2], t_rob[0]))
+        nn = math.sqrt(dot_one(n, n))
         if not nn > 1e-9:
             nn = math.nan
-        f = (1.0 if _dot(n, self._normal) >= 0 else -1.0) / nn
+        f = (1.0 if dot_one(n, self._normal) >= 0 else -1.0) / nn
         T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
         if frame == "world":
             T_world = T_P
         elif T_wrist_to_world is not None:
-            T_world = np.array(_matmul(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
+            T_world = np.array(matmul_one(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
         else:
             T_world = np.full((4, 4), np.nan)
-        d = _sub(K[layout.middle_knuckle], K[layout.wrist])
+        d = sub_one(K[layout.middle_knuckle], K[layout.wrist])
         P = tips_in_palm
-        dists = [math.sqrt(_dot(e, e)) for e in (_sub(P[0], P[1]), _sub(P[0], P[2]), _sub(P[1], P[2]))]
+        dists = [
+            math.sqrt(dot_one(e, e)) for e in (sub_one(P[0], P[1]), sub_one(P[0], P[2]), sub_one(P[1], P[2]))
+        ]
         return HumanInputs(
             usable=np.array([ok]),
             tips_in_palm=np.array([tips_in_palm]),
@@ -237,28 +244,8 @@ class HumanStage:
             v_target=np.array([v_target]).reshape(1, len(P_vec), 3),
             pinch_target=np.array([pinch]).reshape(1, len(pinch), 3),
             T_palm_to_world=T_world[None],
-            palm_length=np.array([math.sqrt(_dot(d, d))]),
+            palm_length=np.array([math.sqrt(dot_one(d, d))]),
         )
-
-
-# ---- the single-frame arithmetic of convert_one: the same operations as dextwist.geometry.elementwise
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-def _dot(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _unit(v):
-    n = math.sqrt(_dot(v, v))
-    if not n >= MIN_LENGTH:  # NaN compares False
-        n = math.nan
-    return (v[0] / n, v[1] / n, v[2] / n)
 
 
 def _size_factor(pinch: PinchConfig, tips) -> float:
@@ -266,40 +253,10 @@ def _size_factor(pinch: PinchConfig, tips) -> float:
     :func:`dextwist.geometry.elementwise.circumradius`."""
     if pinch.tip_offset == 0.0:
         return pinch.scaling
-    o = circumcentre_offset_one(_sub(tips[1], tips[0]), _sub(tips[2], tips[0]))
+    o = circumcentre_offset_one(sub_one(tips[1], tips[0]), sub_one(tips[2], tips[0]))
     if o is None:
         return pinch.scaling
-    rho = math.sqrt(_dot(o, o))
+    rho = math.sqrt(dot_one(o, o))
     if math.isnan(rho):  # overflowing tips
         return pinch.scaling
     return pinch.scaling * (1.0 + pinch.tip_offset / max(rho, 1e-3))
-
-
-def _scale(s: float, v):
-    return (s * v[0], s * v[1], s * v[2])
-
-
-def _columns(x, y, z):
-    """Rows of the 3×3 matrix with columns x, y, z."""
-    return [[x[0], y[0], z[0]], [x[1], y[1], z[1]], [x[2], y[2], z[2]]]
-
-
-def _vecmat(u, R):
-    """u @ R (row vector times 3×3, rows of R), summed in index order."""
-    return tuple(u[0] * R[0][j] + u[1] * R[1][j] + u[2] * R[2][j] for j in range(3))
-
-
-def _matmul(A, B):
-    """A @ B for square nested lists, summed in index order."""
-    n = len(B)
-    out = []
-    for row in A:
-        out.append([sum_in_order(row[k] * B[k][j] for k in range(n)) for j in range(len(B[0]))])
-    return out
-
-
-def sum_in_order(terms) -> float:
-    """Σ terms, left to right from the first term, as :func:`dextwist.geometry.elementwise.matmul`
-    sums (the built-in ``sum`` starts from 0, which turns a −0.0 into 0.0, and compensates its
-    rounding from Python 3.12 on)."""
-    return functools.reduce(operator.add, terms)

@@ -17,15 +17,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dextwist.geometry.se3 import radial_offsets, rotate_pair_vectors
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.objectives.vector import VectorObjective
-from dextwist.pipeline.grip import (
-    GripConfig,
-    GripMemory,
-    centroid_offset,
-    radial_offsets,
-    rotate_pair_vectors,
-)
+from dextwist.pipeline.grip import GripConfig, GripMemory, centroid_offset
 from dextwist.pipeline.pinch import PinchConfig
 from dextwist.pipeline.strategies.base import LatchedGrip
 from dextwist.robot.model import RobotHand

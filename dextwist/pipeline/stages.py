@@ -6,13 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from dextwist.geometry.elementwise import all_finite
+from dextwist.objectives.base import build_problem
 from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
-from dextwist.pipeline.config import TwistConfig, VectorConfig
+from dextwist.pipeline.config import SolverConfig, TwistConfig, VectorConfig
 from dextwist.pipeline.pinch import TRIPOD_PAIRS
 from dextwist.robot.model import RobotHand
-from dextwist.solvers import LeastSquaresProblem, make_solver
+from dextwist.solvers import make_solver
 
 
 class VectorStage:
@@ -43,18 +43,9 @@ class VectorStage:
         pinch weight (per m²). Returns the final cost."""
         cfg, obj = self.config, self.objective
         obj.set_target(v_target, self.q_start, pinch_target, pinch_weight)
-        prob = LeastSquaresProblem(
-            residual=obj.residual,
-            residual_jacobian=obj.residual_jacobian,
-            x0=self.q_start,
-            lower=self.hand.q_lower,
-            upper=self.hand.q_upper,
-            step_max=cfg.step_max,
-            symbolic=obj.symbolic,
-            key=self._key,
-        )
+        prob = build_problem(obj, self.q_start, self.hand.q_lower, self.hand.q_upper, cfg.step_max, self._key)
         res = self.solver.solve(prob)
-        if all_finite(res.x):
+        if res.usable:  # (a FAILED status or a non-finite x: the last solution stays)
             self.q_start = self.hand.clip(res.x)
         a = cfg.low_pass_alpha
         self.q = self.q_start if a >= 1.0 else a * self.q_start + (1 - a) * self.q
@@ -75,7 +66,7 @@ class TwistStage:
     """
 
     def __init__(
-        self, hand: RobotHand, tripod_idx: np.ndarray, config: TwistConfig, solver, key: str
+        self, hand: RobotHand, tripod_idx: np.ndarray, config: TwistConfig, solver: SolverConfig, key: str
     ) -> None:
         self.hand, self.idx, self.config, self._key = hand, tripod_idx, config, key + "twist"
         self.objective = TwistObjective(hand, tripod_idx, config.weights)
@@ -95,18 +86,9 @@ class TwistStage:
         lower = np.maximum(hand.q_lower[idx] - base, -cfg.delta_max)
         upper = np.minimum(hand.q_upper[idx] - base, cfg.delta_max)
         x0 = np.zeros_like(base) if cfg.refine == "restart" else self.delta
-        prob = LeastSquaresProblem(
-            residual=obj.residual,
-            residual_jacobian=obj.residual_jacobian,
-            x0=np.minimum(np.maximum(x0, lower), upper),
-            lower=lower,
-            upper=upper,
-            step_max=cfg.step_max,
-            symbolic=obj.symbolic,
-            key=self._key,
-            residual_batch=obj.residual_batch,
-        )
+        x0 = np.minimum(np.maximum(x0, lower), upper)
+        prob = build_problem(obj, x0, lower, upper, cfg.step_max, self._key)
         res = self.solver.solve(prob)
-        delta = res.x if all_finite(res.x) else np.zeros_like(base)
+        delta = res.x if res.usable else np.zeros_like(base)
         self.delta = np.minimum(np.maximum(delta, lower), upper)
         return hand.clip(obj.q_of(self.delta)), res.cost

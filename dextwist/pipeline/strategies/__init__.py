@@ -36,7 +36,13 @@ def _ratchet(rt: Any) -> GripStrategy:
 
     cfg = rt.config
     return RatchetStrategy(
-        rt.hand, rt.tripod_idx, cfg.twist.grip, cfg.vector.pinch.t_ramp, rt.T_mount_palm, rt.levers
+        rt.hand,
+        rt.tripod_idx,
+        cfg.twist.grip,
+        cfg.twist.ratchet,
+        cfg.vector.pinch.t_ramp,
+        rt.T_mount_palm,
+        rt.levers,
     )
 
 

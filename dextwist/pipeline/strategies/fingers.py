@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from dextwist.geometry.se3 import line_in_frame, then_rotate_about_line
 from dextwist.pipeline.config import TwistConfig
-from dextwist.pipeline.grip import arm_share, then_rotate_about_line
+from dextwist.pipeline.grip import arm_share
 from dextwist.pipeline.regrasp import RegraspLevers, Retreat
 from dextwist.pipeline.stages import TwistStage, VectorStage
 from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
@@ -23,8 +24,7 @@ class ArmOffset:
 
     def __init__(self, axis: np.ndarray, point: np.ndarray, angle: float, T_mount_palm: np.ndarray) -> None:
         self.axis, self.point, self.angle = axis, point, angle
-        R, p = T_mount_palm[:3, :3], T_mount_palm[:3, 3]
-        self.axis_in_mount, self.point_in_mount = R @ axis, R @ point + p
+        self.axis_in_mount, self.point_in_mount = line_in_frame(T_mount_palm, axis, point)
 
     def apply(self, T: np.ndarray) -> np.ndarray:
         """(4, 4) the arm command ``T`` turned by the offset."""
@@ -34,7 +34,8 @@ class ArmOffset:
 
 
 class FingersStrategy:
-    """Refine the tripod joints; the arm takes the rest. Settings: ``twist`` and ``twist.grip``."""
+    """Refine the tripod joints; the arm takes the rest. Settings: ``twist``, ``twist.grip`` and
+    ``twist.fingers``."""
 
     name = "fingers"
 
@@ -48,7 +49,7 @@ class FingersStrategy:
         levers: RegraspLevers,
         T_mount_palm: np.ndarray,
     ) -> None:
-        self.hand, self.idx, self.g = hand, tripod_idx, config.grip
+        self.hand, self.idx, self.g, self.cfg = hand, tripod_idx, config.grip, config.fingers
         self.twist, self.vector, self.levers = twist, vector, levers
         self._T_mount_palm = T_mount_palm
         self.reset()
@@ -71,8 +72,8 @@ class FingersStrategy:
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
         theta_arm = 0.0
-        if self.g.arm_assist:
-            theta_arm = arm_share(f.theta_target - theta_fingers, self.g.arm_deadband)
+        if self.cfg.arm_assist:
+            theta_arm = arm_share(f.theta_target - theta_fingers, self.cfg.arm_deadband)
             off = self.arm_offset
             if off is not None and off.axis is grip.axis and off.point is grip.centre:
                 off.angle = theta_arm  # the same line: its mount-frame form is kept
@@ -84,15 +85,15 @@ class FingersStrategy:
         g = self.g
         if g.retreat > 0 and self.levers.memory is not None:
             self.retreat = self.levers.retreat(self.hand, self.idx, f.q_last, f.T_base_palm)
-            if g.resume_from_retreat:
+            if self.cfg.resume_from_retreat:
                 # the vector stage goes on from where the hand goes (its warm start and smoothing
                 # anchor): its pose moves out of the grip continuously, kept off the object by the
                 # clearance, instead of being the pose it had beside the grip all along
                 q_res = f.q_last.copy()
                 q_res[self.idx] = self.retreat.q_to
                 self.vector.restart_from(q_res)
-        elif g.release_time > 0:
-            self.release = (self.twist.delta.copy(), g.release_time)
+        elif self.cfg.release_time > 0:
+            self.release = (self.twist.delta.copy(), self.cfg.release_time)
 
     def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
         q = f.q_vector
@@ -135,7 +136,7 @@ class FingersStrategy:
             return q
         self.release = (delta, left)
         q = q.copy()
-        q[self.idx] += delta * (left / self.g.release_time)
+        q[self.idx] += delta * (left / self.cfg.release_time)
         return self.hand.clip(q)
 
     def _return_arm(self, dt: float) -> None:

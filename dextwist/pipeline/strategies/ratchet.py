@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from dextwist.geometry.se3 import radial_offsets
 from dextwist.geometry.tripod import TRIPOD_ROLES
-from dextwist.pipeline.grip import GripConfig, radial_offsets
+from dextwist.pipeline.grip import GripConfig, RatchetConfig
 from dextwist.pipeline.regrasp import RegraspLevers, Retreat
 from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
@@ -27,7 +28,8 @@ class RatchetStrategy:
     Args:
         hand: the robot hand.
         tripod_idx: (k,) columns of q of the tripod joints.
-        grip: the grip configuration (``retreat``, ``retreat_time``, ``ratchet_*``, ``memory_time``).
+        grip: the grip configuration (``retreat``, ``retreat_time``, ``arm_return_time``, ``memory_time``).
+        ratchet: the ratchet's own settings (``lift``, ``dock``, ``relief``).
         t_ramp: the pinch ramp time (s): the re-grasp closes over it.
         T_mount_palm: (4, 4) the palm in the mount frame (the arm commands the mount).
         levers: the grip memory (the release retreat moves away from its axis); None: no retreat.
@@ -40,11 +42,12 @@ class RatchetStrategy:
         hand: RobotHand,
         tripod_idx: np.ndarray,
         grip: GripConfig,
+        ratchet: RatchetConfig,
         t_ramp: float,
         T_mount_palm: np.ndarray,
         levers: RegraspLevers | None = None,
     ) -> None:
-        self.hand, self.tripod_idx, self.g, self.t_ramp = hand, tripod_idx, grip, t_ramp
+        self.hand, self.tripod_idx, self.g, self.r, self.t_ramp = hand, tripod_idx, grip, ratchet, t_ramp
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
@@ -97,7 +100,7 @@ class RatchetStrategy:
             retreat = self.levers.retreat(self.hand, idx, f.q_last, f.T_base_palm, adaptive=True)
         else:
             retreat = Retreat(f.q_last[idx].copy(), f.q_last[idx].copy())
-        self.grip.end(episode.theta_arm, docked=self.g.ratchet_dock > 0.0)
+        self.grip.end(episode.theta_arm, docked=self.r.dock > 0.0)
         self.retreat = retreat
 
     def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
@@ -120,11 +123,11 @@ class RatchetStrategy:
     ) -> None:
         """A grip activated with the arm at ``T_arm`` and the palm at ``T_base_palm`` (4, 4), about the
         screw ``axis`` (3,) through ``point`` (3,), latched at ``q_latch`` (n,) with ``tips`` (3, 3)
-        (palm frame); the held pose is relieved by ``ratchet_relief``."""
+        (palm frame); the held pose is relieved by ``ratchet.relief``."""
         self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
         self.closing = 0.0
         self.retreat = None
-        relief = self.g.ratchet_relief
+        relief = self.r.relief
         if relief > 0.0:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
             goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
@@ -160,20 +163,20 @@ class RatchetStrategy:
         grip's centre (``arm_return_time``) into the dock, then the tips wait open at the remembered
         contact points and close onto them while the operator pinches (over the pinch ramp) as the
         hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
-        ``ratchet_dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
+        ``ratchet.dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
         ratchet lets go: the arm blends into the live command and the fingers into ``q``, after which
         :attr:`engaged` is false.
         """
-        g, rg = self.g, self.grip
+        g, r, rg = self.g, self.r, self.grip
         T = g.retreat_time
         rg.t_since_end += dt
-        if rg.docked and (rg.offset_from_dock(T_live) > g.ratchet_dock or rg.t_since_end > g.memory_time):
+        if rg.docked and (rg.offset_from_dock(T_live) > r.dock or rg.t_since_end > g.memory_time):
             rg.undock(T_sent, T)
-        if g.ratchet_dock <= 0.0 and rg.docked:
+        if r.dock <= 0.0 and rg.docked:
             rg.docked = False  # (no docking: the arm returns to the operator)
         if not pinch_engaged:
             self.closing = max(0.0, self.closing - dt / max(self.t_ramp, 1e-3))
-        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self.closing)
+        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, r.lift, self.closing)
         q_end, q_ret, t_off = self.retreat
         q = q.copy()
         idx = self.tripod_idx
@@ -184,7 +187,7 @@ class RatchetStrategy:
         elif rg.docked:  # the re-grasp
             step = dt / self.t_ramp if self.t_ramp > 0 else 1.0
             self.closing = min(1.0, self.closing + step) if pinch_engaged else self.closing
-            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * g.ratchet_lift)
+            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * r.lift)
             T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
             q_tri = self.regrasp_pose(q_cmd, T_palm, self.closing)[idx]
             self.retreat = Retreat(q_end, q_tri, 0.0)

@@ -25,22 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dextwist.geometry.so3 import exp3, log3
-from dextwist.pipeline.grip import T_rotation_about_line, radial_offsets
-
-
-def blend_about_point(T_from: np.ndarray, T_to: np.ndarray, point: np.ndarray, s: float) -> np.ndarray:
-    """(4, 4) pose a fraction ``s`` ∈ [0, 1] of the way from ``T_from`` to ``T_to`` (rigid, same frame):
-    the rotation interpolated on SO(3) and the hand point that sits at ``point`` under ``T_from``
-    moved on a straight line, so a rotation about an axis through ``point`` stays one."""
-    R0, R1 = T_from[:3, :3], T_to[:3, :3]
-    x_hand = R0.T @ (point - T_from[:3, 3])
-    R = exp3(s * log3(R1 @ R0.T)) @ R0
-    w = point + s * (R1 @ x_hand + T_to[:3, 3] - point)
-    T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = w - R @ x_hand
-    return T
+from dextwist.geometry.se3 import (
+    T_rotation_about_line,
+    blend_about_point,
+    radial_offsets,
+)
 
 
 @dataclass
@@ -62,7 +51,7 @@ class RatchetGrip:
     T_end: np.ndarray | None = None  # arm command when the grip ended (or when it undocked)
     t_since_end: float = 0.0
     docked: bool = True  # the arm returns to the grip's pose (T_arm), not to the operator's
-    q_relieved: np.ndarray | None = None  # (k,) the held pose with the tips eased out (ratchet_relief)
+    q_relieved: np.ndarray | None = None  # (k,) the held pose with the tips eased out (ratchet.relief)
     t_held: float = 0.0  # time since activation (s)
     lift_end: float | None = None  # the lift of T_end (None: it is lifted by the release)
     _open: np.ndarray = field(default=None, repr=False)  # (3, 3) unit radial directions of the tips
