@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -12,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from dextwist.metrics import TrackingMetrics, false_activations, tracking_metrics
-from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
+from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config, replace
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording
 from dextwist.runner import run_recording
@@ -31,12 +30,9 @@ class Method:
 
 
 def apply_changes(obj: Any, changes: dict[str, Any]) -> Any:
-    """Replace (nested) dataclass fields: ``{"twist": {"refine": "restart"}}``."""
-    kw = {}
-    for k, v in changes.items():
-        cur = getattr(obj, k)
-        kw[k] = apply_changes(cur, v) if isinstance(v, dict) and dataclasses.is_dataclass(cur) else v
-    return dataclasses.replace(obj, **kw)
+    """Replace (nested) config fields: ``{"twist": {"refine": "restart"}}`` (the one nested
+    :func:`dextwist.pipeline.config.replace`)."""
+    return replace(obj, changes)
 
 
 _NO_REGRASP = {"place_weight": 0.0, "clear_margin": 0.0, "retreat": 0.0}  # GripConfig's re-grasp levers off
