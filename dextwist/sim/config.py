@@ -8,7 +8,6 @@ that length times the normal force.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -341,13 +340,11 @@ class SimConfig:
             raise ConfigError("solver_iterations must be ≥ 1")
 
     def replace(self, **changes: Any) -> SimConfig:
-        """A copy with (nested, as dicts) fields changed: ``cfg.replace(object={"kind": "key"})``."""
-        kw: dict[str, Any] = {}
-        for k, v in changes.items():
-            cur = getattr(self, k)
-            nested = isinstance(v, dict) and dataclasses.is_dataclass(cur)
-            kw[k] = dataclasses.replace(cur, **v) if nested else v
-        return dataclasses.replace(self, **kw)
+        """A copy with (nested, as dicts) fields changed: ``cfg.replace(object={"kind": "key"})`` (the
+        one nested :func:`dextwist.pipeline.sections.replace`)."""
+        from dextwist.pipeline.sections import replace
+
+        return replace(self, changes)
 
 
 def sim_config(kind: str = "cap", **changes: Any) -> SimConfig:
