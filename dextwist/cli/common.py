@@ -7,6 +7,7 @@ import argparse
 from dextwist.evaluation import Method, apply_changes
 from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
 from dextwist.pipeline.grip import STRATEGIES
+from dextwist.solvers import get_solver_class
 
 
 def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> None:
@@ -61,7 +62,9 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
             opts["qp_solver"] = args.qp_solver
         changes["solver"] = SolverConfig(args.solver or cfg.solver.name, opts)
     if getattr(args, "vector_solver", None):
-        opts = dict(cfg.vector.solver.options)
+        # the config's vector-stage options that the named backend takes (max_iter, tol: not fd's)
+        known = get_solver_class(args.vector_solver).option_defaults()
+        opts = {k: v for k, v in cfg.vector.solver.options.items() if known is None or k in known}
         changes["vector"] = {"solver": SolverConfig(args.vector_solver, opts)}
     if args.refine:
         changes["twist"] = {"refine": args.refine}
