@@ -15,9 +15,10 @@ import numpy as np
 
 from dextwist._toml import load_toml
 from dextwist.errors import DexTwistError, RobotDescriptionError
+from dextwist.geometry.tripod import TRIPOD_ROLES
 
 ROLES = ("thumb", "index", "middle", "ring", "little")
-TRIPOD = ("thumb", "index", "middle")
+TRIPOD = TRIPOD_ROLES  # the roles of the tripod, defined once in dextwist.geometry.tripod
 
 _TOP_KEYS = {
     "name",

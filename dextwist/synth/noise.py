@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dextwist.errors import InputError
+from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.human.layouts import Layout, get_layout
 
-GLITCH_FINGERS = ("thumb", "index", "middle")
+GLITCH_FINGERS = TRIPOD_ROLES  # the tripod fingers (dextwist.geometry.tripod)
 DROPPED_CONFIDENCE = 0.0
 GLITCH_CONFIDENCE = 0.2
 

@@ -21,13 +21,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from dextwist.errors import InputError
+from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.synth.motion import DEG, hold, n_frames, ramp, rotation
 from dextwist.synth.skeleton import FINGER_ORDER, HandSkeleton
 
 CAP_CENTER_MM = np.array([125.0, -12.0, 55.0])  # right-hand wrist frame, at hand scale 1
 CAP_REF_YAW_DEG = -10.0  # the 0° reference on the rim: +x turned by this about +z, then projected
 TIP_ANGLES_DEG = {"thumb": 180.0, "index": -35.0, "middle": 35.0}
-TRIPOD = ("thumb", "index", "middle")
+TRIPOD = TRIPOD_ROLES  # the tripod fingers, defined once in dextwist.geometry.tripod
 OPEN_SPAN_M = 0.100  # released: the largest tripod distance opens to this × hand scale
 LIFT_M = 0.004  # released tips also back off the rim plane by this × scale, toward the palm
 # Released tips leave the rim outward, each along its radial direction turned in the cap plane by this
