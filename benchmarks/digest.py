@@ -26,10 +26,10 @@ from pathlib import Path
 
 import numpy as np
 
+from dextwist.evaluation.runner import run_recording
 from dextwist.pipeline.config import SolverConfig, load_config
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import load_recording
-from dextwist.runner import run_recording
 from dextwist.synth import make_twist_recording
 
 BASELINE = Path(__file__).with_name("digest_baseline.json")

@@ -19,6 +19,12 @@ import numpy as np
 
 from dextwist.errors import ConfigError
 from dextwist.geometry.elementwise import circumcentre_offset, circumcentre_offset_one
+from dextwist.geometry.se3 import (  # noqa: F401 - re-exported: the rigid motions live in geometry.se3
+    T_rotation_about_line,
+    radial_offsets,
+    rotate_pair_vectors,
+    then_rotate_about_line,
+)
 from dextwist.pipeline.sections import check_choice, check_range
 
 CLOSURE_REFS = ("robot", "human")

@@ -34,12 +34,17 @@ from dextwist.human.layouts import Layout
 from dextwist.human.palm import operator_frames, palm_frames, palm_lengths
 from dextwist.pipeline.pinch import PinchConfig
 
+# m: a keypoint further than this from the origin is no tracked hand (a glitch, or wrong units): the
+# frame is unusable (held), and the float arithmetic downstream can never overflow
+MAX_COORD_M = 1e3
+
 
 class HumanInputs(NamedTuple):
     """Per-frame inputs of the sequential pipeline, for T frames (rows of unusable frames are NaN).
 
     Attributes:
-        usable: (T,) the frame has every keypoint it needs (finite, confident) and proper palm frames.
+        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`,
+            confident) and proper palm frames.
         tips_in_palm: (T, 3, 3) thumb, index, middle tips in the human palm frame {P} (m).
         tip_distances: (T, 3) their pairwise distances th–ind, th–mid, ind–mid (m).
         n_tripod_in_robot: (T, 3) the unit normal of the tripod tips in robot palm axes, on the side of
@@ -137,7 +142,7 @@ class HumanStage:
 
     def _convert(self, kp, layout, hand, frame, T_wrist_to_world, confidence) -> HumanInputs:
         need = self._needed(layout)
-        ok = np.isfinite(kp[:, need]).all(axis=(1, 2))
+        ok = (np.abs(kp[:, need]) <= MAX_COORD_M).all(axis=(1, 2))  # NaN compares False
         if confidence is not None:
             ok &= (np.asarray(confidence, float)[:, need] >= self.min_confidence).all(axis=1)
         T_P = palm_frames(kp, layout, hand)
@@ -193,23 +198,12 @@ class HumanStage:
         """
         kp = np.asarray(keypoints, float)
         need = self._needed(layout)
-        ok = bool(np.isfinite(kp[need]).all())
+        ok = bool((np.abs(kp[need]) <= MAX_COORD_M).all())  # NaN compares False
         if confidence is not None:
             ok = ok and bool((np.asarray(confidence, float)[need] >= self.min_confidence).all())
         K = kp.tolist()
         p_w = K[layout.wrist]
-        # palm frame
-        x = unit_one(sub_one(K[layout.index_knuckle], p_w))
-        v = sub_one(K[layout.little_knuckle], p_w)
-        z = unit_one(cross_one(x, v) if hand == "right" else cross_one(v, x))
-        R_P = columns_one(x, cross_one(z, x), z)
-        # operator frame
-        u_i, u_m = sub_one(K[layout.index_knuckle], p_w), sub_one(K[layout.middle_knuckle], p_w)
-        xo = unit_one(cross_one(u_i, u_m) if hand == "right" else cross_one(u_m, u_i))
-        k = dot_one(xo, u_m)
-        zo = unit_one((u_m[0] - k * xo[0], u_m[1] - k * xo[1], u_m[2] - k * xo[2]))
-        R_O = columns_one(xo, cross_one(zo, xo), zo)
-        finite = all(math.isfinite(c) for c in (*x, *z, *xo, *zo))
+        R_P, R_O, finite = _palm_and_operator_rows(K, layout, hand)
         ok = ok and finite
         tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
         tips_in_palm = [vecmat_one(sub_one(t, p_w), R_P) for t in tips]
@@ -260,3 +254,21 @@ def _size_factor(pinch: PinchConfig, tips) -> float:
     if math.isnan(rho):  # overflowing tips
         return pinch.scaling
     return pinch.scaling * (1.0 + pinch.tip_offset / max(rho, 1e-3))
+
+
+def _palm_and_operator_rows(K: list, layout: Layout, hand: str) -> tuple[list, list, bool]:
+    """The palm and operator frames' rotations (rows of floats) of one frame's keypoints ``K`` (J
+    lists of 3 floats), the operations of :func:`dextwist.human.palm.palm_frames` and
+    :func:`~dextwist.human.palm.operator_frames`; and whether their axes are finite."""
+    p_w = K[layout.wrist]
+    x = unit_one(sub_one(K[layout.index_knuckle], p_w))
+    v = sub_one(K[layout.little_knuckle], p_w)
+    z = unit_one(cross_one(x, v) if hand == "right" else cross_one(v, x))
+    R_P = columns_one(x, cross_one(z, x), z)
+    u_i, u_m = sub_one(K[layout.index_knuckle], p_w), sub_one(K[layout.middle_knuckle], p_w)
+    xo = unit_one(cross_one(u_i, u_m) if hand == "right" else cross_one(u_m, u_i))
+    k = dot_one(xo, u_m)
+    zo = unit_one((u_m[0] - k * xo[0], u_m[1] - k * xo[1], u_m[2] - k * xo[2]))
+    R_O = columns_one(xo, cross_one(zo, xo), zo)
+    finite = all(math.isfinite(c) for c in (*x, *z, *xo, *zo))
+    return R_P, R_O, finite
