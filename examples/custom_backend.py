@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 from typing import ClassVar
 
-from dextwist.solvers import register
-from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 from scipy.optimize import least_squares
 
 import dextwist
@@ -25,6 +23,8 @@ from dextwist import synth
 from dextwist.evaluation.metrics import tracking_metrics
 from dextwist.evaluation.runner import run_recording
 from dextwist.pipeline.config import SolverConfig
+from dextwist.solvers import register
+from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 
 class ScipyTRF(Solver):

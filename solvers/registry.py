@@ -9,9 +9,8 @@ from __future__ import annotations
 from importlib.metadata import entry_points
 from typing import Any
 
-from dextwist.solvers.base import Solver
-
 from dextwist.errors import UnknownSolverError
+from dextwist.solvers.base import Solver
 
 GROUP = "dextwist.solvers"
 _runtime: dict[str, type[Solver]] = {}
@@ -52,5 +51,7 @@ def get_solver_class(name: str) -> type[Solver]:
 
 
 def make_solver(name: str, **options: Any) -> Solver:
-    """An instance of backend ``name`` with its options."""
-    return get_solver_class(name)(**options)
+    """An instance of backend ``name`` with its options (checked: :meth:`Solver.check_options`)."""
+    cls = get_solver_class(name)
+    cls.check_options(options)
+    return cls(**options)
