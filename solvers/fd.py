@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
+
 from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, clip_box
 
 
@@ -22,6 +23,12 @@ class FiniteDifferenceSolver(Solver):
     max_halvings."""
 
     name: ClassVar[str] = "fd"
+    option_ranges: ClassVar[dict] = {
+        "iterations": (1, None),
+        "lr": (0.0, None),
+        "eps": (1e-12, 1.0),
+        "max_halvings": (0, 64),
+    }
 
     def __init__(
         self,

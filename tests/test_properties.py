@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from dextwist.robots import robot_dir
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -21,12 +20,13 @@ from hypothesis.extra import numpy as hnp
 from dextwist import synth
 from dextwist.arm_math import rigidity_error
 from dextwist.datasets import open_recording
-from dextwist.errors import DexTwistError, RecordingError, RobotDescriptionError
+from dextwist.errors import DexTwistError, HandednessError, RecordingError, RobotDescriptionError
 from dextwist.human.frame import HandFrame
 from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording, save_recording
 from dextwist.robot.description import load_description
+from dextwist.robots import robot_dir
 
 BUDGET = settings(
     max_examples=150,
@@ -114,7 +114,12 @@ def test_any_frame_gives_a_typed_error_or_a_safe_command(rt, stream):
                 frame = HandFrame(**args)
             except DexTwistError:
                 continue
-            _check_command(rt, rt.step(frame))
+            try:
+                res = rt.step(frame)
+            except HandednessError:  # the one typed refusal of step: a frame of the other hand
+                assert frame.hand != rt.desc.hand
+                continue
+            _check_command(rt, res)
 
 
 # ---- the readers --------------------------------------------------------------------------------------

@@ -11,7 +11,6 @@ import zipfile
 
 import numpy as np
 import pytest
-from dextwist.robots import robot_dir
 
 from dextwist import synth
 from dextwist.cli.main import main
@@ -21,6 +20,7 @@ from dextwist.human.frame import HandFrame
 from dextwist.human.units import UnitWarning, likely_unit, palm_length_problem
 from dextwist.recording import Recording, load_recording, save_recording
 from dextwist.robot.description import load_description
+from dextwist.robots import robot_dir
 
 
 @pytest.fixture(scope="module")
