@@ -55,16 +55,17 @@ def test_no_process_survives_a_killed_batch(inputs, tmp_path, sig):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     parent = psutil.Process(proc.pid)
     try:
-        # wait until both workers (and the resource tracker) run and a first result is written
+        # wait until both workers run (and the resource tracker, on Pythons that start one for the
+        # pool's queues) and a first result is written
         t_end = time.monotonic() + 60
         kids: list[psutil.Process] = []
         while time.monotonic() < t_end:
             kids = _descendants(parent)
-            if len(kids) >= 3 and out.is_dir() and any(out.glob("*.npz")):
+            if len(kids) >= 2 and out.is_dir() and any(out.glob("*.npz")):
                 break
             assert proc.poll() is None, proc.communicate()
             time.sleep(0.05)
-        assert len(kids) >= 3, [k.cmdline() for k in kids]
+        assert len(kids) >= 2, [k.cmdline() for k in kids]
         kids = _descendants(parent)
         os.kill(proc.pid, sig)
         _, err = proc.communicate(timeout=20)
