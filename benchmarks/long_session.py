@@ -16,7 +16,7 @@ import argparse
 import math
 import time
 
-from dextwist.pipeline.config import load_config, replace_config
+from dextwist.pipeline.config import load_config, replace
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.synth import standard_suite
 
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
 
-    cfg = replace_config(
+    cfg = replace(
         load_config(args.robot),
         {
             "solver": {"name": args.solver, "options": {}},

@@ -213,6 +213,7 @@ class Retargeter:
             T_sent=self._arm_sent,
             T_base_palm=self._T_base_palm,
             pinch_engaged=self.pinch.engaged,
+            theta_carry=intent.theta_task - intent.theta_target - self.meter.theta_carried,
         )
         self._gate(intent, f)
         _, arm_cmd, twist_cost = self._strategy_and_safety(intent, f)

@@ -37,6 +37,10 @@ class StrategyFrame(NamedTuple):
         T_sent: (4, 4) the last arm command sent.
         T_base_palm: (4, 4) the commanded palm pose of the previous frame (robot base frame).
         pinch_engaged: the operator's thumb–index–middle pinch is closed (hysteresis switch).
+        theta_carry: what the grips that ended left the robot short of the operator's twist (rad):
+            θ_task at this grip's activation − θ_robot carried. A strategy that adds it to its target
+            carries the target rather than the deficit, so |θ_robot − θ_task| stays bounded over any
+            number of grips instead of summing each grip's shortfall.
     """
 
     q_vector: np.ndarray
@@ -47,6 +51,7 @@ class StrategyFrame(NamedTuple):
     T_sent: np.ndarray
     T_base_palm: np.ndarray
     pinch_engaged: bool
+    theta_carry: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -73,7 +73,10 @@ class FingersStrategy:
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
         theta_arm = 0.0
         if self.cfg.arm_assist:
-            theta_arm = arm_share(f.theta_target - theta_fingers, self.cfg.arm_deadband)
+            # the arm makes up the earlier grips' shortfall too (theta_carry): what the dead band left
+            # behind in one grip is turned in the next, instead of adding up grip after grip
+            goal = f.theta_target + f.theta_carry
+            theta_arm = arm_share(goal - theta_fingers, self.cfg.arm_deadband)
             off = self.arm_offset
             if off is not None and off.axis is grip.axis and off.point is grip.centre:
                 off.angle = theta_arm  # the same line: its mount-frame form is kept
