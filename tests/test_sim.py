@@ -616,3 +616,34 @@ def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
     m = sim_metrics([r])
     assert m.rmse_deg < 8.0 and m.rho > 0.98, (m.rmse_deg, m.rho)
     assert m.tip_travel_mm < 1.5, m.tip_travel_mm  # the tips turn with the cap: no sliding, no rolling
+    # the squeeze goes through the pad's contact stiffness (0.8 mm placement interference at ~25 kN/m,
+    # relieved by 0.4 mm): no finger presses at more than 30 N, and every grip is held with a few N
+    assert m.peak_force_n < 30.0, [np.round(g.peak_force, 1) for g in gs]
+    assert all(g.mean_force.max() > 2.0 for g in gs), [np.round(g.mean_force, 1) for g in gs]
+
+
+@pytest.mark.parametrize("collision", ["exact", "hull"])
+def test_cap_contacts_begin_where_its_geometry_is(collision):
+    """``object.collision = "exact"`` (the default) gives Bullet the implicit cylinder: a sphere 0.5 mm
+    outside the rim is 0.5 mm away (so the placement interference is the real one); Bullet's default
+    mesh hull of a URDF cylinder (``"hull"``, rounds 1–5) already overlaps it by ~0.4 mm."""
+    cfg = sim_config("cap", object={"radius": 0.02, "collision": collision})
+    with SimScene("allegro_right", cfg) as scene:
+        scene.reset(scene.hand.neutral(), np.eye(4))
+        T = np.eye(4)
+        T[:3, 3] = (1.0, 0.0, 0.0)  # far from the hand
+        pl = Placement(T, 0.02, cfg.object.height, 0.0, np.zeros(3))
+        obj = add_object(scene, cfg.object, placement=pl)
+        bc = scene.bc
+        sph = bc.createCollisionShape(scene.p.GEOM_SPHERE, radius=0.012)
+        gaps = []
+        for ang in np.linspace(0.0, np.pi / 3, 5):
+            d = 0.02 + 0.012 + 0.0005
+            b = bc.createMultiBody(0, sph, basePosition=[1.0 + d * np.cos(ang), d * np.sin(ang), 0.0])
+            gaps.append(min(c[8] for c in bc.getClosestPoints(obj.body, b, 0.01, linkIndexA=0)))
+            bc.removeBody(b)
+    gaps = np.array(gaps)
+    if collision == "exact":
+        assert np.all(np.abs(gaps - 0.0005) < 1e-4), gaps
+    else:
+        assert np.all(gaps < -0.0002), gaps

@@ -13,6 +13,7 @@ import numpy as np
 
 from dextwist.cli.common import add_pipeline_arguments, config_from_args
 from dextwist.sim.config import (
+    COLLISIONS,
     HOLD_BASE,
     OBJECT_KINDS,
     PAD_KINDS,
@@ -36,6 +37,12 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--interference", type=float, default=None, help="rim inside the tip spheres at placement (m)"
+    )
+    g.add_argument(
+        "--collision",
+        choices=COLLISIONS,
+        default=None,
+        help="object collision: exact (implicit cylinder, default) or hull (a mesh hull, ~1 mm larger)",
     )
     g.add_argument("--friction-torque", type=float, default=None, help="object joint friction (N·m)")
     g.add_argument("--max-torque", default=None, help="finger servo torque limit: N·m, 'auto' or 'urdf'")
@@ -99,6 +106,8 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         obj["interference"] = args.interference
     if args.friction_torque is not None:
         obj["friction_torque"] = args.friction_torque
+    if args.collision:
+        obj["collision"] = args.collision
     hand: dict = {}
     if args.max_torque is not None:
         mt = args.max_torque
@@ -171,11 +180,15 @@ def run(args: argparse.Namespace) -> int:
         )
     )
     print(format_sim_table([(label, m)], columns="diagnostics"))
+    print(format_sim_table([(label, m)], columns="family"))
     for g in grips(res):
+        peak = "/".join(f"{x:.1f}" for x in g.peak_force)
+        mean = "/".join(f"{x:.1f}" for x in g.mean_force)
         print(
             f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
             f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "
-            f"{100 * g.tips_share:.0f}%{' LOST' if g.lost else ''}"
+            f"{100 * g.tips_share:.0f}%, normal force thumb/index/middle peak {peak} N, mean {mean} N"
+            f"{' LOST' if g.lost else ''}"
         )
     if int(res["object_frame"]) < 0:
         print("no grip activated: the object was never placed", file=sys.stderr)

@@ -17,6 +17,7 @@ import numpy as np
 from dextwist.errors import ConfigError
 
 OBJECT_KINDS = ("cap", "key", "knob")
+COLLISIONS = ("exact", "hull")
 HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
 PAD_KINDS = ("rigid", "soft")
@@ -260,6 +261,10 @@ class ObjectConfig:
         lateral_friction, spinning_friction, rolling_friction: friction of the object's surface.
         key_limit: joint limit (rad) of the key, both directions; key_width: plate width (m) across the
             axis; key_thickness: ``"auto"`` (the gap between the thumb and the fingers) or a number (m).
+        collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
+            (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
+            outside the geometry, measured: the collision of rounds 1–5, whose real interference was
+            therefore ``interference`` + ~1 mm).
     """
 
     kind: str = "cap"
@@ -281,8 +286,11 @@ class ObjectConfig:
     key_limit: float = 1.5708
     key_width: float = 0.03
     key_thickness: float | str = "auto"
+    collision: str = "exact"
 
     def __post_init__(self) -> None:
+        if self.collision not in COLLISIONS:
+            raise ConfigError(f"object.collision must be one of {COLLISIONS}, got {self.collision!r}")
         if self.kind not in OBJECT_KINDS:
             raise ConfigError(f"object.kind must be one of {OBJECT_KINDS}, got {self.kind!r}")
         if self.centre not in ("centroid", "circumcentre"):

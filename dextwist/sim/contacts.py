@@ -67,14 +67,16 @@ def sample_contacts(scene: SimScene, obj: SimObject, roles: Sequence[str] = TRIP
 class ContactAccumulator:
     """Averages contact samples over the physics steps of one frame.
 
-    ``force``/``tangential``: mean over the steps (N); ``slip``: slip distance integrated over the steps
-    (m); ``frac``: the share of steps with contact; ``other``: mean force of other links (N).
+    ``force``/``tangential``: mean over the steps (N); ``peak``: the largest normal force of one step
+    (N); ``slip``: slip distance integrated over the steps (m); ``frac``: the share of steps with
+    contact; ``other``: mean force of other links (N).
     """
 
     k: int = 3
     dt: float = 1.0 / 240.0
     n: int = 0
     force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    peak: np.ndarray = field(default_factory=lambda: np.zeros(3))
     tangential: np.ndarray = field(default_factory=lambda: np.zeros(3))
     slip: np.ndarray = field(default_factory=lambda: np.zeros(3))
     count: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -86,13 +88,14 @@ class ContactAccumulator:
     def reset(self) -> None:
         k = self.k
         self.n = 0
-        self.force, self.tangential = np.zeros(k), np.zeros(k)
+        self.force, self.tangential, self.peak = np.zeros(k), np.zeros(k), np.zeros(k)
         self.slip, self.count = np.zeros(k), np.zeros(k)
         self.other = 0.0
 
     def add(self, s: ContactSample) -> None:
         self.n += 1
         self.force += s.force
+        np.maximum(self.peak, s.force, out=self.peak)
         self.tangential += s.tangential
         self.slip += s.slip_speed * self.dt
         self.count += s.touching
@@ -102,6 +105,7 @@ class ContactAccumulator:
         n = max(self.n, 1)
         return {
             "force": self.force / n,
+            "peak": self.peak.copy(),
             "tangential": self.tangential / n,
             "slip": self.slip.copy(),
             "frac": self.count / n,

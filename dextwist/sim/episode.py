@@ -14,7 +14,8 @@ The result holds every array of :func:`dextwist.runner.run_recording` (the §5 r
   the object's axis (= a_ref, oriented along the robot palm normal, like θ_task and θ_robot); NaN before
   the object is placed; ``object_velocity`` (T,) rad/s;
 - ``contact_force`` (T, 3) N: mean normal force over the frame's physics steps per tripod finger (thumb,
-  index, middle; all links of the finger); ``contact_tangential`` (T, 3) N: friction force;
+  index, middle; all links of the finger); ``contact_force_peak`` (T, 3) N: the largest of one
+  physics step in the frame; ``contact_tangential`` (T, 3) N: friction force;
   ``contact_slip`` (T, 3) m: tangential sliding at the contact integrated over the frame's steps;
   ``contact_frac`` (T, 3): the share of the frame's steps with contact; ``contact_other`` (T,) N: force
   from the other links (palm, ring finger);
@@ -91,6 +92,7 @@ def run_sim(
         "object_angle": np.full(T, nan),
         "object_velocity": np.full(T, nan),
         "contact_force": np.zeros((T, k)),
+        "contact_force_peak": np.zeros((T, k)),
         "contact_tangential": np.zeros((T, k)),
         "contact_slip": np.zeros((T, k)),
         "contact_frac": np.zeros((T, k)),
@@ -146,6 +148,7 @@ def run_sim(
             out["object_angle"][t] = obj.angle()
             out["object_velocity"][t] = obj.velocity()
             out["contact_force"][t] = c["force"]
+            out["contact_force_peak"][t] = c["peak"]
             out["contact_tangential"][t] = c["tangential"]
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]

@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -37,10 +37,27 @@ def aligned_object_angle(r: dict[str, np.ndarray]) -> np.ndarray:
     return r["object_angle"] - r["object_angle"][t0] + r["theta_task"][t0]
 
 
+def aligned_truth_angle(r: dict[str, np.ndarray]) -> np.ndarray:
+    """φ_true (T,) rad: the object angle aligned to the generator's true twist at the placement frame
+    (NaN before placement, or everywhere without ``truth_theta``)."""
+    t0 = int(r["object_frame"])
+    if t0 < 0 or "truth_theta" not in r:
+        return np.full(len(r["theta_task"]), np.nan)
+    return r["object_angle"] - r["object_angle"][t0] + np.asarray(r["truth_theta"])[t0]
+
+
+def _forces(r: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 3) mean and (T, 3) peak normal force per frame and tripod finger (N)."""
+    f = np.asarray(r["contact_force"])
+    return f, np.asarray(r.get("contact_force_peak", f))
+
+
 @dataclass(frozen=True)
 class GripStats:
-    """One grip (episode) of one run: its frames, turns (rad) of intent, robot tripod and object, and
-    whether it was lost."""
+    """One grip (episode) of one run: its frames, turns (rad) of intent, robot tripod and object,
+    whether it was lost, and the normal force per tripod finger (thumb, index, middle; N): ``peak_force``
+    (3,) the largest of one physics step, ``mean_force`` (3,) the mean over the grip's frames in which
+    that finger touches (0 if it never does)."""
 
     episode: int
     first: int
@@ -50,6 +67,8 @@ class GripStats:
     d_object: float
     tips_share: float
     lost: bool
+    peak_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    mean_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
@@ -58,6 +77,7 @@ def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
     ep = np.asarray(r["episode"])
     phi = aligned_object_angle(r)
     touching = np.asarray(r["contact_frac"]) >= 0.5
+    f_mean, f_peak = _forces(r)
     out = []
     for k in np.unique(ep[a]):
         idx = np.flatnonzero(a & (ep == k))
@@ -66,6 +86,9 @@ def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
         i0, i1 = idx[0], idx[-1]
         before = i0 - 1 if i0 > 0 and np.isfinite(phi[i0 - 1]) else i0
         share = float(np.mean(touching[idx].sum(axis=1) >= LOST_MIN_TIPS))
+        on = touching[idx]
+        n_on = on.sum(axis=0)
+        mean_f = np.where(n_on > 0, (f_mean[idx] * on).sum(axis=0) / np.maximum(n_on, 1), 0.0)
         out.append(
             GripStats(
                 int(k),
@@ -76,6 +99,8 @@ def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
                 float(phi[i1] - phi[before]),
                 share,
                 share < 1.0 - LOST_SHARE,
+                f_peak[idx].max(axis=0),
+                mean_f,
             )
         )
     return out
@@ -109,6 +134,12 @@ class SimMetrics:
     cmd_gap_range_mm: float
     release_jump_deg: float
     runs: int
+    truth_rmse_deg: float = float("nan")
+    truth_rho: float = float("nan")
+    idle_max_deg: float = float("nan")
+    tip_travel_max_mm: float = float("nan")
+    peak_force_n: float = float("nan")
+    grip_force_n: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -140,7 +171,14 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     ``cmd_gap_range_mm``: mean over grips and tips of how much the commanded sphere's gap to the rim
     varies during a grip (a held grip keeps it constant; the servos saturate where it goes negative and
     the tip leaves where it goes positive); ``release_jump_deg``: mean largest tripod-joint step of the
-    command in the frame after a grip ends (the refinement's residual dropped at once).
+    command in the frame after a grip ends (the refinement's residual dropped at once);
+    ``truth_rmse``/``truth_rho``: the object angle aligned to the generator's true twist
+    (:func:`aligned_truth_angle`) against it, over the frames after placement in which the gate or the
+    truth says a grip is on (NaN without truth); ``idle_max``: the worst run's summed |Δ object angle|
+    over the frames with no grip on (after placement: the pauses and the end); ``tip_travel_max``:
+    the worst grip's largest tip travel (mm); ``peak_force``: the largest normal force of one tripod
+    finger in one physics step in any grip (N); ``grip_force``: the mean over grips of each grip's
+    mean normal force of a touching finger (N).
     """
     e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
     g_obj = g_task = 0.0
@@ -150,6 +188,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     n_grips = lost = 0
     contact_frames = active_frames = 0
     slip_total = 0.0
+    e_t, phis_t, truths, idle_runs, peaks, grip_forces = [], [], [], [], [], []
     for r in results:
         a = np.asarray(r["active"], bool)
         phi = aligned_object_angle(r)
@@ -166,7 +205,23 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         f = np.asarray(r["contact_force"])[ok]
         forces.append(f[touching[ok]])
         slip_total += float(np.asarray(r["contact_slip"])[ok].sum())
+        if "truth_theta" in r:
+            phi_t = aligned_truth_angle(r)
+            truth = np.asarray(r["truth_theta"])
+            sel_t = np.isfinite(phi_t) & (a | np.asarray(r.get("truth_active", a), bool))
+            e_t.append(phi_t[sel_t] - truth[sel_t])
+            phis_t.append(phi_t[sel_t])
+            truths.append(truth[sel_t])
+        fin_phi = np.isfinite(phi)
+        if fin_phi.any():
+            d_phi = np.abs(np.diff(phi))
+            idle_on = fin_phi[1:] & fin_phi[:-1] & ~a[1:] & ~a[:-1]
+            idle_runs.append(float(np.sum(d_phi[idle_on])))
         gs = grips(r)
+        peaks.extend(float(g.peak_force.max()) for g in gs)
+        grip_forces.extend(
+            float(g.mean_force[g.mean_force > 0].mean()) if np.any(g.mean_force > 0) else 0.0 for g in gs
+        )
         n_grips += len(gs)
         lost += sum(g.lost for g in gs)
         rot += sum(abs(g.d_object) for g in gs)
@@ -230,6 +285,12 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         cmd_gap_range_mm=1e3 * float(np.mean(gap_range)) if gap_range else float("nan"),
         release_jump_deg=float(deg(np.mean(jumps))) if jumps else float("nan"),
         runs=len(results),
+        truth_rmse_deg=rms(concat(e_t)) if e_t else float("nan"),
+        truth_rho=pearson(concat(phis_t), concat(truths)) if e_t else float("nan"),
+        idle_max_deg=float(deg(max(idle_runs))) if idle_runs else float("nan"),
+        tip_travel_max_mm=1e3 * float(np.nanmax(concat(travel))) if travel else float("nan"),
+        peak_force_n=max(peaks) if peaks else float("nan"),
+        grip_force_n=float(np.mean(grip_forces)) if grip_forces else float("nan"),
     )
 
 
@@ -274,6 +335,19 @@ MAIN_COLUMNS = [
     ("drift mm", "drift_mm", "{:.1f}"),
     ("travel mm", "tip_travel_mm", "{:.1f}"),
 ]
+FAMILY_COLUMNS = [
+    ("RMSE°", "rmse_deg", "{:.1f}"),
+    ("ρ", "rho", "{:.3f}"),
+    ("true RMSE°", "truth_rmse_deg", "{:.1f}"),
+    ("true ρ", "truth_rho", "{:.3f}"),
+    ("idle max°", "idle_max_deg", "{:.1f}"),
+    ("travel mm", "tip_travel_mm", "{:.1f}"),
+    ("trav max mm", "tip_travel_max_mm", "{:.1f}"),
+    ("peak N", "peak_force_n", "{:.1f}"),
+    ("grip N", "grip_force_n", "{:.1f}"),
+    ("grips", "grips", "{:d}"),
+    ("lost", "lost_grips", "{:d}"),
+]
 DIAGNOSTIC_COLUMNS = [
     ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
     ("contact%", "contact_pct", "{:.0f}"),
@@ -289,8 +363,9 @@ DIAGNOSTIC_COLUMNS = [
 
 
 def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "", columns: str = "main") -> str:
-    """Plain-text Table II, one row per method: the ``main`` figures or the physics ``diagnostics``."""
-    cols = MAIN_COLUMNS if columns == "main" else DIAGNOSTIC_COLUMNS
+    """Plain-text Table II, one row per method: the ``main`` figures, the per-``family`` figures of the
+    operator's world (truth, idle motion, travel, forces) or the physics ``diagnostics``."""
+    cols = {"main": MAIN_COLUMNS, "family": FAMILY_COLUMNS}.get(columns, DIAGNOSTIC_COLUMNS)
     name_w = max([len("method")] + [len(n) for n, _ in rows])
     head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
     lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]

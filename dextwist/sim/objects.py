@@ -221,9 +221,10 @@ class SimObject:
             with os.fdopen(fd, "w") as f:
                 f.write(text)
             pos, quat = matrix_to_pose(placement.T_world_object)
-            self.body = bc.loadURDF(
-                path, pos, quat, useFixedBase=True, flags=scene.p.URDF_USE_INERTIA_FROM_FILE
-            )
+            flags = scene.p.URDF_USE_INERTIA_FROM_FILE
+            if cfg.collision == "exact":  # (a URDF cylinder is a mesh hull ~1 mm too large otherwise)
+                flags |= scene.p.URDF_USE_IMPLICIT_CYLINDER
+            self.body = bc.loadURDF(path, pos, quat, useFixedBase=True, flags=flags)
         finally:
             os.unlink(path)
         spin, roll = scene.object_surface_friction(cfg.spinning_friction, cfg.rolling_friction)
