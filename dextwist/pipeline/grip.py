@@ -105,7 +105,7 @@ class GripConfig:
     strategy: str = "fingers"
     ratchet_lift: float = 0.01
     ratchet_dock: float = 0.03
-    ratchet_relief: float = 0.0006
+    ratchet_relief: float = 0.0004
 
     def __post_init__(self) -> None:
         if self.strategy not in STRATEGIES:
