@@ -71,9 +71,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "-n",
         "--recordings",
         type=int,
-        default=9,
-        help="number of twist recordings of the standard suite (default 9: every direction)",
+        default=None,
+        help="number of twist recordings of the standard suite (default 9: every direction), or per "
+        "family with --family (default 4)",
     )
+    p.add_argument(
+        "--family",
+        default=None,
+        help="a scenario family of dextwist.synth.families (world_cap, regrasp_quick, ...) or 'all' "
+        "(every twist family): Table II per family in the operator's world, -n recordings each "
+        "(default 4), report seeds; without it, the standard suite",
+    )
+    p.add_argument(
+        "--seeds",
+        choices=["report", "tuning"],
+        default="report",
+        help="--family: report seeds (1000+, never used for a choice; default) or tuning seeds (0-999)",
+    )
+    p.add_argument("--no-vector", action="store_true", help="leave out the vector baseline's row")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
@@ -102,13 +117,18 @@ def run(args: argparse.Namespace) -> int:
             m.changes["robot"] = args.robot
         if extra and m.changes.get("mode") == "dextwist":
             m.changes["twist"] = {**m.changes.get("twist", {}), **extra["twist"]}
+    if args.no_vector:
+        methods = [m for m in methods if m.changes.get("mode") == "dextwist"]
     robot = methods[0].build().robot
-    hand = load_description(robot).hand
-    kw = {} if args.noise_mm is None else {"noise_mm": args.noise_mm}
-    recs = synth.standard_suite("twist", n=args.recordings, seed=args.seed, hands=(hand,), **kw)
     scfg = sim_config_from_args(args)
     t0 = time.perf_counter()
     progress = not args.no_progress and sys.stderr.isatty()
+    if args.family:
+        return _run_families(args, methods, robot, scfg, progress, t0)
+    hand = load_description(robot).hand
+    kw = {} if args.noise_mm is None else {"noise_mm": args.noise_mm}
+    n = 9 if args.recordings is None else args.recordings
+    recs = synth.standard_suite("twist", n=n, seed=args.seed, hands=(hand,), **kw)
     res = run_sim_methods(methods, recs, scfg, workers=args.workers, progress=progress)
     rows = [(m.label, sim_metrics(res[m.label])) for m in methods]
     title = (
@@ -138,5 +158,63 @@ def run(args: argparse.Namespace) -> int:
                     title=f"{m.label} · recording {i} · {recs[i].source}",
                 )
         print(f"figures -> {out}/")
+    print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
+    return 0
+
+
+FAMILY_LEGEND = """
+RMSE/ρ: object angle vs θ_task over the active frames (aligned at the first activation); true: the
+object angle vs the generator's twist of the cap in the world (truth_theta_world, else truth_theta), over
+the frames a grip is on by the gate or the truth; idle max: the worst recording's summed |Δ object angle|
+while no grip is on; travel / trav max: a tip's travel along the rim relative to the object in a grip,
+mean / worst grip (mm); peak N: the largest normal force of one tripod finger in one physics step in a
+grip; grip N: mean normal force of a touching finger; lost: grips in which fewer than 2 tips touch for
+most of the grip."""
+
+
+def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
+    from dextwist.sim.evaluation import format_sim_table
+    from dextwist.sim.families import family_seeds, run_family, twist_family_names
+
+    names = twist_family_names() if args.family == "all" else args.family.split(",")
+    n = 4 if args.recordings is None else args.recordings
+    seeds = family_seeds(n, args.seeds)
+    rows = []
+    runs = []
+    for name in names:
+        run = run_family(name, methods, robot, seeds, scfg, workers=args.workers, progress=progress)
+        runs.append(run)
+        hands = "/".join(sorted({r.hand for r in run.recordings}))
+        rows.extend((f"{name} ({hands}) · {label}", m) for label, m in run.metrics.items())
+    title = (
+        f"Table II per family (PyBullet, operator's world): {robot}, object {scfg.object.kind}, {n} "
+        f"{args.seeds} seeds per family ({seeds[0]}–{seeds[-1]})"
+    )
+    print(format_sim_table(rows, title, columns="family"))
+    print()
+    print(format_sim_table(rows, "the same runs: Table II's main columns"))
+    print(FAMILY_LEGEND)
+    if args.save_dir:
+        from dextwist.evaluation.runner import save_result
+
+        for run in runs:
+            for label, rs in run.results.items():
+                for seed, r in zip(seeds, rs, strict=True):
+                    save_result(Path(args.save_dir) / f"{run.family}_{_slug(label)}_{seed}.npz", r)
+        print(f"results -> {args.save_dir}/")
+    if args.plot_dir:
+        from dextwist.sim.plot import plot_sim
+
+        out = Path(args.plot_dir)
+        for run in runs:
+            for label, rs in run.results.items():
+                i = run.worst(label)
+                plot_sim(
+                    rs[i],
+                    out / f"{run.family}_{_slug(label)}_worst.png",
+                    title=f"{label} · {run.family}, worst recording (seed {seeds[i]}) · "
+                    f"{run.recordings[i].source}",
+                )
+        print(f"figures (the worst recording of each family and method) -> {out}/")
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0

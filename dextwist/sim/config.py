@@ -60,6 +60,9 @@ class HandSimConfig:
         interpolate: ramp the joint targets linearly from the previous frame's command to this frame's
             over the physics steps of one frame (what a hand controller at a higher rate does), instead of
             jumping.
+        interpolate_base: ramp the hand's base (the arm) the same way, from its last target to the new
+            arm command over the physics steps of a frame (rounds 1–5 moved the constraint's target once
+            per frame: a 30 Hz arm command reached the hand as a step, every frame).
         base_max_force: the largest force (N) the fixed constraint that carries the hand may apply.
         hold_base: ``"never"`` the hand's base follows the arm command every frame; ``"grip"`` it is held
             still while the tripod gate is on; ``"object"`` it is held still from the frame the object is
@@ -95,7 +98,10 @@ class HandSimConfig:
     position_gain: float = 0.1
     velocity_gain: float = 1.0
     interpolate: bool = True
+    interpolate_base: bool = True
     base_max_force: float = 500.0
+    base_drive: str = "constraint"
+    base_lead_steps: int = 4
     hold_base: str = "never"
     lateral_friction: float = 1.0
     spinning_friction: float | None = None

@@ -124,7 +124,7 @@ def run_sim(
             scene.reset(q_cmd, r.arm_cmd)
         hold = cfg.hand.hold_base
         if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and obj is None):
-            scene.set_base_target(r.arm_cmd)
+            scene.set_base_target(r.arm_cmd, ramp=t > 0)
         ref = rt.twist_objective.ref
         if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
             T_wp = scene.T_world_palm()

@@ -37,13 +37,23 @@ def aligned_object_angle(r: dict[str, np.ndarray]) -> np.ndarray:
     return r["object_angle"] - r["object_angle"][t0] + r["theta_task"][t0]
 
 
+def true_twist(r: dict[str, np.ndarray]) -> np.ndarray | None:
+    """(T,) rad the generator's true twist the object should follow: the operator's cap's own angle in
+    the world (``truth_theta_world``, world-fixed caps) or else ``truth_theta``; None without truth."""
+    for key in ("truth_theta_world", "truth_theta"):
+        if key in r:
+            return np.asarray(r[key], dtype=float)
+    return None
+
+
 def aligned_truth_angle(r: dict[str, np.ndarray]) -> np.ndarray:
-    """φ_true (T,) rad: the object angle aligned to the generator's true twist at the placement frame
-    (NaN before placement, or everywhere without ``truth_theta``)."""
+    """φ_true (T,) rad: the object angle aligned to the true twist (:func:`true_twist`) at the placement
+    frame (NaN before placement, or everywhere without truth)."""
     t0 = int(r["object_frame"])
-    if t0 < 0 or "truth_theta" not in r:
+    truth = true_twist(r)
+    if t0 < 0 or truth is None:
         return np.full(len(r["theta_task"]), np.nan)
-    return r["object_angle"] - r["object_angle"][t0] + np.asarray(r["truth_theta"])[t0]
+    return r["object_angle"] - r["object_angle"][t0] + truth[t0]
 
 
 def _forces(r: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -173,12 +183,12 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     the tip leaves where it goes positive); ``release_jump_deg``: mean largest tripod-joint step of the
     command in the frame after a grip ends (the refinement's residual dropped at once);
     ``truth_rmse``/``truth_rho``: the object angle aligned to the generator's true twist
-    (:func:`aligned_truth_angle`) against it, over the frames after placement in which the gate or the
-    truth says a grip is on (NaN without truth); ``idle_max``: the worst run's summed |Δ object angle|
-    over the frames with no grip on (after placement: the pauses and the end); ``tip_travel_max``:
-    the worst grip's largest tip travel (mm); ``peak_force``: the largest normal force of one tripod
-    finger in one physics step in any grip (N); ``grip_force``: the mean over grips of each grip's
-    mean normal force of a touching finger (N).
+    (:func:`aligned_truth_angle`, :func:`true_twist`) against it, over the frames after placement
+    in which the gate or the truth says a grip is on (NaN without truth); ``idle_max``: the worst
+    run's summed |Δ object angle| over the frames with no grip on (after placement: the pauses and
+    the end); ``tip_travel_max``: the worst grip's largest tip travel (mm); ``peak_force``: the
+    largest normal force of one tripod finger in one physics step in any grip (N); ``grip_force``:
+    the mean over grips of each grip's mean normal force of a touching finger (N).
     """
     e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
     g_obj = g_task = 0.0
@@ -205,9 +215,9 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         f = np.asarray(r["contact_force"])[ok]
         forces.append(f[touching[ok]])
         slip_total += float(np.asarray(r["contact_slip"])[ok].sum())
-        if "truth_theta" in r:
+        truth = true_twist(r)
+        if truth is not None:
             phi_t = aligned_truth_angle(r)
-            truth = np.asarray(r["truth_theta"])
             sel_t = np.isfinite(phi_t) & (a | np.asarray(r.get("truth_active", a), bool))
             e_t.append(phi_t[sel_t] - truth[sel_t])
             phis_t.append(phi_t[sel_t])

@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from dextwist.errors import RobotDescriptionError
+from dextwist.geometry.so3 import exp3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
 from dextwist.robot.model import RobotHand
@@ -149,6 +150,7 @@ class SimScene:
         self._init_dynamics()
         self.constraint: int | None = None
         self.T_base_target = np.eye(4)
+        self._base_ramp: tuple[np.ndarray, np.ndarray] | None = None  # (from, to) over the next step()
         self.q_target = self.hand.neutral()
         self.objects: list = []
         self.sent = 0  # number of joint-target commands sent
@@ -284,19 +286,38 @@ class SimScene:
         self.q_target = q
         self.send_targets(q)
 
-    def set_base_target(self, T_world_mount: np.ndarray) -> None:
-        """Move the constraint's target: the mount frame goes to ``T_world_mount`` (4, 4) in {W}."""
+    def set_base_target(self, T_world_mount: np.ndarray, ramp: bool = False) -> None:
+        """Move the constraint's target: the mount frame goes to ``T_world_mount`` (4, 4) in {W}; with
+        ``ramp`` (and ``hand.interpolate_base``) over the physics steps of the next :meth:`step`, from
+        the present target (rotation along the geodesic, translation on a line), as an arm's controller
+        interpolates between the commands of a 30–90 Hz stream."""
         T = np.asarray(T_world_mount, dtype=float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             return
-        self.T_base_target = T.copy()
-        pos, quat = matrix_to_pose(T @ inv_pose(self.T_root_mount) @ self.T_root_com)
+        if ramp and self.config.hand.interpolate_base:
+            self._base_ramp = (self.T_base_target.copy(), T.copy())
+            return
+        self._base_ramp = None
+        self._send_base(T)
+
+    def _send_base(self, T: np.ndarray, dt: float | None = None) -> None:
+        """The base's target becomes ``T`` (4, 4, mount frame in {W}); ``hand.base_drive = "kinematic"``
+        also puts the base there, moving at the velocity that took it from the last target in ``dt``."""
+        T_prev, self.T_base_target = self.T_base_target, T.copy()
+        T_com = T @ inv_pose(self.T_root_mount) @ self.T_root_com
+        pos, quat = matrix_to_pose(T_com)
         self.bc.changeConstraint(
             self.constraint,
             jointChildPivot=pos,
             jointChildFrameOrientation=quat,
             maxForce=self.config.hand.base_max_force,
         )
+        if self.config.hand.base_drive == "kinematic" and dt is not None:
+            C0 = T_prev @ inv_pose(self.T_root_mount) @ self.T_root_com
+            v = (T_com[:3, 3] - C0[:3, 3]) / dt
+            w = log3(T_com[:3, :3] @ C0[:3, :3].T) / dt
+            self.bc.resetBasePositionAndOrientation(self.body, pos, quat)
+            self.bc.resetBaseVelocity(self.body, list(map(float, v)), list(map(float, w)))
 
     def _safe_target(self, q: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Finite and within limits: non-finite entries take the fallback's value, then clip."""
@@ -372,7 +393,20 @@ class SimScene:
         says ``interpolate``); ``on_substep(k)`` runs after each step."""
         q_from = self.q_target
         q_to = q_from if q_target is None else self._safe_target(q_target, q_from)
+        ramp, self._base_ramp = self._base_ramp, None
+        if ramp is not None:
+            T0, T1 = ramp
+            w = log3(T1[:3, :3] @ T0[:3, :3].T)
+        lead = self.config.hand.base_lead_steps
         for k in range(n):
+            if ramp is not None:
+                # ahead along the ramp by the constraint's own lag (it removes a quarter of its error
+                # per step: a target moving at v is followed 4 steps behind, measured)
+                s_b = (k + 1 + lead) / n
+                T = np.eye(4)
+                T[:3, :3] = exp3(s_b * w) @ T0[:3, :3]
+                T[:3, 3] = T0[:3, 3] + s_b * (T1[:3, 3] - T0[:3, 3])
+                self._send_base(T, self.config.time_step)
             if q_target is not None and (k == 0 or self.config.hand.interpolate):
                 s = (k + 1) / n if self.config.hand.interpolate else 1.0
                 self.send_targets(q_from + s * (q_to - q_from))
