@@ -37,13 +37,21 @@ class RatchetControl:
         T_mount_palm: np.ndarray,
     ) -> None:
         self.hand, self.tripod_idx, self.g, self.t_ramp = hand, tripod_idx, grip, t_ramp
+        self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)  # the joints that do not grip
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
         self.reset()
 
+    #: rad/s: a grip latched after the operator's began (the robot was still coming back) catches up
+    #: the twist it missed at this rate on top of the operator's
+    CATCH_UP_RATE = 3.0
+
     def reset(self) -> None:
         self.grip: RatchetGrip | None = None  # the grip being held or returned to
         self.closing = 0.0  # the re-grasp's closing fraction
+        self.phase = ""  # the pause's phase (retreat, return, regrasp, undocked)
+        self.q_free: np.ndarray | None = None  # the other fingers' last command (rad)
+        self.deficit = 0.0  # rad: twist the grip has still to catch up
         # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
         self.retreat: tuple[np.ndarray, np.ndarray, float] | None = None
 
@@ -51,6 +59,18 @@ class RatchetControl:
     def engaged(self) -> bool:
         """A grip is held, or the hand is between it and the next (the pause)."""
         return self.grip is not None
+
+    @property
+    def ready(self) -> bool:
+        """The robot can latch a grip now: no grip engaged, or the pause is over — docked with the tips
+        closed on the remembered contact points and the hand lowered (``closing`` 1), or let go and
+        following the operator. An activation before that waits (the release, the lift and the
+        return are not cut short: the hand would sweep its closing tips over the object)."""
+        if self.grip is None:
+            return True
+        if self.grip.docked:
+            return self.phase == "regrasp" and self.closing >= 1.0
+        return self.phase == "undocked"
 
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
@@ -75,13 +95,18 @@ class RatchetControl:
         point: np.ndarray,
         q_latch: np.ndarray,
         tips: np.ndarray,
+        theta_skip: float = 0.0,
     ) -> None:
         """A grip activated with the arm at ``T_arm`` and the palm at ``T_base_palm`` (4, 4), about the
         screw ``axis`` (3,) through ``point`` (3,), latched at ``q_latch`` (n,) with ``tips`` (3, 3)
-        (palm frame); the held pose is relieved by ``ratchet_relief``."""
+        (palm frame); the held pose is relieved by ``ratchet_relief``. ``theta_skip`` (rad): the
+        operator's twist since their grip began, when the robot latches later (:attr:`ready`); the
+        arm catches it up at :attr:`CATCH_UP_RATE`."""
         self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
         self.closing = 0.0
         self.retreat = None
+        self.phase = ""
+        self.deficit = theta_skip
         relief = self.g.ratchet_relief
         if relief > 0.0:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
@@ -101,9 +126,39 @@ class RatchetControl:
         s = min(1.0, rg.t_held / T) if T > 0 else 1.0
         return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
 
+    #: rad/s: how fast the fingers that do not grip are moved out of the way
+    CLEAR_RATE = 3.0
+
+    def keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
+        """``q`` (n,) with the joints that do not grip (the ring finger) moved toward the hand's
+        neutral (open, straight) pose at :attr:`CLEAR_RATE` while a grip is engaged: the arm turns the
+        whole hand about the object, and a ring finger left where the vector stage put it lies on a
+        large cap's rim (measured: 6–9 N on a 23 mm cap, dragging it 44° in one pause). Once the
+        ratchet lets go it is the vector stage's again."""
+        idx = self.free_idx
+        if not len(idx):
+            return q
+        q = q.copy()
+        if not self.engaged:
+            self.q_free = None
+            return q
+        start = q[idx] if self.q_free is None else self.q_free
+        step = self.CLEAR_RATE * dt
+        goal = self.hand.neutral()[idx]
+        self.q_free = start + np.clip(goal - start, -step, step)
+        q[idx] = self.q_free
+        return self.hand.clip(q)
+
     def arm_turned(self, theta: float) -> np.ndarray:
         """(4, 4) the grip's arm command turned by ``theta`` (rad) about its screw axis."""
         return self.grip.arm_turned(theta)
+
+    def arm_theta(self, theta_target: float, theta_fingers: float, dt: float) -> float:
+        """The arm's turn (rad) of the grip: what the held fingers do not turn of ``theta_target``,
+        less the part of a late latch's twist not caught up yet."""
+        d = self.deficit
+        self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * dt)
+        return theta_target - theta_fingers - self.deficit
 
     def end(self, theta_arm: float, retreat: tuple[np.ndarray, np.ndarray, float]) -> None:
         """The grip ended with the arm turned by ``theta_arm`` (rad); the tips go to ``retreat``."""
@@ -141,6 +196,7 @@ class RatchetControl:
         if not pinch_engaged:
             self.closing = max(0.0, self.closing - dt / max(self.t_ramp, 1e-3))
         arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self.closing)
+        self.phase = phase
         q_end, q_ret, t_off = self.retreat
         q = q.copy()
         idx = self.tripod_idx

@@ -178,6 +178,7 @@ class Retargeter:
         self._e_act = np.zeros(3)
         self._c_act = np.zeros(3)
         self._latched = False
+        self._pending = False  # the gate is on and the grip not latched yet (the ratchet waits)
         self._tri = None  # the robot tripod of this frame's command, when active
         self._release: tuple[np.ndarray, float] | None = None  # fading correction after a grip
         self._axis_point = np.zeros(3)  # where the screw axis passes (palm frame), for the arm twist
@@ -299,7 +300,7 @@ class Retargeter:
                 t0=t0,
                 vector_cost=float("nan"),
                 twist_cost=float("nan"),
-                arm_cmd=self._arm_command(None),
+                arm_cmd=self._arm_sent.copy(),  # the last arm command sent (a ratchet's, not the wrist's)
             )
         tips_in_palm = inputs.tips_in_palm[k]
         e = inputs.tip_distances[k].tolist()
@@ -317,21 +318,26 @@ class Retargeter:
         q = self._q_vec.copy()
         self._tri = None
         twist_cost = float("nan")
-        if intent.deactivated or (not intent.active and self._latched):
-            self._end_episode(dt)
-        if intent.activated:
-            self._begin_episode(intent)
         ratchet = self._ratchet_on
+        ending = intent.deactivated or (not intent.active and self._latched)
+        if ending and (self._latched or not ratchet):  # (a ratchet grip never latched has no end)
+            self._end_episode(dt)
+        self._pending = intent.active and (self._pending or intent.activated)
+        if self._pending and (not ratchet or self.ratchet.ready):
+            # the ratchet latches once the robot is back (the operator may pinch again sooner)
+            self._pending = False
+            self._begin_episode(intent)
         arm_cmd = None
         if intent.active and self._latched:
             if ratchet:
                 q[self.tripod_idx] = self.ratchet.hold(dt)
+                q = self.ratchet.keep_clear(q, dt)
             elif self.config.mode == "dextwist":
                 q, twist_cost = self._refine(intent.theta_target)
             q = self._safe(q)
             self._theta_episode, self._tri = self.twist_objective.measure(q)
             if ratchet:
-                self._theta_arm_ep = intent.theta_target - self._theta_episode
+                self._theta_arm_ep = self.ratchet.arm_theta(intent.theta_target, self._theta_episode, dt)
                 self.arm.command(inputs.T_palm_to_world[k])  # (the operator's pose, kept as the fallback)
                 arm_cmd = self.ratchet.arm_turned(self._theta_arm_ep)
             elif self.config.mode == "dextwist" and self.config.twist.grip.arm_assist:
@@ -341,7 +347,7 @@ class Retargeter:
         elif ratchet and self.ratchet.engaged:
             T_live = self.arm.command(inputs.T_palm_to_world[k])
             q, arm_cmd = self.ratchet.pause(q, self._q_cmd, dt, T_live, self._arm_sent, self.pinch.engaged)
-            q = self._safe(q)
+            q = self._safe(self.ratchet.keep_clear(q, dt))
         else:
             if self._arm_offset is not None and not self.pinch.engaged:
                 self._return_arm(dt)  # only once the fingers have let go of the object
@@ -425,7 +431,7 @@ class Retargeter:
         o, T = self._axis_point.copy(), self._T_base_palm.copy()
         self._grip_mem = GripMemory(a.copy(), o, float(np.mean(rho)), T, radius_max=float(np.max(rho)))
         if self._ratchet_on:
-            self.ratchet.begin(self._arm_sent, T, a, o, q_latch, tips)
+            self.ratchet.begin(self._arm_sent, T, a, o, q_latch, tips, theta_skip=intent.theta_target)
         g = self.config.twist.grip
         if g.closure_ref == "human" and intent.tips_in_palm is not None:
             P = intent.tips_in_palm
