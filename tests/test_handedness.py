@@ -6,10 +6,10 @@ import pytest
 from dextwist import Retargeter, synth
 from dextwist.cli.main import main
 from dextwist.errors import HandednessError, InputError
+from dextwist.evaluation.metrics import tracking_metrics
+from dextwist.evaluation.runner import run_recording
 from dextwist.handedness import mirror_frame, mirror_recording
-from dextwist.metrics import tracking_metrics
 from dextwist.recording import save_recording
-from dextwist.runner import run_recording
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -42,8 +43,13 @@ class MimicJoint(NamedTuple):
 
 def read_mimic_joints(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint, ...]:
     """The URDF's mimic relations as Pinocchio reads them (``mimic=True``: a ``JointModelMimic`` shares
-    its primary's configuration index), as indices into the full q of ``joint_names``."""
-    mm = pin.buildModelFromUrdf(urdf, mimic=True)
+    its primary's configuration index), as indices into the full q of ``joint_names``. Pinocchio
+    refuses a mimic joint that comes before its primary in the tree (the Schunk SVH's finger spread);
+    then the URDF's ``<mimic>`` elements are read directly, with the same meaning."""
+    try:
+        mm = pin.buildModelFromUrdf(urdf, mimic=True)
+    except ValueError:
+        return _mimic_from_xml(urdf, joint_names)
     by_q = {}
     for i in range(1, mm.njoints):
         j = mm.joints[i]
@@ -64,6 +70,37 @@ def read_mimic_joints(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint
                     float(e.offset),
                 )
             )
+    return tuple(out)
+
+
+def _mimic_from_xml(urdf: str, joint_names: Sequence[str]) -> tuple[MimicJoint, ...]:
+    """``<mimic joint= multiplier= offset=>`` of the URDF (defaults 1, 0), chains folded onto the
+    first joint that is not itself a mimic."""
+    import xml.etree.ElementTree as ET
+
+    raw: dict[str, tuple[str, float, float]] = {}
+    for j in ET.parse(urdf).getroot().iter("joint"):
+        m = j.find("mimic")
+        if m is not None and j.get("name") in joint_names:
+            raw[j.get("name")] = (
+                m.get("joint"),
+                float(m.get("multiplier", 1.0)),
+                float(m.get("offset", 0.0)),
+            )
+    out = []
+    for name, (prim, a, b) in raw.items():
+        seen = {name}
+        while prim in raw:  # q = a (a2 q2 + b2) + b
+            if prim in seen:
+                raise RobotDescriptionError(f"{Path(urdf).name}: mimic joints {sorted(seen)} form a loop")
+            seen.add(prim)
+            p2, a2, b2 = raw[prim]
+            prim, a, b = p2, a * a2, a * b2 + b
+        if prim not in joint_names:
+            raise RobotDescriptionError(
+                f"{Path(urdf).name}: mimic joint {name} follows unknown joint {prim!r}"
+            )
+        out.append(MimicJoint(name, joint_names.index(name), joint_names.index(prim), a, b))
     return tuple(out)
 
 
@@ -195,9 +232,25 @@ class RobotHand:
         return J @ self._M if self.coupled else J
 
     @classmethod
-    def load(cls, name_or_path: str | os.PathLike) -> RobotHand:
-        """Load a bundled robot by name (``allegro_right``) or a role file by path."""
-        return cls(load_description(name_or_path))
+    def load(cls, name_or_path: str | os.PathLike, *, check: bool = True) -> RobotHand:
+        """Load a bundled robot by name (``allegro_right``) or a role file by path.
+
+        With ``check`` (the default) a role file whose conventions contradict its kinematics (``hand``,
+        ``palm_normal`` or ``R_operator_to_palm``: :func:`dextwist.robot.conventions.check_conventions`)
+        is refused with a :class:`RobotDescriptionError` that names the fix; ``dextwist hand`` loads
+        with ``check=False`` to print the whole report.
+        """
+        hand = cls(load_description(name_or_path))
+        if check:
+            from dextwist.robot.conventions import check_conventions  # (it imports this module)
+
+            errors = check_conventions(hand).errors
+            if errors:
+                raise RobotDescriptionError(
+                    f"role file {hand.desc.source}: {'; '.join(errors)} (`dextwist hand "
+                    f"{hand.desc.source}` prints the whole convention report)"
+                )
+        return hand
 
     def _velocity_limits(self, desc: RobotDescription) -> np.ndarray:
         """(n,) joint velocity limits (rad/s): the role file's ``velocity_limit`` (a number, or per
