@@ -647,3 +647,74 @@ def test_cap_contacts_begin_where_its_geometry_is(collision):
         assert np.all(np.abs(gaps - 0.0005) < 1e-4), gaps
     else:
         assert np.all(gaps < -0.0002), gaps
+
+
+def _ratchet(robot: str = "allegro_right"):
+    from dextwist.evaluation import apply_changes
+    from dextwist.pipeline.retargeter import Retargeter
+
+    cfg = apply_changes(dextwist.load_config("default"), {"twist": {"grip": {"strategy": "ratchet"}}})
+    return Retargeter(cfg.replace(robot=robot))
+
+
+def test_a_drifting_wrist_does_not_drag_a_latched_grip():
+    """The operator's world (world_cap, tuning seed 0: a cap fixed in the world, the wrist drifting up
+    to ~6 mm / 2.5° while the fingers hold it). While a ratchet grip is on, the arm command only turns
+    about the grip's axis: the point of the hand on that axis stays put (it would follow the wrist's
+    drift if the arm followed the wrist), while the operator's wrist moves by millimetres."""
+    from dextwist.evaluation.runner import run_recording
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["world_cap"].make(0)
+    rt = _ratchet()
+    res = run_recording(rt, rec)
+    a, ep, A = np.asarray(res["active"]), np.asarray(res["episode"]), np.asarray(res["arm_cmd"])
+    wrist = np.asarray(rec.wrist)[:, :3, 3]
+    moved = []
+    for k in np.unique(ep[a]):
+        idx = np.flatnonzero(a & (ep == k))
+        t0 = idx[0]
+        R0, p0 = A[t0][:3, :3], A[t0][:3, 3]
+        # the grip's axis in the base frame: the fixed line about which the arm turns (found from the
+        # two poses furthest apart in angle: every pose is R0 turned about one line)
+        axis_pts = []
+        for t in idx[1:]:
+            dR = A[t][:3, :3] @ R0.T
+            # a fixed point x of the motion x -> dR (x - p0) + p_t, on the axis: least squares
+            M = np.eye(3) - dR
+            b = A[t][:3, 3] - dR @ p0
+            if np.linalg.norm(M) > 0.05:
+                axis_pts.append(np.linalg.lstsq(M, b, rcond=None)[0])
+        if len(axis_pts) >= 2:
+            P = np.array(axis_pts)
+            d = P - P.mean(axis=0)
+            u = np.linalg.svd(d)[2][0]  # the axis direction; spread across it is the drag
+            across = d - np.outer(d @ u, u)
+            assert np.abs(across).max() < 5e-4, np.abs(across).max()
+        moved.append(np.linalg.norm(wrist[idx] - wrist[t0], axis=1).max())
+    assert len(moved) >= 2 and max(moved) > 2e-3, moved  # the operator's wrist did drift
+
+
+def test_world_fixed_cap_is_not_moved_between_grips():
+    """The same world_cap session in PyBullet (ratchet): the cap turns with each grip as intended
+    (within 10 % and 5°), the tips do not travel along it (< 2 mm per grip), no grip is lost, no
+    finger presses above 30 N at the rim, and the cap moves less than 3° in all while no grip is on
+    (release, return, re-grasp and the wrist's departure)."""
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["world_cap"].make(0)
+    r = run_sim(_ratchet(), rec, SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) >= 3 and not any(g.lost for g in gs)
+    for g in gs:
+        assert abs(g.d_object - g.d_task) < max(0.1 * abs(g.d_task), 5 * DEG), (
+            np.degrees(g.d_object),
+            np.degrees(g.d_task),
+        )
+    m = sim_metrics([r])
+    assert m.idle_max_deg < 3.0, m.idle_max_deg
+    assert m.tip_travel_max_mm < 3.0 and m.tip_travel_mm < 2.0, (m.tip_travel_mm, m.tip_travel_max_mm)
+    assert m.peak_force_n < 30.0, m.peak_force_n
+    assert m.rmse_deg < 8.0 and m.truth_rmse_deg < 10.0, (m.rmse_deg, m.truth_rmse_deg)
