@@ -165,6 +165,10 @@ def run(args: argparse.Namespace) -> int:
 
     rec = load_recording(args.recording)
     cfg = apply_changes(config_from_args(args), squeeze_changes(args))
+    if cfg.mode == "dextwist" and not getattr(args, "strategy", None):
+        # the simulated hand is on an arm (its base follows the arm command): the strategy rule of
+        # docs/simulation.md gives the wrist ratchet (--strategy fingers for the other)
+        cfg = apply_changes(cfg, {"twist": {"grip": {"strategy": "ratchet"}}})
     rt = Retargeter(cfg)
     scfg = sim_config_from_args(args)
     res = run_sim(rt, rec, scfg, progress=False if args.no_progress else None)

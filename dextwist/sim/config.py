@@ -63,6 +63,10 @@ class HandSimConfig:
         interpolate_base: ramp the hand's base (the arm) the same way, from its last target to the new
             arm command over the physics steps of a frame (rounds 1–5 moved the constraint's target once
             per frame: a 30 Hz arm command reached the hand as a step, every frame).
+        base_lead_steps: the ramped target runs this many physics steps ahead: Bullet's fixed
+            constraint removes a quarter of its error per step, so it follows a moving target 4 steps
+            behind (measured, independent of the hand's mass and of ``erp``: 2.5 mm at 0.3 m/s, 5.8 mm
+            of lag at the fingertips in a ratchet turn; 0.2 mm with the lead).
         base_max_force: the largest force (N) the fixed constraint that carries the hand may apply.
         hold_base: ``"never"`` the hand's base follows the arm command every frame; ``"grip"`` it is held
             still while the tripod gate is on; ``"object"`` it is held still from the frame the object is
@@ -100,7 +104,6 @@ class HandSimConfig:
     interpolate: bool = True
     interpolate_base: bool = True
     base_max_force: float = 500.0
-    base_drive: str = "constraint"
     base_lead_steps: int = 4
     hold_base: str = "never"
     lateral_friction: float = 1.0

@@ -339,24 +339,16 @@ class SimScene:
         self._base_ramp = None
         self._send_base(T)
 
-    def _send_base(self, T: np.ndarray, dt: float | None = None) -> None:
-        """The base's target becomes ``T`` (4, 4, mount frame in {W}); ``hand.base_drive = "kinematic"``
-        also puts the base there, moving at the velocity that took it from the last target in ``dt``."""
-        T_prev, self.T_base_target = self.T_base_target, T.copy()
-        T_com = T @ inv_pose(self.T_root_mount) @ self.T_root_com
-        pos, quat = matrix_to_pose(T_com)
+    def _send_base(self, T: np.ndarray) -> None:
+        """The base constraint's target becomes ``T`` (4, 4, mount frame in {W})."""
+        self.T_base_target = T.copy()
+        pos, quat = matrix_to_pose(T @ inv_pose(self.T_root_mount) @ self.T_root_com)
         self.bc.changeConstraint(
             self.constraint,
             jointChildPivot=pos,
             jointChildFrameOrientation=quat,
             maxForce=self.config.hand.base_max_force,
         )
-        if self.config.hand.base_drive == "kinematic" and dt is not None:
-            C0 = T_prev @ inv_pose(self.T_root_mount) @ self.T_root_com
-            v = (T_com[:3, 3] - C0[:3, 3]) / dt
-            w = log3(T_com[:3, :3] @ C0[:3, :3].T) / dt
-            self.bc.resetBasePositionAndOrientation(self.body, pos, quat)
-            self.bc.resetBaseVelocity(self.body, list(map(float, v)), list(map(float, w)))
 
     def _safe_target(self, q: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Finite and within limits: non-finite entries take the fallback's value, then clip."""
@@ -445,7 +437,7 @@ class SimScene:
                 T = np.eye(4)
                 T[:3, :3] = exp3(s_b * w) @ T0[:3, :3]
                 T[:3, 3] = T0[:3, 3] + s_b * (T1[:3, 3] - T0[:3, 3])
-                self._send_base(T, self.config.time_step)
+                self._send_base(T)
             if q_target is not None and (k == 0 or self.config.hand.interpolate):
                 s = (k + 1) / n if self.config.hand.interpolate else 1.0
                 self.send_targets(q_from + s * (q_to - q_from))
