@@ -29,7 +29,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from dextwist.robots import robot_dir
 
 from dextwist import synth
 from dextwist.arm_math import rigidity_error
@@ -49,6 +48,7 @@ from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import save_recording
 from dextwist.robot.description import load_description
+from dextwist.robots import robot_dir
 
 
 @dataclass

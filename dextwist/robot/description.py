@@ -16,10 +16,11 @@ import numpy as np
 
 from dextwist._toml import load_toml
 from dextwist.errors import DexTwistError, RobotDescriptionError
+from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.validation import as_array, as_choice, as_number, describe
 
 ROLES = ("thumb", "index", "middle", "ring", "little")
-TRIPOD = ("thumb", "index", "middle")
+TRIPOD = TRIPOD_ROLES  # the roles of the tripod, defined once in dextwist.geometry.tripod
 
 _TOP_KEYS = {
     "name",

@@ -1,43 +1,55 @@
-"""The wrist ratchet over a stream (``twist.grip.strategy = "ratchet"``): what the retargeter's tripod
-joints and arm command do in each phase of :mod:`dextwist.pipeline.ratchet`.
+"""The ``ratchet`` strategy (``twist.grip.strategy = "ratchet"``): the arm turns the grip, the fingers
+hold it, and the robot re-grasps where its last grip was; the phases of one grip are
+:class:`~dextwist.pipeline.strategies.ratchet_grip.RatchetGrip`'s.
 
-The retargeter asks it, frame by frame: which pose to latch at activation (:meth:`RatchetControl.
-latch_pose`), the held tripod joints while the gate is on (:meth:`hold`), the turned arm command
-(:meth:`arm_turned`), and the joint and arm commands between grips (:meth:`pause`). Frames: the robot
-base frame for arm commands (4, 4), the palm frame for tips (m); joints in rad, times in s.
+Frame by frame: which pose to latch at activation (:meth:`RatchetStrategy.latch_pose`), the held
+tripod joints while the gate is on (:meth:`RatchetStrategy.hold`), the turned arm command, and the
+joint and arm commands between grips (:meth:`RatchetStrategy.pause`). Frames: the robot base frame
+for arm commands (4, 4), the palm frame for tips (m); joints in rad, times in s.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from dextwist.geometry.se3 import radial_offsets
 from dextwist.geometry.tripod import TRIPOD_ROLES
-from dextwist.pipeline.grip import GripConfig, radial_offsets
-from dextwist.pipeline.ratchet import RatchetGrip, grip_in_base, solve_tips
+from dextwist.pipeline.grip import GripConfig, RatchetConfig
+from dextwist.pipeline.regrasp import RegraspLevers, Retreat
+from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
+from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
+from dextwist.robot.tip_ik import solve_tips
 
 
-class RatchetControl:
+class RatchetStrategy:
     """The ratchet's state between the retargeter's frames.
 
     Args:
         hand: the robot hand.
         tripod_idx: (k,) columns of q of the tripod joints.
-        grip: the grip configuration (``retreat``, ``retreat_time``, ``ratchet_*``, ``memory_time``).
+        grip: the grip configuration (``retreat``, ``retreat_time``, ``arm_return_time``, ``memory_time``).
+        ratchet: the ratchet's own settings (``lift``, ``dock``, ``relief``).
         t_ramp: the pinch ramp time (s): the re-grasp closes over it.
         T_mount_palm: (4, 4) the palm in the mount frame (the arm commands the mount).
+        levers: the grip memory (the release retreat moves away from its axis); None: no retreat.
     """
+
+    name = "ratchet"
 
     def __init__(
         self,
         hand: RobotHand,
         tripod_idx: np.ndarray,
         grip: GripConfig,
+        ratchet: RatchetConfig,
         t_ramp: float,
         T_mount_palm: np.ndarray,
+        levers: RegraspLevers | None = None,
     ) -> None:
-        self.hand, self.tripod_idx, self.g, self.t_ramp = hand, tripod_idx, grip, t_ramp
+        self.hand, self.tripod_idx, self.g, self.r, self.t_ramp = hand, tripod_idx, grip, ratchet, t_ramp
         self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)  # the joints that do not grip
+        self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
         self.reset()
@@ -45,15 +57,18 @@ class RatchetControl:
     #: rad/s: a grip latched after the operator's began (the robot was still coming back) catches up
     #: the twist it missed at this rate on top of the operator's
     CATCH_UP_RATE = 3.0
+    #: rad/s: how fast the fingers that do not grip are moved out of the way
+    CLEAR_RATE = 3.0
 
     def reset(self) -> None:
         self.grip: RatchetGrip | None = None  # the grip being held or returned to
         self.closing = 0.0  # the re-grasp's closing fraction
         self.phase = ""  # the pause's phase (retreat, return, regrasp, undocked)
-        self.q_free: np.ndarray | None = None  # the other fingers' last command (rad)
         self.deficit = 0.0  # rad: twist the grip has still to catch up
+        self.q_free: np.ndarray | None = None  # the other fingers' last command (rad)
+        self.last_arm: np.ndarray | None = None  # the last arm command this strategy gave
         # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
-        self.retreat: tuple[np.ndarray, np.ndarray, float] | None = None
+        self.retreat: Retreat | None = None
 
     @property
     def engaged(self) -> bool:
@@ -72,22 +87,87 @@ class RatchetControl:
             return self.phase == "regrasp" and self.closing >= 1.0
         return self.phase == "undocked"
 
+    def keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
+        """``q`` (n,) with the joints that do not grip (the ring finger) moved toward the hand's
+        neutral (open, straight) pose at :attr:`CLEAR_RATE` while a grip is engaged: the arm turns the
+        whole hand about the object, and a ring finger left where the vector stage put it lies on a
+        large cap's rim (measured: 6–9 N on a 23 mm cap, dragging it 44° in one pause). Once the
+        ratchet lets go it is the vector stage's again."""
+        idx = self.free_idx
+        if not len(idx):
+            return q
+        if not self.engaged:
+            self.q_free = None
+            return q
+        q = q.copy()
+        start = q[idx] if self.q_free is None else self.q_free
+        step = self.CLEAR_RATE * dt
+        self.q_free = start + np.clip(self.hand.neutral()[idx] - start, -step, step)
+        q[idx] = self.q_free
+        return self.hand.clip(q)
+
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
         ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring."""
         goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
         return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
 
-    def latch_pose(self, q_vec: np.ndarray, q_cmd: np.ndarray, T_base_palm: np.ndarray) -> np.ndarray:
-        """The pose (n,) an activation latches: the vector stage's ``q_vec``, or while a re-grasp is
-        under way its closed pose (the remembered contact points; IK from the last command ``q_cmd``)."""
+    # ---- the GripStrategy protocol -----------------------------------------------------------
+    def latch_pose(self, f: StrategyFrame) -> np.ndarray:
+        """The pose (n,) an activation latches: the vector stage's, or while a re-grasp is under way
+        its closed pose (the remembered contact points; IK from the last command)."""
         if self.grip is None or not self.grip.docked:
-            return q_vec
-        q = q_vec.copy()
-        q[self.tripod_idx] = self.regrasp_pose(q_cmd, T_base_palm, 1.0)[self.tripod_idx]
+            return f.q_vector
+        q = f.q_vector.copy()
+        q[self.tripod_idx] = self.regrasp_pose(f.q_last, f.T_base_palm, 1.0)[self.tripod_idx]
         return q
 
-    def begin(
+    def begin(self, f: StrategyFrame, grip: LatchedGrip) -> None:
+        """Latch the grip; ``f.theta_target`` is the operator's twist since their grip began, when the
+        robot latches later (:attr:`ready`): the arm catches it up at :attr:`CATCH_UP_RATE`."""
+        self.grip_latched(f.T_sent, grip.T_base_palm, grip.axis, grip.centre, grip.q, grip.tips)
+        self.deficit = f.theta_target
+
+    def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
+        q = f.q_vector.copy()
+        q[self.tripod_idx] = self.hold(f.dt)
+        return JointCommand(self.keep_clear(q, f.dt))
+
+    def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
+        d = self.deficit
+        self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * f.dt)
+        # the arm turns what the held fingers do not, less what a late latch has not caught up yet
+        theta_arm = f.theta_target - theta_fingers - self.deficit
+        self.last_arm = self.grip.arm_turned(theta_arm)
+        return ArmTurn(theta_arm, self.last_arm)
+
+    def end(self, f: StrategyFrame, episode: EpisodeEnd) -> None:
+        if not self.engaged:
+            return
+        idx = self.tripod_idx
+        if self.levers is not None and self.levers.memory is not None:
+            retreat = self.levers.retreat(self.hand, idx, f.q_last, f.T_base_palm, adaptive=True)
+        else:
+            retreat = Retreat(f.q_last[idx].copy(), f.q_last[idx].copy())
+        self.grip.end(episode.theta_arm, docked=self.r.dock > 0.0)
+        self.retreat = retreat
+
+    def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
+        if not self.engaged:
+            self.last_arm = None
+            return self.keep_clear(f.q_vector, f.dt), f.T_live
+        q, arm = self.pause(f.q_vector, f.q_last, f.dt, f.T_live, f.T_sent, f.pinch_engaged)
+        self.last_arm = arm if self.engaged else None
+        return self.keep_clear(q, f.dt), arm
+
+    def arm_command(self, T_live: np.ndarray) -> np.ndarray:
+        """A frame without usable input: the ratchet's last arm command while it is engaged (a grip
+        or its pause), not the operator's wrist (which every dropout would otherwise jump the arm to
+        and back, up to 10 cm: measured on ``tracking_noise``, the cap spun 200–800°)."""
+        return T_live if self.last_arm is None else self.last_arm.copy()
+
+    # ---- the phases ----------------------------------------------------------------------------
+    def grip_latched(
         self,
         T_arm: np.ndarray,
         T_base_palm: np.ndarray,
@@ -95,19 +175,15 @@ class RatchetControl:
         point: np.ndarray,
         q_latch: np.ndarray,
         tips: np.ndarray,
-        theta_skip: float = 0.0,
     ) -> None:
         """A grip activated with the arm at ``T_arm`` and the palm at ``T_base_palm`` (4, 4), about the
         screw ``axis`` (3,) through ``point`` (3,), latched at ``q_latch`` (n,) with ``tips`` (3, 3)
-        (palm frame); the held pose is relieved by ``ratchet_relief``. ``theta_skip`` (rad): the
-        operator's twist since their grip began, when the robot latches later (:attr:`ready`); the
-        arm catches it up at :attr:`CATCH_UP_RATE`."""
+        (palm frame); the held pose is relieved by ``ratchet.relief``."""
         self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
-        self.deficit = theta_skip
-        relief = self.g.ratchet_relief
+        relief = self.r.relief
         if relief > 0.0:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
             goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
@@ -126,45 +202,6 @@ class RatchetControl:
         s = min(1.0, rg.t_held / T) if T > 0 else 1.0
         return rg.q_tripod + s * (rg.q_relieved - rg.q_tripod)
 
-    #: rad/s: how fast the fingers that do not grip are moved out of the way
-    CLEAR_RATE = 3.0
-
-    def keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
-        """``q`` (n,) with the joints that do not grip (the ring finger) moved toward the hand's
-        neutral (open, straight) pose at :attr:`CLEAR_RATE` while a grip is engaged: the arm turns the
-        whole hand about the object, and a ring finger left where the vector stage put it lies on a
-        large cap's rim (measured: 6–9 N on a 23 mm cap, dragging it 44° in one pause). Once the
-        ratchet lets go it is the vector stage's again."""
-        idx = self.free_idx
-        if not len(idx):
-            return q
-        q = q.copy()
-        if not self.engaged:
-            self.q_free = None
-            return q
-        start = q[idx] if self.q_free is None else self.q_free
-        step = self.CLEAR_RATE * dt
-        goal = self.hand.neutral()[idx]
-        self.q_free = start + np.clip(goal - start, -step, step)
-        q[idx] = self.q_free
-        return self.hand.clip(q)
-
-    def arm_turned(self, theta: float) -> np.ndarray:
-        """(4, 4) the grip's arm command turned by ``theta`` (rad) about its screw axis."""
-        return self.grip.arm_turned(theta)
-
-    def arm_theta(self, theta_target: float, theta_fingers: float, dt: float) -> float:
-        """The arm's turn (rad) of the grip: what the held fingers do not turn of ``theta_target``,
-        less the part of a late latch's twist not caught up yet."""
-        d = self.deficit
-        self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * dt)
-        return theta_target - theta_fingers - self.deficit
-
-    def end(self, theta_arm: float, retreat: tuple[np.ndarray, np.ndarray, float]) -> None:
-        """The grip ended with the arm turned by ``theta_arm`` (rad); the tips go to ``retreat``."""
-        self.grip.end(theta_arm, docked=self.g.ratchet_dock > 0.0)
-        self.retreat = retreat
-
     def pause(
         self,
         q: np.ndarray,
@@ -182,20 +219,20 @@ class RatchetControl:
         grip's centre (``arm_return_time``) into the dock, then the tips wait open at the remembered
         contact points and close onto them while the operator pinches (over the pinch ramp) as the
         hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
-        ``ratchet_dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
+        ``ratchet.dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
         ratchet lets go: the arm blends into the live command and the fingers into ``q``, after which
         :attr:`engaged` is false.
         """
-        g, rg = self.g, self.grip
+        g, r, rg = self.g, self.r, self.grip
         T = g.retreat_time
         rg.t_since_end += dt
-        if rg.docked and (rg.offset_from_dock(T_live) > g.ratchet_dock or rg.t_since_end > g.memory_time):
+        if rg.docked and (rg.offset_from_dock(T_live) > r.dock or rg.t_since_end > g.memory_time):
             rg.undock(T_sent, T)
-        if g.ratchet_dock <= 0.0 and rg.docked:
+        if r.dock <= 0.0 and rg.docked:
             rg.docked = False  # (no docking: the arm returns to the operator)
         if not pinch_engaged:
             self.closing = max(0.0, self.closing - dt / max(self.t_ramp, 1e-3))
-        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, g.ratchet_lift, self.closing)
+        arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, r.lift, self.closing)
         self.phase = phase
         q_end, q_ret, t_off = self.retreat
         q = q.copy()
@@ -203,19 +240,19 @@ class RatchetControl:
         if phase == "retreat" or (phase == "return" and rg.docked):
             s = min(1.0, rg.t_since_end / T) if T > 0 else 1.0
             q_tri = q_end + s * (q_ret - q_end)
-            self.retreat = (q_end, q_ret, 0.0)
+            self.retreat = Retreat(q_end, q_ret, 0.0)
         elif rg.docked:  # the re-grasp
             step = dt / self.t_ramp if self.t_ramp > 0 else 1.0
             self.closing = min(1.0, self.closing + step) if pinch_engaged else self.closing
-            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * g.ratchet_lift)
+            arm_cmd = rg.lifted(rg.T_arm, (1.0 - self.closing) * r.lift)
             T_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
             q_tri = self.regrasp_pose(q_cmd, T_palm, self.closing)[idx]
-            self.retreat = (q_end, q_tri, 0.0)
+            self.retreat = Retreat(q_end, q_tri, 0.0)
         else:  # let go: the tripod joints blend from where they were into the vector stage's pose
             t_off += dt
             b = min(1.0, t_off / T) if T > 0 else 1.0
             q_tri = (1.0 - b) * q_ret + b * q[idx]
-            self.retreat = (q_end, q_ret, t_off)
+            self.retreat = Retreat(q_end, q_ret, t_off)
             if b >= 1.0 and phase == "undocked":
                 self.reset()
         q[idx] = q_tri
