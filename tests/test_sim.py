@@ -616,3 +616,105 @@ def test_wrist_ratchet_turns_the_cap_with_the_intent_through_every_regrasp():
     m = sim_metrics([r])
     assert m.rmse_deg < 8.0 and m.rho > 0.98, (m.rmse_deg, m.rho)
     assert m.tip_travel_mm < 1.5, m.tip_travel_mm  # the tips turn with the cap: no sliding, no rolling
+    # the squeeze goes through the pad's contact stiffness (0.8 mm placement interference at ~25 kN/m,
+    # relieved by 0.4 mm): no finger presses at more than 30 N, and every grip is held with a few N
+    assert m.peak_force_n < 30.0, [np.round(g.peak_force, 1) for g in gs]
+    assert all(g.mean_force.max() > 2.0 for g in gs), [np.round(g.mean_force, 1) for g in gs]
+
+
+@pytest.mark.parametrize("collision", ["exact", "hull"])
+def test_cap_contacts_begin_where_its_geometry_is(collision):
+    """``object.collision = "exact"`` (the default) gives Bullet the implicit cylinder: a sphere 0.5 mm
+    outside the rim is 0.5 mm away (so the placement interference is the real one); Bullet's default
+    mesh hull of a URDF cylinder (``"hull"``, rounds 1–5) already overlaps it by ~0.4 mm."""
+    cfg = sim_config("cap", object={"radius": 0.02, "collision": collision})
+    with SimScene("allegro_right", cfg) as scene:
+        scene.reset(scene.hand.neutral(), np.eye(4))
+        T = np.eye(4)
+        T[:3, 3] = (1.0, 0.0, 0.0)  # far from the hand
+        pl = Placement(T, 0.02, cfg.object.height, 0.0, np.zeros(3))
+        obj = add_object(scene, cfg.object, placement=pl)
+        bc = scene.bc
+        sph = bc.createCollisionShape(scene.p.GEOM_SPHERE, radius=0.012)
+        gaps = []
+        for ang in np.linspace(0.0, np.pi / 3, 5):
+            d = 0.02 + 0.012 + 0.0005
+            b = bc.createMultiBody(0, sph, basePosition=[1.0 + d * np.cos(ang), d * np.sin(ang), 0.0])
+            gaps.append(min(c[8] for c in bc.getClosestPoints(obj.body, b, 0.01, linkIndexA=0)))
+            bc.removeBody(b)
+    gaps = np.array(gaps)
+    if collision == "exact":
+        assert np.all(np.abs(gaps - 0.0005) < 1e-4), gaps
+    else:
+        assert np.all(gaps < -0.0002), gaps
+
+
+def _ratchet(robot: str = "allegro_right"):
+    from dextwist.evaluation import apply_changes
+    from dextwist.pipeline.retargeter import Retargeter
+
+    cfg = apply_changes(dextwist.load_config("default"), {"twist": {"grip": {"strategy": "ratchet"}}})
+    return Retargeter(cfg.replace(robot=robot))
+
+
+def test_a_drifting_wrist_does_not_drag_a_latched_grip():
+    """The operator's world (world_cap, tuning seed 0: a cap fixed in the world, the wrist drifting up
+    to ~6 mm / 2.5° while the fingers hold it). While a ratchet grip is on, the arm command only turns
+    about the grip's axis: the point of the hand on that axis stays put (it would follow the wrist's
+    drift if the arm followed the wrist), while the operator's wrist moves by millimetres."""
+    from dextwist.evaluation.runner import run_recording
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["world_cap"].make(0)
+    rt = _ratchet()
+    res = run_recording(rt, rec)
+    a, ep, A = np.asarray(res["active"]), np.asarray(res["episode"]), np.asarray(res["arm_cmd"])
+    wrist = np.asarray(rec.wrist)[:, :3, 3]
+    moved = []
+    for k in np.unique(ep[a]):
+        idx = np.flatnonzero(a & (ep == k))
+        t0 = idx[0]
+        R0, p0 = A[t0][:3, :3], A[t0][:3, 3]
+        # the grip's axis in the base frame: the fixed line about which the arm turns (found from the
+        # two poses furthest apart in angle: every pose is R0 turned about one line)
+        axis_pts = []
+        for t in idx[1:]:
+            dR = A[t][:3, :3] @ R0.T
+            # a fixed point x of the motion x -> dR (x - p0) + p_t, on the axis: least squares
+            M = np.eye(3) - dR
+            b = A[t][:3, 3] - dR @ p0
+            if np.linalg.norm(M) > 0.05:
+                axis_pts.append(np.linalg.lstsq(M, b, rcond=None)[0])
+        if len(axis_pts) >= 2:
+            P = np.array(axis_pts)
+            d = P - P.mean(axis=0)
+            u = np.linalg.svd(d)[2][0]  # the axis direction; spread across it is the drag
+            across = d - np.outer(d @ u, u)
+            assert np.abs(across).max() < 5e-4, np.abs(across).max()
+        moved.append(np.linalg.norm(wrist[idx] - wrist[t0], axis=1).max())
+    assert len(moved) >= 2 and max(moved) > 2e-3, moved  # the operator's wrist did drift
+
+
+def test_world_fixed_cap_is_not_moved_between_grips():
+    """The same world_cap session in PyBullet (ratchet): the cap turns with each grip as intended
+    (within 10 % and 5°), the tips do not travel along it (< 2 mm per grip), no grip is lost, no
+    finger presses above 30 N at the rim, and the cap moves less than 3° in all while no grip is on
+    (release, return, re-grasp and the wrist's departure)."""
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["world_cap"].make(0)
+    r = run_sim(_ratchet(), rec, SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) >= 3 and not any(g.lost for g in gs)
+    for g in gs:
+        assert abs(g.d_object - g.d_task) < max(0.1 * abs(g.d_task), 5 * DEG), (
+            np.degrees(g.d_object),
+            np.degrees(g.d_task),
+        )
+    m = sim_metrics([r])
+    assert m.idle_max_deg < 3.0, m.idle_max_deg
+    assert m.tip_travel_max_mm < 3.0 and m.tip_travel_mm < 2.0, (m.tip_travel_mm, m.tip_travel_max_mm)
+    assert m.peak_force_n < 30.0, m.peak_force_n
+    assert m.rmse_deg < 8.0 and m.truth_rmse_deg < 10.0, (m.rmse_deg, m.truth_rmse_deg)

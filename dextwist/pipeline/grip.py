@@ -149,7 +149,7 @@ class RatchetConfig:
 
     lift: float = 0.01
     dock: float = 0.03
-    relief: float = 0.0006
+    relief: float = 0.0004
 
     def __post_init__(self) -> None:
         check_range("ratchet", "lift", self.lift, 0.0, 0.05)

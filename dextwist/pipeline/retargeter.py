@@ -145,6 +145,7 @@ class Retargeter:
         self._t_prev: float | None = None
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose (robot base frame)
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
+        self._pending = False  # the gate is on and the grip not latched yet (the ratchet waits)
 
     # ---- the human stage -----------------------------------------------------------------------
     def matched(self, rec: Recording) -> Recording:
@@ -239,11 +240,16 @@ class Retargeter:
     def _gate(self, intent: IntentState, f: StrategyFrame) -> None:
         """Grips end when the gate closes and are latched when it opens."""
         self.meter.tri = None
-        if intent.deactivated or (not intent.active and self.meter.grip is not None):
+        waits = hasattr(self.strategy, "ready")  # a strategy that may latch after the gate opens
+        ending = intent.deactivated or (not intent.active and self.meter.grip is not None)
+        if ending and (self.meter.grip is not None or not waits):  # (a grip never latched has no end)
             m = self.meter
             self.strategy.end(f, EpisodeEnd(m.theta_episode, m.theta_arm))
             self.levers.grip_ended(m.end(), self._t_prev if self._t_prev is not None else 0.0)
-        if intent.activated:
+        # the ratchet latches once the robot is back (the operator may pinch again sooner)
+        self._pending = intent.active and (self._pending or intent.activated)
+        if self._pending and (not waits or self.strategy.ready):
+            self._pending = False
             self._latch(intent, f)
 
     def _latch(self, intent: IntentState, f: StrategyFrame) -> None:
