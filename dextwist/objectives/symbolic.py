@@ -6,9 +6,8 @@
 expression graphs are built once per (robot, objective type, structure) and cached in this process;
 per frame only ``params`` change. Parameter layouts (all float, in this order):
 
-- :class:`~dextwist.objectives.vector.VectorObjective` (x = q, n):
-  targets (k·3, row by row as ``target.ravel()``), q_prev (n), huber δ, √β, and the factor w of the
-  vector blocks (the objective's ``_w``: 1/√k when the loss is the mean over the k vectors, else 1).
+- :class:`~dextwist.objectives.vector.VectorObjective` (x = q, n): its term stack's parameters, term
+  by term (:mod:`dextwist.objectives.terms`: each term's ``params`` and ``symbolic`` side by side).
 - :class:`~dextwist.objectives.twist.TwistObjective` (x = δ on the refined joints):
   q_nominal (n), θ_target, R_ref (9, row-major), a_ref (3), e_ref (3), c_ref (3), sign,
   √w_rot, √w_conn, √w_axis, √w_pos, √w_reg, squeeze.
@@ -153,78 +152,24 @@ def tripod_sym(p_th: Any, p_ind: Any, p_mid: Any, sign: Any = 1.0) -> dict[str, 
 
 # ---------------------------------------------------------------------------------- the objectives
 def _vector_graph(obj: Any) -> tuple[Any, Any, str, int, int]:
+    """The vector objective's graph: its term stack's CasADi forms over the symbolic frame positions."""
     ca = require_casadi()
     hand = obj.hand
     fids = tuple(int(f) for f in obj._fids)
-    pairs = tuple(zip(obj._pi.tolist(), obj._pj.tolist()))
-    tri = tuple(int(i) for i in obj._tri) if obj.has_grip_rows else ()
-    skey = ("vector", _robot_key(hand), fids, pairs, tri)
+    skey = ("vector", _robot_key(hand), fids, obj.stack.structure())
     if skey in _CACHE:
         return _CACHE[skey]
-    n, k, m = hand.n, len(fids) - 1, len(pairs)
-    q = ca.SX.sym("q", n)
-    p = ca.SX.sym("p", 3 * k + n + 3 + 3 * m + 1 + (15 if tri else 0))
-    target = p[: 3 * k]
-    q_prev = p[3 * k : 3 * k + n]
-    delta = p[3 * k + n]
-    sqrt_beta = p[3 * k + n + 1]
-    w_vec = p[3 * k + n + 2]
+    q = ca.SX.sym("q", hand.n)
+    p = ca.SX.sym("p", obj.stack.n_params)
     P = hand_kinematics(hand).frame_positions(q, fids)
-    blocks = []
-    g_quad = ca.sqrt(0.5 / delta)
-    for i in range(k):
-        u = (P[i] - P[-1]) - target[3 * i : 3 * i + 3]
-        nrm = ca.sqrt(ca.fmax(_dot(u, u), 1e-24))
-        # above δ: g = sqrt(n − δ/2)/n; the fmax keeps the masked branch finite (and is exact above δ)
-        g_lin = ca.sqrt(ca.fmax(nrm - 0.5 * delta, 0.5 * delta)) / nrm
-        blocks.append((w_vec * ca.if_else(nrm <= delta, g_quad, g_lin)) * u)
-    # pinch rows: √w_p (p_j − p_i − û_ij)
-    base = 3 * k + n + 3
-    sqrt_wp = p[base + 3 * m]
-    for t, (i, j) in enumerate(pairs):
-        blocks.append(sqrt_wp * (P[j] - P[i] - p[base + 3 * t : base + 3 * t + 3]))
-    if tri:
-        # re-grasp rows: place √w_c (I − a aᵀ)(c − ĉ); clear √w_r max(0, ρ_c − ‖(I − a aᵀ)(p_i − o)‖)
-        g = base + 3 * m + 1
-        a_c, c_t, sw_c = p[g : g + 3], p[g + 3 : g + 6], p[g + 6]
-        a_r, o_r, rho, sw_r = p[g + 7 : g + 10], p[g + 10 : g + 13], p[g + 13], p[g + 14]
-        c = (P[tri[0]] + P[tri[1]] + P[tri[2]]) / 3.0
-        u = c - c_t
-        blocks.append(sw_c * (u - a_c * _dot(a_c, u)))
-        for i in tri:
-            v = P[i] - o_r
-            v = v - a_r * _dot(a_r, v)
-            blocks.append(sw_r * ca.fmax(0.0, rho - ca.sqrt(ca.fmax(_dot(v, v), 1e-24))))
-    r = ca.vertcat(*blocks, sqrt_beta * (q - q_prev))
+    r = obj.stack.symbolic(P, q, p)
     _CACHE[skey] = out = _finish("vector", q, p, r, skey)
     return out
 
 
 def _vector_params(obj: Any) -> np.ndarray:
-    """p of the vector graph: targets, q_prev, (δ, √β, block factor), pinch targets, √w_pinch, then the
-    re-grasp terms when the objective has them. Filled into one array (this runs every frame)."""
-    target, q_prev, pinch = obj.target, obj.q_prev, obj.pinch_target
-    k, n, m = target.size, q_prev.size, pinch.size
-    grip = obj.has_grip_rows
-    p = np.empty(k + n + 4 + m + (15 if grip else 0))
-    p[:k] = target.ravel()
-    p[k : k + n] = q_prev
-    o = k + n
-    p[o], p[o + 1], p[o + 2] = obj.delta, math.sqrt(obj.beta), float(getattr(obj, "_w", 1.0))
-    o += 3
-    p[o : o + m] = pinch.ravel()
-    o += m
-    p[o] = math.sqrt(obj.pinch_weight)
-    if grip:
-        o += 1
-        p[o : o + 3], p[o + 3 : o + 6], p[o + 6] = (
-            obj.place_axis,
-            obj.place_target,
-            math.sqrt(obj.place_weight),
-        )
-        p[o + 7 : o + 10], p[o + 10 : o + 13] = obj.clear_axis, obj.clear_point
-        p[o + 13], p[o + 14] = obj.clear_radius, math.sqrt(obj.clear_weight)
-    return p
+    """p of the vector graph: the terms' parameters in stack order (this runs every frame)."""
+    return obj.stack.params()
 
 
 def _twist_graph(obj: Any) -> tuple[Any, Any, str, int, int]:

@@ -24,13 +24,21 @@ when off, see :class:`dextwist.pipeline.grip.GripConfig`), all in the robot palm
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.objectives.base import Objective
+from dextwist.objectives.terms import (
+    Kinematics,
+    PinchPairs,
+    RegraspClearance,
+    RegraspPlace,
+    Smoothing,
+    TermStack,
+    TipVectors,
+)
 from dextwist.robot.model import RobotHand
 
 
@@ -39,8 +47,34 @@ def smooth_l1(n: np.ndarray, delta: float) -> np.ndarray:
     return np.where(n <= delta, 0.5 * n * n / delta, n - 0.5 * delta)
 
 
+def _delegate(term: str, attr: str, doc: str) -> property:
+    """A property reading and writing ``self.<term>.<attr>`` (a disabled term reads as defaults)."""
+
+    def get(self):
+        t = getattr(self, term)
+        return getattr(t, attr) if t is not None else _OFF[attr]
+
+    def set(self, value):
+        t = getattr(self, term)
+        if t is not None:
+            setattr(t, attr, value)
+
+    return property(get, set, doc=doc)
+
+
+_OFF = {
+    "axis": np.array([0.0, 0.0, 1.0]),
+    "target": np.zeros(3),
+    "point": np.zeros(3),
+    "radius": 0.0,
+    "weight": 0.0,
+}
+
+
 class VectorObjective(Objective):
-    """Origin→fingertip vectors of the robot against scaled human vectors.
+    """Origin→fingertip vectors of the robot against scaled human vectors: a stack of terms
+    (:mod:`dextwist.objectives.terms`): tip vectors, pinch pairs, re-grasp place and clearance (with
+    the pinch terms, when the tripod's fingers are vector fingers), smoothing.
 
     Args:
         hand: the robot.
@@ -66,37 +100,38 @@ class VectorObjective(Objective):
         self.pinch_pairs = tuple(pinch_pairs)
         self._pi = np.array([self.roles.index(a) for a, _ in self.pinch_pairs], dtype=int)
         self._pj = np.array([self.roles.index(b) for _, b in self.pinch_pairs], dtype=int)
-        self.pinch_target = np.zeros((len(self.pinch_pairs), 3))
-        self.pinch_weight = 0.0
-        self.delta = float(huber_delta)
         self.beta = float(beta)
         self.n_var = hand.n
         self._fids = [hand.tip_fids[r] for r in self.roles] + [hand.origin_fid]
-        self.target = np.zeros((len(self.roles), 3))
-        self.q_prev = hand.neutral()
-        self._smooth_jac = np.sqrt(self.beta) * np.eye(self.n_var)
-        self._w = 1.0 / math.sqrt(len(self.roles))  # mean over the vectors
-        self._sb = math.sqrt(self.beta)
-        self._k3 = 3 * len(self.roles)
-        self._p3 = self._k3 + 3 * len(self.pinch_pairs)  # end of the pinch rows
         tri_ok = bool(self.pinch_pairs) and all(r in self.roles for r in TRIPOD_ROLES)
         self._tri = np.array([self.roles.index(r) for r in TRIPOD_ROLES] if tri_ok else [], dtype=int)
-        self._g3 = self._p3 + (6 if tri_ok else 0)  # end of the re-grasp rows (3 place, 3 clear)
-        self.place_axis = np.array([0.0, 0.0, 1.0])
-        self.place_target = np.zeros(3)
-        self.place_weight = 0.0
-        self.clear_axis = np.array([0.0, 0.0, 1.0])
-        self.clear_point = np.zeros(3)
-        self.clear_radius = 0.0
-        self.clear_weight = 0.0
-        self._m = self._g3 + self.n_var
-        self._J = np.zeros((self._m, self.n_var))
-        self._J[self._g3 :] = self._smooth_jac
+        self.tips = TipVectors(len(self.roles), huber_delta)
+        self.pinch = PinchPairs(self._pi, self._pj)
+        self.place = RegraspPlace(self._tri) if tri_ok else None
+        self.clearance = RegraspClearance(self._tri) if tri_ok else None
+        self.smoothing = Smoothing(hand.n, self.beta, hand.neutral())
+        grip = [self.place, self.clearance] if tri_ok else []
+        self.stack = TermStack([self.tips, self.pinch, *grip, self.smoothing], hand.n)
+
+    # the terms' state, under the names the pipeline and the symbolic forms use
+    target = _delegate("tips", "target", "targets (K, 3) of the tip vectors (m, robot palm frame)")
+    delta = _delegate("tips", "delta", "δ of the smooth-L1 loss (m)")
+    _w = _delegate("tips", "w", "factor of the vector rows (1/√K: the mean over the vectors)")
+    q_prev = _delegate("smoothing", "q_prev", "the previous command (n,) the smoothing pulls toward")
+    pinch_target = _delegate("pinch", "target", "pinch targets (M, 3) (m)")
+    pinch_weight = _delegate("pinch", "weight", "weight of the pinch rows (per m²)")
+    place_axis = _delegate("place", "axis", "re-grasp place: the axis (3,)")
+    place_target = _delegate("place", "target", "re-grasp place: the centroid target (3,) (m)")
+    place_weight = _delegate("place", "weight", "re-grasp place: its weight (per m²)")
+    clear_axis = _delegate("clearance", "axis", "clearance: the axis (3,)")
+    clear_point = _delegate("clearance", "point", "clearance: a point of the axis (3,) (m)")
+    clear_radius = _delegate("clearance", "radius", "clearance: the radius (m)")
+    clear_weight = _delegate("clearance", "weight", "clearance: its weight (per m²)")
 
     @property
     def has_grip_rows(self) -> bool:
         """The re-grasp rows (place, clear) are part of the residual."""
-        return self._g3 > self._p3
+        return self.place is not None
 
     def set_grip_terms(
         self,
@@ -105,41 +140,19 @@ class VectorObjective(Objective):
     ) -> None:
         """Re-grasp terms (robot palm frame): ``place`` = (unit axis, centroid target (m), weight per m²),
         ``clear`` = (unit axis, point on it (m), radius (m), weight per m²); None switches a term off."""
+        if not self.has_grip_rows:
+            return
         if place is None:
-            self.place_weight = 0.0
+            self.place.weight = 0.0
         else:
-            self.place_axis, self.place_target = np.asarray(place[0], float), np.asarray(place[1], float)
-            self.place_weight = float(place[2])
+            self.place.axis, self.place.target = np.asarray(place[0], float), np.asarray(place[1], float)
+            self.place.weight = float(place[2])
         if clear is None:
-            self.clear_weight = 0.0
+            self.clearance.weight = 0.0
         else:
-            self.clear_axis, self.clear_point = np.asarray(clear[0], float), np.asarray(clear[1], float)
-            self.clear_radius, self.clear_weight = float(clear[2]), float(clear[3])
-
-    def _grip_rows(self, P: np.ndarray, JP: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
-        """The 6 re-grasp residuals (and their Jacobian rows (6, n) when JP (k+1, 3, n) is given)."""
-        r = np.zeros(6)
-        J = None if JP is None else np.zeros((6, self.n_var))
-        Pt = P[self._tri]
-        if self.place_weight > 0.0:
-            a = self.place_axis
-            Pr = np.eye(3) - np.outer(a, a)
-            sw = math.sqrt(self.place_weight)
-            r[:3] = sw * Pr @ (Pt.mean(axis=0) - self.place_target)
-            if J is not None:
-                J[:3] = sw * Pr @ JP[self._tri].mean(axis=0)
-        if self.clear_weight > 0.0:
-            a = self.clear_axis
-            Pr = np.eye(3) - np.outer(a, a)
-            sw = math.sqrt(self.clear_weight)
-            for i in range(3):
-                v = Pr @ (Pt[i] - self.clear_point)
-                d = math.sqrt(float(v @ v))
-                if d < self.clear_radius:
-                    r[3 + i] = sw * (self.clear_radius - d)
-                    if J is not None and d > 1e-9:
-                        J[3 + i] = -sw * (v / d) @ Pr @ JP[self._tri[i]]
-        return r, J
+            c = self.clearance
+            c.axis, c.point = np.asarray(clear[0], float), np.asarray(clear[1], float)
+            c.radius, c.weight = float(clear[2]), float(clear[3])
 
     def set_target(
         self,
@@ -150,71 +163,23 @@ class VectorObjective(Objective):
     ) -> None:
         """Scaled human vectors (k, 3) in the robot palm frame, the previous command (n,), and the
         pinch targets (len(pinch_pairs), 3) with their weight (per m²)."""
-        self.target = np.asarray(v_target_in_palm, dtype=float)
-        self.q_prev = np.asarray(q_prev, dtype=float)
+        self.tips.target = np.asarray(v_target_in_palm, dtype=float)
+        self.smoothing.q_prev = np.asarray(q_prev, dtype=float)
         if pinch_target is not None:
-            self.pinch_target = np.asarray(pinch_target, dtype=float)
-        self.pinch_weight = float(pinch_weight)
+            self.pinch.target = np.asarray(pinch_target, dtype=float)
+        self.pinch.weight = float(pinch_weight)
 
     def vectors(self, q: np.ndarray) -> np.ndarray:
         """Robot origin→tip vectors (k, 3) in the palm frame."""
         P = self.hand.frame_positions(q, self._fids)
         return P[:-1] - P[-1]
 
-    def _scale(self, n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """g(n) and g'(n) for the loss residual (n ≥ 0), times the 1/√K of the mean.
-
-        Written with scalar math: K is small and numpy's per-call overhead dominates here.
-        """
-        d = self.delta
-        w = self._w
-        g, gp = [], []
-        for ni in n.tolist():
-            if ni <= d:
-                g.append(w * math.sqrt(0.5 / d))
-                gp.append(0.0)
-            else:
-                sh = math.sqrt(ni - 0.5 * d)
-                g.append(w * sh / ni)
-                # d/dn [sqrt(h)/n] = h'/(2 sqrt(h) n) - sqrt(h)/n², h' = 1 above δ
-                gp.append(w * (0.5 / (sh * ni) - sh / (ni * ni)))
-        return np.array(g), np.array(gp)
-
     def residual(self, q: np.ndarray) -> np.ndarray:
-        P = self.hand.frame_positions(q, self._fids)
-        U = (P[:-1] - P[-1]) - self.target
-        g, _ = self._scale(np.sqrt((U * U).sum(axis=1)))
-        r = np.empty(self._m)
-        r[: self._k3] = (U * g[:, None]).ravel()
-        if self.pinch_pairs:
-            sp = math.sqrt(self.pinch_weight)
-            r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
-        if self.has_grip_rows:
-            r[self._p3 : self._g3] = self._grip_rows(P, None)[0]
-        r[self._g3 :] = self._sb * (q - self.q_prev)
-        return r
+        return self.stack.residual(Kinematics(self.hand.frame_positions(q, self._fids)), q)
 
     def residual_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         P, JP = self.hand.frame_jacobians(q, self._fids)
-        U = (P[:-1] - P[-1]) - self.target
-        JU = JP[:-1] - JP[-1]  # (k, 3, n)
-        n = np.sqrt((U * U).sum(axis=1))
-        g, gp = self._scale(n)
-        u_hat = U / np.maximum(n, 1e-12)[:, None]
-        uJ = (u_hat[:, :, None] * JU).sum(axis=1)  # (k, n): d‖u‖/dq
-        JR = g[:, None, None] * JU + (gp[:, None] * U)[:, :, None] * uJ[:, None, :]
-        r = np.empty(self._m)
-        r[: self._k3] = (U * g[:, None]).ravel()
-        J = self._J
-        J[: self._k3] = JR.reshape(self._k3, self.n_var)
-        if self.pinch_pairs:
-            sp = math.sqrt(self.pinch_weight)
-            r[self._k3 : self._p3] = (sp * (P[self._pj] - P[self._pi] - self.pinch_target)).ravel()
-            J[self._k3 : self._p3] = (sp * (JP[self._pj] - JP[self._pi])).reshape(-1, self.n_var)
-        if self.has_grip_rows:
-            r[self._p3 : self._g3], J[self._p3 : self._g3] = self._grip_rows(P, JP)
-        r[self._g3 :] = self._sb * (q - self.q_prev)
-        return r, J.copy()
+        return self.stack.residual_jacobian(Kinematics(P, JP), q)
 
     def vector_loss(self, q: np.ndarray) -> float:
         """Mean L_δ(‖v(q) − target‖) (m) over the vectors, without the smoothing term: the loss value
