@@ -129,6 +129,15 @@ class VectorObjective(Objective):
     clear_weight = _delegate("clearance", "weight", "clearance: its weight (per m²)")
 
     @property
+    def pinch_index_pairs(self) -> tuple[tuple[int, int], ...]:
+        """The pinch pairs as (i, j) indices into the vector fingers."""
+        return tuple(zip(self._pi.tolist(), self._pj.tolist()))
+
+    def pair_vectors(self, V: np.ndarray) -> np.ndarray:
+        """Tip-to-tip vectors (M, 3) of the pinch pairs from origin→tip vectors V (K, 3): V_j − V_i."""
+        return V[self._pj] - V[self._pi]
+
+    @property
     def has_grip_rows(self) -> bool:
         """The re-grasp rows (place, clear) are part of the residual."""
         return self.place is not None

@@ -9,6 +9,7 @@ its type and range (:mod:`dextwist.pipeline.sections`). Change a config with :fu
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,7 +28,6 @@ from dextwist.pipeline.sections import build, check_choice, check_range, replace
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 MODES = ("vector", "dextwist")
 REFINE_MODES = ("restart", "warm")
-DEFAULT_ROBOT = "allegro_right"
 
 __all__ = [
     "ArmConfig",
@@ -37,6 +37,7 @@ __all__ = [
     "VectorConfig",
     "bundled_configs",
     "config_from_dict",
+    "default_robot",
     "load_config",
     "replace",
 ]
@@ -128,10 +129,10 @@ def _check_rigid(key: str, T: Any) -> None:
 
 @dataclass(frozen=True)
 class RetargeterConfig:
-    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path (default: the
-    Allegro, right)."""
+    """Everything a Retargeter needs. ``robot`` is a bundled name or a role-file path (empty: the
+    bundled ``default`` config's robot, :func:`default_robot`)."""
 
-    robot: str = DEFAULT_ROBOT
+    robot: str = ""
     mode: str = "dextwist"
     solver: SolverConfig = field(default_factory=SolverConfig)
     vector: VectorConfig = field(default_factory=VectorConfig)
@@ -152,13 +153,20 @@ class RetargeterConfig:
 
 
 # ---- reading ------------------------------------------------------------------------------------
+@functools.cache
+def default_robot() -> str:
+    """The robot of the bundled ``default`` config (a file that names none gets it)."""
+    return str(load_toml(CONFIG_DIR / "default.toml")["robot"])
+
+
 def config_from_dict(data: dict[str, Any], source: str = "") -> RetargeterConfig:
-    """Build a config from a parsed TOML table; errors name the bad key."""
+    """Build a config from a parsed TOML table (without ``robot``: :func:`default_robot`); errors name
+    the bad key."""
     try:
         cfg = build(RetargeterConfig, data, "")
     except ConfigError as e:
         raise ConfigError(f"config {source}: {e}" if source else str(e)) from None
-    return dataclasses.replace(cfg, source=source)
+    return dataclasses.replace(cfg, source=source, robot=cfg.robot or default_robot())
 
 
 def bundled_configs() -> list[str]:

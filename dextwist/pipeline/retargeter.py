@@ -14,18 +14,19 @@ human stage → vector stage → gate and intent → grip strategy → safety �
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 
 import numpy as np
 
-from dextwist.errors import ConfigError, DegenerateTripodError
+from dextwist.errors import DegenerateTripodError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.pipeline.arm import ArmCommander
-from dextwist.pipeline.config import RetargeterConfig, load_config
+from dextwist.pipeline.config import RetargeterConfig, default_robot, load_config
 from dextwist.pipeline.grip import circumcentre
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import PinchSwitch
@@ -53,9 +54,10 @@ class Retargeter:
     """
 
     def __init__(self, config: RetargeterConfig | None = None) -> None:
-        self.config = cfg = config or load_config("default")
-        if not cfg.robot:
-            raise ConfigError("the config names no robot (set `robot = ...`)")
+        cfg = config or load_config("default")
+        if not cfg.robot:  # (a config made in code without one) the bundled default's robot
+            cfg = dataclasses.replace(cfg, robot=default_robot())
+        self.config = cfg
         self.hand = RobotHand.load(cfg.robot)
         self.desc = self.hand.desc
         key = f"{self.desc.name}:"
@@ -64,7 +66,7 @@ class Retargeter:
         obj = self.vector.objective
         self.human_stage = HumanStage(
             self.desc.vector_fingers,
-            tuple(zip(obj._pi.tolist(), obj._pj.tolist())),
+            obj.pinch_index_pairs,
             self.desc.R_operator_to_palm,
             self.desc.vector_scaling,
             cfg.vector.pinch,
@@ -128,7 +130,7 @@ class Retargeter:
         (about 0.1 s per stage with casadi); then :meth:`reset`."""
         obj = self.vector.objective
         P = obj.vectors(self.hand.neutral())
-        self.vector.solve(P, P[obj._pj] - P[obj._pi], 0.0)  # (0, 3) pinch targets without pinch terms
+        self.vector.solve(P, obj.pair_vectors(P), 0.0)  # (0, 3) pinch targets without pinch terms
         try:
             self.twist.objective.latch(self.vector.q)
             self.twist.refine(self.vector.q, 0.0)
