@@ -91,7 +91,7 @@ def test_robot_visuals_are_the_urdf_meshes_and_ride_on_fk(name):
     poses = scene.visual_poses(q)
     # each visual sits where Pinocchio's own visual model puts it, in the palm frame
     gm = pin.buildGeomFromUrdf(
-        hand.model, str(hand.desc.urdf), pin.GeometryType.VISUAL, package_dirs(hand.desc.urdf)
+        hand.model, str(hand.desc.urdf), pin.GeometryType.VISUAL, package_dirs=package_dirs(hand.desc.urdf)
     )
     gd = gm.createData()
     pin.forwardKinematics(hand.model, hand.data, hand.complete(q))
