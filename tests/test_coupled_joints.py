@@ -197,3 +197,54 @@ def test_pybullet_moves_the_coupled_joints_together():
     )
     assert np.median(err) < 0.02 and err.max() < 0.15
     assert np.ptp(Qa[:, hand.driven_index], axis=0).max() > 0.3  # and the joints did move
+
+
+def test_the_shadow_palm_sits_behind_its_locked_wrist(tmp_path):
+    rt = Retargeter.from_config("default", robot="shadow_right")
+    hand = rt.hand
+    assert {"WRJ1", "WRJ2"} <= set(hand.joint_names) and not {"WRJ1", "WRJ2"} & set(hand.driven_names)
+    rec = synth.make_twist_recording(0, n_grips=1)
+    Q = np.array([rt.step(f).q for _, f in zip(range(90), rec)])
+    wrist = [hand.joint_names.index(j) for j in ("WRJ1", "WRJ2")]
+    assert np.all(np.isfinite(Q)) and np.all(Q[:, wrist] == 0.0)
+    assert np.ptp(Q[:, hand.driven_index], axis=0).max() > 0.2
+    # unlocking a wrist joint moves the palm frame: refused, naming the joint and the fix
+    from dextwist.robots import robot_dir
+
+    dst = tmp_path / "shadow"
+    shutil.copytree(robot_dir("shadow_right"), dst)
+    toml = dst / "hand.toml"
+    toml.write_text(toml.read_text().replace("locked = { WRJ1 = 0.0, WRJ2 = 0.0 }", 'driven = ["WRJ1"]'))
+    with pytest.raises(RobotDescriptionError, match=r"joints \['WRJ1'\] move it; lock them"):
+        RobotHand.load(toml)
+
+
+def test_pybullet_gets_a_urdf_without_the_visuals_it_cannot_read(tmp_path, monkeypatch):
+    pb = pytest.importorskip("pybullet")
+    from dextwist.robot.meshes import pybullet_urdf
+
+    monkeypatch.setenv("DEXTWIST_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "meshes").mkdir()
+    shutil.copy(
+        MY_HAND.parents[1] / "robots" / "allegro_right" / "meshes" / "link_0.0.obj",
+        tmp_path / "meshes" / "a.obj",
+    )
+    (tmp_path / "meshes" / "b.glb").write_bytes(b"glTF")  # PyBullet reads no .glb
+    urdf = tmp_path / "m.urdf"
+    urdf.write_text(
+        '<robot name="m"><link name="base"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial>'
+        '<visual><geometry><mesh filename="meshes/b.glb"/></geometry></visual>'
+        '<visual><geometry><mesh filename="meshes/a.obj"/></geometry></visual>'
+        '<collision><geometry><mesh filename="meshes/a.obj"/></geometry></collision>'
+        "</link></robot>"
+    )
+    assert pybullet_urdf(MY_HAND / "my_hand.urdf") == (MY_HAND / "my_hand.urdf", [])  # nothing to change
+    out, dropped = pybullet_urdf(urdf)
+    assert dropped == ["base (meshes/b.glb)"] and out.parent == tmp_path / "cache" / "urdf"
+    assert "b.glb" not in out.read_text() and str(tmp_path / "meshes" / "a.obj") in out.read_text()
+    cid = pb.connect(pb.DIRECT)
+    try:
+        assert pb.loadURDF(str(out), physicsClientId=cid) >= 0
+    finally:
+        pb.disconnect(cid)
