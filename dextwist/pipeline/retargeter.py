@@ -14,18 +14,19 @@ human stage → vector stage → gate and intent → grip strategy → safety �
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 
 import numpy as np
 
-from dextwist.errors import ConfigError, DegenerateTripodError
+from dextwist.errors import DegenerateTripodError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.pipeline.arm import ArmCommander
-from dextwist.pipeline.config import RetargeterConfig, load_config
+from dextwist.pipeline.config import RetargeterConfig, default_robot, load_config
 from dextwist.pipeline.grip import circumcentre
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import PinchSwitch
@@ -53,9 +54,10 @@ class Retargeter:
     """
 
     def __init__(self, config: RetargeterConfig | None = None) -> None:
-        self.config = cfg = config or load_config("default")
-        if not cfg.robot:
-            raise ConfigError("the config names no robot (set `robot = ...`)")
+        cfg = config or load_config("default")
+        if not cfg.robot:  # (a config made in code without one) the bundled default's robot
+            cfg = dataclasses.replace(cfg, robot=default_robot())
+        self.config = cfg
         self.hand = RobotHand.load(cfg.robot)
         self.desc = self.hand.desc
         key = f"{self.desc.name}:"
@@ -64,7 +66,7 @@ class Retargeter:
         obj = self.vector.objective
         self.human_stage = HumanStage(
             self.desc.vector_fingers,
-            tuple(zip(obj._pi.tolist(), obj._pj.tolist())),
+            obj.pinch_index_pairs,
             self.desc.R_operator_to_palm,
             self.desc.vector_scaling,
             cfg.vector.pinch,
@@ -128,7 +130,7 @@ class Retargeter:
         (about 0.1 s per stage with casadi); then :meth:`reset`."""
         obj = self.vector.objective
         P = obj.vectors(self.hand.neutral())
-        self.vector.solve(P, P[obj._pj] - P[obj._pi], 0.0)  # (0, 3) pinch targets without pinch terms
+        self.vector.solve(P, obj.pair_vectors(P), 0.0)  # (0, 3) pinch targets without pinch terms
         try:
             self.twist.objective.latch(self.vector.q)
             self.twist.refine(self.vector.q, 0.0)
@@ -145,6 +147,7 @@ class Retargeter:
         self._t_prev: float | None = None
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose (robot base frame)
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
+        self._pending = False  # the gate is on and the grip not latched yet (the ratchet waits)
 
     # ---- the human stage -----------------------------------------------------------------------
     def matched(self, rec: Recording) -> Recording:
@@ -213,6 +216,7 @@ class Retargeter:
             T_sent=self._arm_sent,
             T_base_palm=self._T_base_palm,
             pinch_engaged=self.pinch.engaged,
+            theta_carry=intent.theta_task - intent.theta_target - self.meter.theta_carried,
         )
         self._gate(intent, f)
         _, arm_cmd, twist_cost = self._strategy_and_safety(intent, f)
@@ -238,11 +242,16 @@ class Retargeter:
     def _gate(self, intent: IntentState, f: StrategyFrame) -> None:
         """Grips end when the gate closes and are latched when it opens."""
         self.meter.tri = None
-        if intent.deactivated or (not intent.active and self.meter.grip is not None):
+        waits = hasattr(self.strategy, "ready")  # a strategy that may latch after the gate opens
+        ending = intent.deactivated or (not intent.active and self.meter.grip is not None)
+        if ending and (self.meter.grip is not None or not waits):  # (a grip never latched has no end)
             m = self.meter
             self.strategy.end(f, EpisodeEnd(m.theta_episode, m.theta_arm))
             self.levers.grip_ended(m.end(), self._t_prev if self._t_prev is not None else 0.0)
-        if intent.activated:
+        # the ratchet latches once the robot is back (the operator may pinch again sooner)
+        self._pending = intent.active and (self._pending or intent.activated)
+        if self._pending and (not waits or self.strategy.ready):
+            self._pending = False
             self._latch(intent, f)
 
     def _latch(self, intent: IntentState, f: StrategyFrame) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 from dextwist.errors import ConfigError
 
 OBJECT_KINDS = ("cap", "key", "knob")
+COLLISIONS = ("exact", "hull")
 HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
 PAD_KINDS = ("rigid", "soft")
@@ -58,6 +59,13 @@ class HandSimConfig:
         interpolate: ramp the joint targets linearly from the previous frame's command to this frame's
             over the physics steps of one frame (what a hand controller at a higher rate does), instead of
             jumping.
+        interpolate_base: ramp the hand's base (the arm) the same way, from its last target to the new
+            arm command over the physics steps of a frame (rounds 1–5 moved the constraint's target once
+            per frame: a 30 Hz arm command reached the hand as a step, every frame).
+        base_lead_steps: the ramped target runs this many physics steps ahead: Bullet's fixed
+            constraint removes a quarter of its error per step, so it follows a moving target 4 steps
+            behind (measured, independent of the hand's mass and of ``erp``: 2.5 mm at 0.3 m/s, 5.8 mm
+            of lag at the fingertips in a ratchet turn; 0.2 mm with the lead).
         base_max_force: the largest force (N) the fixed constraint that carries the hand may apply.
         hold_base: ``"never"`` the hand's base follows the arm command every frame; ``"grip"`` it is held
             still while the tripod gate is on; ``"object"`` it is held still from the frame the object is
@@ -93,7 +101,9 @@ class HandSimConfig:
     position_gain: float = 0.1
     velocity_gain: float = 1.0
     interpolate: bool = True
+    interpolate_base: bool = True
     base_max_force: float = 500.0
+    base_lead_steps: int = 4
     hold_base: str = "never"
     lateral_friction: float = 1.0
     spinning_friction: float | None = None
@@ -259,6 +269,10 @@ class ObjectConfig:
         lateral_friction, spinning_friction, rolling_friction: friction of the object's surface.
         key_limit: joint limit (rad) of the key, both directions; key_width: plate width (m) across the
             axis; key_thickness: ``"auto"`` (the gap between the thumb and the fingers) or a number (m).
+        collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
+            (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
+            outside the geometry, measured: the collision of rounds 1–5, whose real interference was
+            therefore ``interference`` + ~1 mm).
     """
 
     kind: str = "cap"
@@ -280,8 +294,11 @@ class ObjectConfig:
     key_limit: float = 1.5708
     key_width: float = 0.03
     key_thickness: float | str = "auto"
+    collision: str = "exact"
 
     def __post_init__(self) -> None:
+        if self.collision not in COLLISIONS:
+            raise ConfigError(f"object.collision must be one of {COLLISIONS}, got {self.collision!r}")
         if self.kind not in OBJECT_KINDS:
             raise ConfigError(f"object.kind must be one of {OBJECT_KINDS}, got {self.kind!r}")
         if self.centre not in ("centroid", "circumcentre"):

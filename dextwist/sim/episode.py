@@ -15,7 +15,8 @@ contract) plus:
   the object's axis (= a_ref, oriented along the robot palm normal, like θ_task and θ_robot); NaN before
   the object is placed; ``object_velocity`` (T,) rad/s;
 - ``contact_force`` (T, 3) N: mean normal force over the frame's physics steps per tripod finger (thumb,
-  index, middle; all links of the finger); ``contact_tangential`` (T, 3) N: friction force;
+  index, middle; all links of the finger); ``contact_force_peak`` (T, 3) N: the largest of one
+  physics step in the frame; ``contact_tangential`` (T, 3) N: friction force;
   ``contact_slip`` (T, 3) m: tangential sliding at the contact integrated over the frame's steps;
   ``contact_frac`` (T, 3): the share of the frame's steps with contact; ``contact_other`` (T,) N: force
   from the other links (palm, ring finger);
@@ -92,6 +93,7 @@ def run_sim(
         "object_angle": np.full(T, nan),
         "object_velocity": np.full(T, nan),
         "contact_force": np.zeros((T, k)),
+        "contact_force_peak": np.zeros((T, k)),
         "contact_tangential": np.zeros((T, k)),
         "contact_slip": np.zeros((T, k)),
         "contact_frac": np.zeros((T, k)),
@@ -122,7 +124,7 @@ def run_sim(
             scene.reset(q_cmd, r.arm_cmd)
         hold = cfg.hand.hold_base
         if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and obj is None):
-            scene.set_base_target(r.arm_cmd)
+            scene.set_base_target(r.arm_cmd, ramp=t > 0)
         ref = r.grip.reference if r.grip is not None else None
         if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
             T_wp = scene.T_world_palm()
@@ -147,6 +149,7 @@ def run_sim(
             out["object_angle"][t] = obj.angle()
             out["object_velocity"][t] = obj.velocity()
             out["contact_force"][t] = c["force"]
+            out["contact_force_peak"][t] = c["peak"]
             out["contact_tangential"][t] = c["tangential"]
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]

@@ -48,14 +48,25 @@ class RatchetStrategy:
         levers: RegraspLevers | None = None,
     ) -> None:
         self.hand, self.tripod_idx, self.g, self.r, self.t_ramp = hand, tripod_idx, grip, ratchet, t_ramp
+        self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)  # the joints that do not grip
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
         self.reset()
 
+    #: rad/s: a grip latched after the operator's began (the robot was still coming back) catches up
+    #: the twist it missed at this rate on top of the operator's
+    CATCH_UP_RATE = 3.0
+    #: rad/s: how fast the fingers that do not grip are moved out of the way
+    CLEAR_RATE = 3.0
+
     def reset(self) -> None:
         self.grip: RatchetGrip | None = None  # the grip being held or returned to
         self.closing = 0.0  # the re-grasp's closing fraction
+        self.phase = ""  # the pause's phase (retreat, return, regrasp, undocked)
+        self.deficit = 0.0  # rad: twist the grip has still to catch up
+        self.q_free: np.ndarray | None = None  # the other fingers' last command (rad)
+        self.last_arm: np.ndarray | None = None  # the last arm command this strategy gave
         # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
         self.retreat: Retreat | None = None
 
@@ -63,6 +74,37 @@ class RatchetStrategy:
     def engaged(self) -> bool:
         """A grip is held, or the hand is between it and the next (the pause)."""
         return self.grip is not None
+
+    @property
+    def ready(self) -> bool:
+        """The robot can latch a grip now: no grip engaged, or the pause is over — docked with the tips
+        closed on the remembered contact points and the hand lowered (``closing`` 1), or let go and
+        following the operator. An activation before that waits (the release, the lift and the
+        return are not cut short: the hand would sweep its closing tips over the object)."""
+        if self.grip is None:
+            return True
+        if self.grip.docked:
+            return self.phase == "regrasp" and self.closing >= 1.0
+        return self.phase == "undocked"
+
+    def keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
+        """``q`` (n,) with the joints that do not grip (the ring finger) moved toward the hand's
+        neutral (open, straight) pose at :attr:`CLEAR_RATE` while a grip is engaged: the arm turns the
+        whole hand about the object, and a ring finger left where the vector stage put it lies on a
+        large cap's rim (measured: 6–9 N on a 23 mm cap, dragging it 44° in one pause). Once the
+        ratchet lets go it is the vector stage's again."""
+        idx = self.free_idx
+        if not len(idx):
+            return q
+        if not self.engaged:
+            self.q_free = None
+            return q
+        q = q.copy()
+        start = q[idx] if self.q_free is None else self.q_free
+        step = self.CLEAR_RATE * dt
+        self.q_free = start + np.clip(self.hand.neutral()[idx] - start, -step, step)
+        q[idx] = self.q_free
+        return self.hand.clip(q)
 
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
@@ -81,16 +123,23 @@ class RatchetStrategy:
         return q
 
     def begin(self, f: StrategyFrame, grip: LatchedGrip) -> None:
+        """Latch the grip; ``f.theta_target`` is the operator's twist since their grip began, when the
+        robot latches later (:attr:`ready`): the arm catches it up at :attr:`CATCH_UP_RATE`."""
         self.grip_latched(f.T_sent, grip.T_base_palm, grip.axis, grip.centre, grip.q, grip.tips)
+        self.deficit = f.theta_target
 
     def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
         q = f.q_vector.copy()
         q[self.tripod_idx] = self.hold(f.dt)
-        return JointCommand(q)
+        return JointCommand(self.keep_clear(q, f.dt))
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
-        theta_arm = f.theta_target - theta_fingers  # the arm turns what the held fingers do not
-        return ArmTurn(theta_arm, self.grip.arm_turned(theta_arm))
+        d = self.deficit
+        self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * f.dt)
+        # the arm turns what the held fingers do not, less what a late latch has not caught up yet
+        theta_arm = f.theta_target - theta_fingers - self.deficit
+        self.last_arm = self.grip.arm_turned(theta_arm)
+        return ArmTurn(theta_arm, self.last_arm)
 
     def end(self, f: StrategyFrame, episode: EpisodeEnd) -> None:
         if not self.engaged:
@@ -105,11 +154,17 @@ class RatchetStrategy:
 
     def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
         if not self.engaged:
-            return f.q_vector, f.T_live
-        return self.pause(f.q_vector, f.q_last, f.dt, f.T_live, f.T_sent, f.pinch_engaged)
+            self.last_arm = None
+            return self.keep_clear(f.q_vector, f.dt), f.T_live
+        q, arm = self.pause(f.q_vector, f.q_last, f.dt, f.T_live, f.T_sent, f.pinch_engaged)
+        self.last_arm = arm if self.engaged else None
+        return self.keep_clear(q, f.dt), arm
 
     def arm_command(self, T_live: np.ndarray) -> np.ndarray:
-        return T_live
+        """A frame without usable input: the ratchet's last arm command while it is engaged (a grip
+        or its pause), not the operator's wrist (which every dropout would otherwise jump the arm to
+        and back, up to 10 cm: measured on ``tracking_noise``, the cap spun 200–800°)."""
+        return T_live if self.last_arm is None else self.last_arm.copy()
 
     # ---- the phases ----------------------------------------------------------------------------
     def grip_latched(
@@ -127,6 +182,7 @@ class RatchetStrategy:
         self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
         self.closing = 0.0
         self.retreat = None
+        self.phase = ""
         relief = self.r.relief
         if relief > 0.0:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
@@ -177,6 +233,7 @@ class RatchetStrategy:
         if not pinch_engaged:
             self.closing = max(0.0, self.closing - dt / max(self.t_ramp, 1e-3))
         arm_cmd, phase = rg.arm_after(T_live, T, g.arm_return_time, r.lift, self.closing)
+        self.phase = phase
         q_end, q_ret, t_off = self.retreat
         q = q.copy()
         idx = self.tripod_idx
