@@ -11,8 +11,6 @@ import contextlib
 import os
 import tempfile
 import warnings
-import zipfile
-import zlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -192,7 +190,8 @@ def read_npz(path: str | os.PathLike, what: str = "file") -> dict[str, np.ndarra
                 f"{what} {p} holds an object (pickled) array; a {what} holds numbers and strings only"
             ) from None
         raise RecordingError(f"{what} {p} is not a readable .npz file: {e}") from None
-    except (OSError, EOFError, KeyError, zipfile.BadZipFile, zlib.error, NotImplementedError) as e:
+    except Exception as e:  # whatever the damaged bytes make numpy or zipfile raise
+        # (BadZipFile, zlib.error, EOFError, OSError, a SyntaxError from a flipped .npy header, ...)
         raise RecordingError(
             f"{what} {p} is not a readable .npz file: truncated or corrupt ({type(e).__name__}: {e})"
         ) from None
