@@ -1,8 +1,14 @@
-"""One-Euro filter (Casiez et al. 2012) for fingertip positions: low lag when moving, smooth at rest."""
+"""Filters of the tracked input and of the joint command.
+
+- :class:`OneEuroFilter` (Casiez et al. 2012) for fingertip positions: low lag when moving, smooth at rest;
+- :class:`GlitchGuard`: frames whose points jump implausibly far in one frame;
+- :class:`CommandFilter`: joint commands smoothed and kept within the joints' velocity limits.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -94,3 +100,161 @@ class OneEuroFilter:
             out_dx.append(dxr)
         self._x, self._dx = out_x, out_dx
         return out_x
+
+
+@dataclass(frozen=True)
+class CommandConfig:
+    """The command stage (issue 14): glitch frames rejected, joint commands smoothed and rate-limited.
+
+    Attributes:
+        glitch_jump: a frame whose tracked points (fingertips in the palm frame, the palm in the
+            world) land further than this (m) from where their last two accepted frames put them
+            (constant velocity) is a glitch: its command is held. Real tracking rarely does it (0.6 %
+            of the EgoDex samples' frames at 3 cm); the synth glitches jump 3–8 cm.
+        glitch_frames: after this many glitch frames in a row the jump is taken as real.
+        min_cutoff, beta, d_cutoff: One-Euro filter of each joint command (Hz, Hz per rad/s, Hz);
+            ``min_cutoff = 0`` (the default) disables it: on tuning seeds of the synth families it
+            cost 0.2-0.3° of θ_robot vs the true twist (8 Hz, 0.5) for 0.1-0.2° less axis deviation,
+            and the rate limit alone keeps every joint within its limit.
+        rate_limit: no joint command moves faster than the robot's velocity limit (RobotHand.v_max)
+            times this factor (0 disables the limit).
+    """
+
+    glitch_jump: float = 0.03
+    glitch_frames: int = 1
+    min_cutoff: float = 0.0
+    beta: float = 0.5
+    d_cutoff: float = 2.0
+    rate_limit: float = 1.0
+
+    def __post_init__(self) -> None:
+        from dextwist.errors import ConfigError
+
+        if self.glitch_jump < 0 or self.glitch_frames < 0 or self.min_cutoff < 0 or self.beta < 0:
+            raise ConfigError(f"command: negative parameter in {self}")
+        if self.d_cutoff <= 0 or not self.rate_limit >= 0:
+            raise ConfigError(f"command: need d_cutoff > 0 and rate_limit ≥ 0, got {self}")
+
+
+class GlitchGuard:
+    """Flags frames whose points jump implausibly far from where their track predicts them.
+
+    Each point (k, 3) m is predicted from its last accepted position and a smoothed velocity. A frame
+    is a glitch when one point of the group (the fingertips) deviates from its prediction by more
+    than ``jump`` m beyond the others' mean deviation (the hand's own acceleration moves them alike), or the
+    whole group or the anchor (the palm) more than ``jump`` from its prediction (a jump of the whole
+    hand). The tracks keep their state; at most ``max_frames`` in a row: a jump that stays is real,
+    and the tracks restart there; after a gap longer than ``max_gap`` s they restart too. With
+    tracking noise σ per axis a residual is about 1.6 σ per axis.
+    """
+
+    SMOOTH = 0.5  # weight of a new velocity sample
+    hand_factor = 1.0  # a jump of the whole hand: hand_factor × jump
+
+    def __init__(self, jump: float, max_frames: int, max_gap: float = 0.1, anchor: bool = False) -> None:
+        self.jump = float(jump)
+        self.max_frames = int(max_frames)
+        self.max_gap = float(max_gap)
+        self.anchor = bool(anchor)  # the last point is the hand's root (the palm), not one of the group
+        self.reset()
+
+    def reset(self) -> None:
+        self._p: np.ndarray | None = None  # last accepted positions (k, 3), the velocities, time
+        self._v: np.ndarray | None = None
+        self._t = 0.0
+        self._count = 0
+        self._fresh = True
+
+    def is_glitch(self, points: np.ndarray, t: float) -> bool:
+        """Whether the points (k, 3) m at time ``t`` s are a glitch (then the tracks ignore them).
+        Non-finite points are left out of the test and keep their last position."""
+        P = np.asarray(points, float)
+        dt = t - self._t
+        if self.jump <= 0 or self._p is None or self._p.shape != P.shape or not 0 < dt <= self.max_gap:
+            self._restart(P, t)
+            return False
+        if self._fresh:  # the second frame after a restart: its velocity, untested
+            self._fresh = False
+            ok = np.isfinite(P).all(axis=1)[:, None]
+            self._v = np.where(ok, (P - self._p) / dt, 0.0)
+            self._p, self._t = np.where(ok, P, self._p), t
+            return False
+        r = P - (self._p + self._v * dt)
+        ok = np.isfinite(r).all(axis=1)
+        if self._count < self.max_frames and self._jumped(r, ok):
+            self._count += 1
+            return True
+        if self._count:  # the jump stayed: it is real
+            self._restart(P, t)
+            return False
+        v_new = np.where(ok[:, None], (P - self._p) / dt, self._v)
+        self._v = self._v + self.SMOOTH * (v_new - self._v)
+        self._p = np.where(ok[:, None], P, self._p)
+        self._t = t
+        return False
+
+    def _jumped(self, r: np.ndarray, ok: np.ndarray) -> bool:
+        """Residuals r (k, 3): a point of the group (all but the last point when ``anchor``) that moved
+        ``jump`` away from the others' mean, or the group (or the anchor) that moved ``jump`` from
+        its prediction (a whole-hand jump)."""
+        g = (r[: len(r) - 1] if self.anchor else r)[ok[: len(r) - 1] if self.anchor else ok]
+        if len(g) >= 2:
+            # each point against the mean of the others (a glitching point does not pull its own
+            # reference); the mean of all against the whole-hand bound
+            others = (g.sum(axis=0) - g) / (len(g) - 1)
+            if np.sqrt(((g - others) ** 2).sum(axis=1)).max() > self.jump:
+                return True
+        if len(g) and np.sqrt((m := g.mean(axis=0)) @ m) > self.hand_factor * self.jump:
+            return True
+        return bool(self.anchor and ok[-1] and np.sqrt(r[-1] @ r[-1]) > self.hand_factor * self.jump)
+
+    def _restart(self, P: np.ndarray, t: float) -> None:
+        self._count = 0
+        self._fresh = True
+        self._p = np.where(np.isfinite(P), P, 0.0)
+        self._v = np.zeros_like(self._p)
+        self._t = t
+
+
+class CommandFilter:
+    """Smooths joint commands (n,) rad with a One-Euro filter per joint, then limits each joint's rate
+    to ``v_max`` (n,) rad/s × ``rate_limit``, within the joint limits ``lower``/``upper`` (n,)."""
+
+    def __init__(
+        self, config: CommandConfig, v_max: np.ndarray, lower: np.ndarray, upper: np.ndarray
+    ) -> None:
+        self.config = config
+        self.v_max = np.asarray(v_max, float) * config.rate_limit
+        self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
+        self._euro = OneEuroFilter(config.min_cutoff, config.beta, config.d_cutoff)
+        self.last: np.ndarray | None = None
+        self._t: float | None = None  # time of the last frame (a command sent or held)
+
+    def reset(self, q: np.ndarray | None = None) -> None:
+        """Start again (from the command ``q`` when given)."""
+        self._euro.reset(None if q is None else np.asarray(q, float)[:, None])
+        self.last = None if q is None else np.asarray(q, float).copy()
+        self._t = None
+
+    def hold(self, t: float) -> None:
+        """A frame at ``t`` s whose command is the last one (held input)."""
+        self._t = t
+
+    def __call__(self, q: np.ndarray, t: float) -> np.ndarray:
+        """The command to send at ``t`` s for the proposed ``q`` (n,)."""
+        q = np.asarray(q, float)
+        dt = (t - self._t) if self._t is not None else 0.0
+        self._t = t
+        if self.last is None:
+            self.reset(q)
+            self._t = t
+            return q.copy()
+        out = q
+        if self.config.min_cutoff > 0 and dt > 0:
+            out = self._euro(q[:, None], dt)[:, 0]
+        if self.config.rate_limit > 0:
+            step = self.v_max * max(dt, 0.0)
+            out = self.last + np.clip(out - self.last, -step, step)
+        out = np.minimum(np.maximum(out, self.lower), self.upper)
+        self.last = out
+        return out.copy()
