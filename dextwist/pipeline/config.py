@@ -17,6 +17,7 @@ import numpy as np
 from dextwist._toml import load_toml
 from dextwist.errors import ConfigError
 from dextwist.intent.estimator import IntentConfig
+from dextwist.intent.filters import CommandConfig
 from dextwist.intent.gate import GateConfig
 from dextwist.objectives.twist import TwistWeights
 from dextwist.pipeline.grip import GripConfig
@@ -79,6 +80,7 @@ class RetargeterConfig:
     twist: TwistConfig = field(default_factory=TwistConfig)
     intent: IntentConfig = field(default_factory=IntentConfig)
     arm: ArmConfig = field(default_factory=ArmConfig)
+    command: CommandConfig = field(default_factory=CommandConfig)  # glitches, smoothing, velocity limits
     # a tracker's 0 means 'not seen' (the Vision Pro repeats the last position); any positive value is
     # a measurement (docs/intent.md: EgoDex tip confidences have medians 0.2-0.9 in normal tracking)
     min_confidence: float = 0.01
@@ -115,6 +117,7 @@ def _build(cls: type, data: dict[str, Any], where: str) -> Any:
         "twist": TwistConfig,
         "intent": IntentConfig,
         "arm": ArmConfig,
+        "command": CommandConfig,
         "weights": TwistWeights,
         "gate": GateConfig,
         "pinch": PinchConfig,

@@ -16,6 +16,7 @@ from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
+from dextwist.intent.filters import CommandFilter, GlitchGuard
 from dextwist.objectives.twist import TwistObjective
 from dextwist.objectives.vector import VectorObjective
 from dextwist.pipeline.arm import ArmCommander
@@ -121,6 +122,11 @@ class Retargeter:
         self._T_mount_palm = np.linalg.inv(self._T_palm_mount)
         self._mount_is_palm = bool(np.array_equal(self._T_palm_mount, np.eye(4)))
         self.intent = IntentEstimator(cfg.intent)
+        # the command stage (issue 14): glitch frames held, joint commands smoothed and rate-limited
+        self.glitch_guard = GlitchGuard(cfg.command.glitch_jump, cfg.command.glitch_frames, anchor=True)
+        self.command_filter = CommandFilter(
+            cfg.command, self.hand.v_max, self.hand.q_lower, self.hand.q_upper
+        )
         self.ratchet = RatchetControl(
             self.hand, self.tripod_idx, cfg.twist.grip, cfg.vector.pinch.t_ramp, self._T_mount_palm
         )
@@ -158,6 +164,8 @@ class Retargeter:
     def reset(self) -> None:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         self.intent.reset()
+        self.glitch_guard.reset()
+        self.command_filter.reset(self.hand.neutral())
         self.pinch.reset()
         self._t_prev: float | None = None
         self.arm.reset()
@@ -291,7 +299,9 @@ class Retargeter:
         """Retarget frame ``k`` of inputs made by :meth:`prepare` (in time order); ``timestamp`` (s).
         Gives exactly what :meth:`step` gives for the same frame."""
         t0 = time.perf_counter() if t0 is None else t0
-        if not inputs.usable[k]:
+        self._t_frame = timestamp
+        if not inputs.usable[k] or self._glitch(inputs, k, timestamp):
+            self.command_filter.hold(timestamp)
             intent = self.intent.update(None, timestamp)
             return self._result(
                 intent,
@@ -535,11 +545,25 @@ class Retargeter:
             self._arm_line = (axis, point, R @ axis, R @ point + p)
         return then_rotate_about_line(T, self._arm_line[2], self._arm_line[3], angle)
 
+    def _glitch(self, inputs: HumanInputs, k: int, timestamp: float) -> bool:
+        """Frame ``k`` jumps implausibly (GlitchGuard): the palm origin and the tripod tips in the world
+        (in the palm frame when the frame has no world pose)."""
+        if self.config.command.glitch_jump <= 0:
+            return False
+        T = inputs.T_palm_to_world[k]
+        P = inputs.tips_in_palm[k]
+        if math.isfinite(T[0, 3]):
+            P = np.concatenate([P @ T[:3, :3].T + T[:3, 3], T[None, :3, 3]])
+        else:  # (tips in the palm frame; the palm's origin does not move there)
+            P = np.concatenate([P, np.zeros((1, 3))])
+        return self.glitch_guard.is_glitch(P, timestamp)
+
     def _safe(self, q: np.ndarray) -> np.ndarray:
-        """Never a NaN, never outside the limits: fall back to the last command."""
+        """Never a NaN, never outside the limits (the last command instead), and through the command
+        filter: smoothed, no joint faster than its velocity limit (CommandFilter)."""
         if not all_finite(q):
-            return self._q_cmd.copy()
-        return self.hand.clip(q)
+            q = self._q_cmd.copy()
+        return self.command_filter(self.hand.clip(q), self._t_frame)
 
     def _result(
         self,
