@@ -1,0 +1,95 @@
+"""Regression tests of issue 14's failure classes, each on short recordings of dextwist.synth's
+scenario families: merged re-grasps at 75–85 mm openings, real-like low confidences, glitch frames,
+jitter over the joint velocity limit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dextwist.evaluation.metrics import grip_counts, velocity_over
+from dextwist.evaluation.runner import run_recording
+from dextwist.pipeline.config import load_config
+from dextwist.pipeline.retargeter import Retargeter
+from dextwist.synth.families import tuning_seeds
+from dextwist.synth.noise import NoiseModel
+from dextwist.synth.world import make_world_twist_recording
+
+DEG = np.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def rt():
+    return Retargeter(load_config("default"))
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+def test_regrasps_opening_75_to_85_mm_are_never_merged(rt, rate):
+    """Issue 14, 1: re-grasps that open to 75-85 mm (below d_off) ended the episode; the fingers'
+    return was read as a counter-twist of ~50 deg. Now each grip is its own episode and θ_task
+    does not move between grips, with NaN bursts in the releases too."""
+    noise = NoiseModel(1.0, dropout=0.03, tips_only_share=0.5)
+    for seed in tuning_seeds(2, start=40):
+        rec = make_world_twist_recording(
+            seed, rate=rate, n_grips=3, open_span_m=(0.075, 0.085), open_time_s=(0.3, 0.6), noise=noise
+        )
+        res = run_recording(rt, rec)
+        n, merged, missed = grip_counts(res)
+        assert (n, merged, missed) == (3, 0, 0)
+        between = ~res["truth_active"] & (np.cumsum(res["truth_active"]) > 0) & ~res["active"]
+        th = res["theta_task"]
+        moved = np.abs(np.diff(th))[between[1:]]
+        assert moved.max(initial=0.0) < 1e-12  # nothing integrated while released
+
+
+def test_real_like_low_confidences_do_not_hold_frames(rt):
+    """Issue 14, 2: EgoDex-like fingertip confidences (medians 0.38-0.75) held 30-78 % of frames
+    with min_confidence 0.3. A positive confidence is a measurement: nothing held; a tip reported
+    with confidence 0 (not seen) still holds."""
+    rec = make_world_twist_recording(3, n_grips=2, noise=NoiseModel(1.0, confidence="egodex"))
+    tips = [rec.layout.tips[f] for f in ("thumb", "index", "middle")]
+    assert np.mean(rec.confidence[:, tips].min(axis=1) < 0.5) > 0.5  # as in EgoDex: 83-100 %
+    res = run_recording(rt, rec)
+    assert not res["held"].any()
+    rec.confidence[50:53, tips[2]] = 0.0
+    assert run_recording(rt, rec)["held"][50:53].all()
+
+
+@pytest.mark.parametrize("hand_share", [0.0, 1.0])
+def test_glitch_frames_never_reach_the_command(rt, hand_share):
+    """Issue 14, 3: a frame whose keypoints jump 3-8 cm gave a 38 deg joint step and back. Now its
+    command is the last one, and every result field of every frame comes from the q returned."""
+    noise = NoiseModel(
+        1.0, n_glitches=2, glitch_mm=(30.0, 80.0), glitch_hand_share=hand_share, glitch_confidence=1.0
+    )
+    for seed in tuning_seeds(2, start=60):
+        rec = make_world_twist_recording(seed, n_grips=2, noise=noise)
+        clean = make_world_twist_recording(seed, n_grips=2, noise=NoiseModel(1.0))
+        glitch = np.flatnonzero(np.abs(rec.keypoints - clean.keypoints).max(axis=(1, 2)) > 0.02)
+        assert len(glitch) == 2
+        rt.reset()
+        prev = None
+        for k in range(len(rec)):
+            r = rt.step(rec[k])
+            if k in glitch:
+                assert r.held and np.array_equal(r.q, prev)
+            if r.intent.active and rt._latched:
+                theta, tri = rt.twist_objective.measure(r.q)
+                assert r.theta_episode == pytest.approx(theta, abs=1e-12)
+                ref = rt.twist_objective.ref
+                assert r.axis_dev == pytest.approx(np.arccos(min(1.0, abs(tri.normal @ ref.a_ref))), abs=1e-9)
+                d = np.abs(tri.closure - rt._e_act).max()
+                assert r.closure_change == pytest.approx(d, abs=1e-12)
+            prev = r.q
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+def test_jitter_never_drives_a_joint_over_its_velocity_limit(rt, rate):
+    """Issue 14, 4: with 1-4 mm noise 16-19 % of frames commanded a joint faster than 2π rad/s. Now no
+    frame moves any joint faster than RobotHand.v_max, and the twist still follows."""
+    rec = make_world_twist_recording(5, rate=rate, n_grips=2, noise=NoiseModel(4.0))
+    res = run_recording(rt, rec)
+    assert not velocity_over(res).any()
+    assert np.allclose(res["v_limit"], rt.hand.v_max)
+    a = res["active"] & res["truth_active"]
+    assert a.sum() > 0.3 * res["truth_active"].sum()
