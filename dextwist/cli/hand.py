@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from dextwist.robot.conventions import check_conventions
 from dextwist.robot.model import RobotHand
@@ -20,7 +21,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    hand = RobotHand.load(args.robot)
+    hand = RobotHand.load(args.robot, check=False)  # the report below names every problem
     d = hand.desc
     print(f"{d.name}: {d.urdf}")
     print(f"  {hand.n} joints: {', '.join(hand.joint_names)}")
@@ -67,6 +68,6 @@ def run(args: argparse.Namespace) -> int:
         methods = standard_methods(cfg, [load_config(cfg).solver.name])
         for m in methods:
             m.changes["robot"] = args.robot
-        rows = evaluate(methods, recs)
+        rows = evaluate(methods, recs, progress=sys.stderr.isatty())
         print(format_table([(lbl, m) for lbl, m, _ in rows], f"{d.name}: {len(recs)} generated twists"))
     return 0

@@ -93,6 +93,7 @@ def run_recording(
     out["timestamps"] = rec.timestamps.copy()
     out["v_limit"] = np.asarray(rt.hand.v_max, float).copy()
     out["robot"] = np.array(rt.desc.name)
+    out["robot_source"] = np.array(str(rt.desc.source))  # the role file (a robot need not be bundled)
     out["solver"] = np.array(rt.config.solver.name)
     out["vector_solver"] = np.array(rt.config.vector.solver.name)
     out["mode"] = np.array(rt.config.mode)

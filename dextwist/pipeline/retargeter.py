@@ -10,6 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from dextwist.arm_math import is_rigid
 from dextwist.errors import ConfigError, DegenerateTripodError
 from dextwist.geometry.elementwise import all_finite
 from dextwist.geometry.tripod import TRIPOD_ROLES
@@ -363,6 +364,8 @@ class Retargeter:
         self._q_cmd = q
         if arm_cmd is None:
             arm_cmd = self._arm_command(inputs.T_palm_to_world[k])
+        elif not is_rigid(arm_cmd, 1e-9):  # (the ratchet's) never non-rigid, non-finite or absurdly far
+            arm_cmd = self._arm_sent.copy()
         self._arm_sent = arm_cmd
         self._T_base_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self._T_mount_palm
         return self._result(
@@ -543,7 +546,8 @@ class Retargeter:
             # from the mount, is the rotation about the moved line); cached while axis and point hold
             R, p = self._T_mount_palm[:3, :3], self._T_mount_palm[:3, 3]
             self._arm_line = (axis, point, R @ axis, R @ point + p)
-        return then_rotate_about_line(T, self._arm_line[2], self._arm_line[3], angle)
+        T = then_rotate_about_line(T, self._arm_line[2], self._arm_line[3], angle)
+        return T if is_rigid(T, 1e-9) else self._arm_sent.copy()  # never non-rigid or absurdly far
 
     def _glitch(self, inputs: HumanInputs, k: int, timestamp: float) -> bool:
         """Frame ``k`` jumps implausibly (GlitchGuard): the palm origin and the tripod tips in the world
