@@ -117,7 +117,7 @@ def run_families(args: argparse.Namespace, methods) -> int:
     for fam in fams:
         recs = [fam.make(s) for s in seeds]
         frames = sum(len(r) for r in recs)
-        rows = evaluate(methods, recs, args.workers)
+        rows = evaluate(methods, recs, args.workers, progress=not args.no_progress and sys.stderr.isatty())
         title = f"\n[{fam.name}] {fam.description}: {len(recs)} recordings, {frames} frames"
         print(format_table([(lbl, m) for lbl, m, _ in rows], title, truth=True))
         if not fam.twist:
