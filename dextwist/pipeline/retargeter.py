@@ -125,9 +125,11 @@ class Retargeter:
         self.intent = IntentEstimator(cfg.intent)
         # the command stage (issue 14): glitch frames held, joint commands smoothed and rate-limited
         self.glitch_guard = GlitchGuard(cfg.command.glitch_jump, cfg.command.glitch_frames, anchor=True)
-        self.command_filter = CommandFilter(
-            cfg.command, self.hand.v_max, self.hand.q_lower, self.hand.q_upper
-        )
+        v_max = self.hand.v_max.copy()  # a primary moves no faster than its mimic joints allow
+        for m in getattr(self.hand, "mimic", ()):
+            if m.multiplier != 0.0:
+                v_max[m.primary] = min(v_max[m.primary], v_max[m.index] / abs(m.multiplier))
+        self.command_filter = CommandFilter(cfg.command, v_max, self.hand.q_lower, self.hand.q_upper)
         self.ratchet = RatchetControl(
             self.hand, self.tripod_idx, cfg.twist.grip, cfg.vector.pinch.t_ramp, self._T_mount_palm
         )
@@ -166,7 +168,7 @@ class Retargeter:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         self.intent.reset()
         self.glitch_guard.reset()
-        self.command_filter.reset(self.hand.neutral())
+        self.command_filter.reset()  # the first command of a stream is where it starts
         self.pinch.reset()
         self._t_prev: float | None = None
         self.arm.reset()
@@ -567,7 +569,7 @@ class Retargeter:
         filter: smoothed, no joint faster than its velocity limit (CommandFilter)."""
         if not all_finite(q):
             q = self._q_cmd.copy()
-        return self.command_filter(self.hand.clip(q), self._t_frame)
+        return self.hand.complete(self.command_filter(self.hand.clip(q), self._t_frame))
 
     def _result(
         self,
