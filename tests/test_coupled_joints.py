@@ -195,7 +195,9 @@ def test_the_library_refuses_a_role_file_its_kinematics_contradict(tmp_path):
 def test_pybullet_moves_the_coupled_joints_together():
     """In the simulation the mimic joints follow their primaries through gear constraints, also when
     the fingertips press on the object (measured on examples/my_hand, 2 grips: median error about
-    0.005 rad, largest 0.07 rad; without the gears 0.03-0.09 rad median, up to 0.72 rad)."""
+    0.005 rad, largest 0.07 rad; without the gears 0.03-0.09 rad median, up to 0.72 rad). With the
+    commands within the joints' velocity limits (issue 14) the largest is 0.175 rad, at a frame
+    pressing on the cap (0.124 without the limit on the same recording)."""
     pytest.importorskip("pybullet")
     from dextwist.sim.episode import run_sim
 
@@ -207,5 +209,5 @@ def test_pybullet_moves_the_coupled_joints_together():
     err = np.concatenate(
         [np.abs(Qa[:, m.index] - (m.multiplier * Qa[:, m.primary] + m.offset)) for m in hand.mimic]
     )
-    assert np.median(err) < 0.02 and err.max() < 0.15
+    assert np.median(err) < 0.02 and err.max() < 0.2
     assert np.ptp(Qa[:, hand.driven_index], axis=0).max() > 0.3  # and the joints did move
