@@ -20,6 +20,7 @@ import numpy as np
 from dextwist._toml import load_toml
 from dextwist.errors import ConfigError, UnknownSolverError
 from dextwist.intent.estimator import IntentConfig
+from dextwist.intent.filters import CommandConfig
 from dextwist.objectives.twist import TwistWeights
 from dextwist.pipeline.grip import FingersConfig, GripConfig, RatchetConfig
 from dextwist.pipeline.pinch import PinchConfig
@@ -139,6 +140,7 @@ class RetargeterConfig:
     twist: TwistConfig = field(default_factory=TwistConfig)
     intent: IntentConfig = field(default_factory=IntentConfig)
     arm: ArmConfig = field(default_factory=ArmConfig)
+    command: CommandConfig = field(default_factory=CommandConfig)  # glitches, smoothing, velocity limits
     # a tracker's 0 means 'not seen' (the Vision Pro repeats the last position); any positive value is
     # a measurement (docs/intent.md: EgoDex tip confidences have medians 0.2-0.9 in normal tracking)
     min_confidence: float = 0.01

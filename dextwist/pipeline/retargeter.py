@@ -25,6 +25,7 @@ from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
+from dextwist.intent.filters import GlitchGuard
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, default_robot, load_config
 from dextwist.pipeline.grip import circumcentre
@@ -82,7 +83,9 @@ class Retargeter:
         self.T_mount_palm = np.linalg.inv(T_palm_mount)
         self._mount_is_palm = bool(np.array_equal(T_palm_mount, np.eye(4)))
         self.levers = RegraspLevers(cfg.twist.grip, cfg.vector.pinch)
-        self.safety = CommandSafety(self.hand)
+        self.safety = CommandSafety(self.hand, cfg.command)
+        c = cfg.command  # a frame whose tips or palm jump implausibly is held like a missing one
+        self.glitch_guard = GlitchGuard(c.glitch_jump, c.glitch_frames, anchor=True)
         idx = self.tripod_idx
         self.meter = EpisodeMeter(self.twist.objective, self.hand.q_lower[idx], self.hand.q_upper[idx])
         name = "vector" if cfg.mode == "vector" else cfg.twist.grip.strategy
@@ -142,7 +145,7 @@ class Retargeter:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         for part in (self.intent, self.pinch, self.arm, self.vector, self.twist, self.levers):
             part.reset()
-        for part in (self.safety, self.meter, self.strategy):
+        for part in (self.safety, self.glitch_guard, self.meter, self.strategy):
             part.reset()
         self._t_prev: float | None = None
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose (robot base frame)
@@ -195,7 +198,7 @@ class Retargeter:
         """Retarget frame ``k`` of inputs made by :meth:`prepare` (in time order); ``timestamp`` (s).
         Gives exactly what :meth:`step` gives for the same frame."""
         t0 = time.perf_counter() if t0 is None else t0
-        if not inputs.usable[k]:
+        if not inputs.usable[k] or self._glitch(inputs, k, timestamp):
             return self._held(timestamp, t0)
         e = inputs.tip_distances[k].tolist()
         dt = timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
@@ -219,7 +222,7 @@ class Retargeter:
             theta_carry=intent.theta_task - intent.theta_target - self.meter.theta_carried,
         )
         self._gate(intent, f)
-        _, arm_cmd, twist_cost = self._strategy_and_safety(intent, f)
+        _, arm_cmd, twist_cost = self._strategy_and_safety(intent, f, timestamp)
         arm_cmd = self.safety.arm(arm_cmd, self._arm_sent)
         self._arm_sent = arm_cmd
         self._T_base_palm = arm_cmd if self._mount_is_palm else arm_cmd @ self.T_mount_palm
@@ -271,21 +274,36 @@ class Retargeter:
             ref.e_ref = self.config.vector.pinch.size_factor(P) * e_h
 
     def _strategy_and_safety(
-        self, intent: IntentState, f: StrategyFrame
+        self, intent: IntentState, f: StrategyFrame, t: float
     ) -> tuple[np.ndarray, np.ndarray, float]:
-        """The joint command (after the safety stage), the arm command and the twist cost."""
+        """The joint command at ``t`` (s) after the safety stage (the robot tripod is measured on
+        it), the arm command and the twist cost."""
         grip = self.meter.grip
         if intent.active and grip is not None:
             cmd = self.strategy.during(f, grip)
-            q = self.safety.filter(cmd.q)
+            q = self.safety.filter(cmd.q, t)
             turn = self.strategy.turn(f, grip, self.meter.measure(q))
             self.meter.theta_arm = turn.theta_arm
             return q, turn.arm_cmd, cmd.twist_cost
         q, arm_cmd = self.strategy.between(f)
-        return self.safety.filter(q), arm_cmd, float("nan")
+        return self.safety.filter(q, t), arm_cmd, float("nan")
+
+    def _glitch(self, inputs: HumanInputs, k: int, t: float) -> bool:
+        """Frame ``k`` at ``t`` (s) jumps implausibly (:class:`GlitchGuard`): the tripod tips and the
+        palm origin in the world (the tips in the palm frame when the frame has no world pose)."""
+        if self.config.command.glitch_jump <= 0:
+            return False
+        T = inputs.T_palm_to_world[k]
+        P = inputs.tips_in_palm[k]
+        if np.isfinite(T[0, 3]):
+            P = np.concatenate([P @ T[:3, :3].T + T[:3, 3], T[None, :3, 3]])
+        else:  # (the palm's origin does not move in its own frame)
+            P = np.concatenate([P, np.zeros((1, 3))])
+        return self.glitch_guard.is_glitch(P, t)
 
     def _held(self, timestamp: float, t0: float) -> RetargetResult:
-        """An unusable frame: the last command is held."""
+        """An unusable frame (missing keypoints or a glitch): the last command is held."""
+        self.safety.hold(timestamp)
         intent = self.intent.update(None, timestamp)
         arm_cmd = self.safety.arm(self.strategy.arm_command(self.arm.command(None)), self._arm_sent)
         nan = float("nan")
