@@ -99,7 +99,10 @@ _SKEW = [[2.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
         ({"twist": {"weights": {"w_conn": INF}}}, "twist.weights.w_conn must be finite"),
         ({"arm": {"T_headset_to_base": _SKEW}}, "arm.T_headset_to_base must be a rigid transform"),
         ({"min_confidence": 2}, r"min_confidence must be in \[0.0, 1.0\], got 2"),
-        ({"bogus": 1}, r"unknown key\(s\) \['bogus'\] in the top level; valid keys: \['arm', 'command', 'intent'"),
+        (
+            {"bogus": 1},
+            r"unknown key\(s\) \['bogus'\] in the top level; valid keys: \['arm', 'command', 'intent'",
+        ),
         ({"twist": {"ratchet": {"dock": 0.5}}}, r"ratchet.dock must be in \[0.0, 0.2\]"),
         ({"twist": {"fingers": {"arm_assist": 1}}}, "twist.fingers.arm_assist must be true or false"),
         ({"intent": {"glitch_frames": 2.5}}, "intent.glitch_frames must be an integer"),
