@@ -1,9 +1,11 @@
 """The safety stage: the last word on every joint command before it leaves the retargeter.
 
-Today it guarantees what the library promises: never a NaN, never outside the joint limits; a command
-that is not finite is replaced by the last one sent (the stream holds). The arm command is never
-non-rigid, non-finite or absurdly far: such a pose is replaced by the last one sent. This is the one
-place where glitch rejection and joint-velocity limits belong (issue 14).
+It guarantees what the library promises: never a NaN, never outside the joint limits (a command that
+is not finite is replaced by the last one sent: the stream holds), never a joint faster than its
+velocity limit (:class:`dextwist.intent.filters.CommandFilter`: a per-joint rate limit at
+``RobotHand.v_max``, optional smoothing, mimic relations kept). The arm command is never non-rigid,
+non-finite or absurdly far: such a pose is replaced by the last one sent. Every figure of a frame's
+result (θ_robot, axis deviation, closure, drift) is measured on the command this stage returns.
 """
 
 from __future__ import annotations
@@ -12,22 +14,34 @@ import numpy as np
 
 from dextwist.geometry.elementwise import all_finite
 from dextwist.geometry.se3 import is_rigid
+from dextwist.intent.filters import CommandConfig, CommandFilter
 from dextwist.robot.model import RobotHand
 
 
 class CommandSafety:
     """Filters joint commands (n,) (rad) and remembers the last one sent (:attr:`last`)."""
 
-    def __init__(self, hand: RobotHand) -> None:
+    def __init__(self, hand: RobotHand, config: CommandConfig | None = None) -> None:
         self.hand = hand
+        v_max = hand.v_max.copy()  # a primary moves no faster than its mimic joints allow
+        for m in hand.mimic:
+            if m.multiplier != 0.0:
+                v_max[m.primary] = min(v_max[m.primary], v_max[m.index] / abs(m.multiplier))
+        self.rate = CommandFilter(config or CommandConfig(), v_max, hand.q_lower, hand.q_upper)
         self.reset()
 
     def reset(self) -> None:
         self.last = self.hand.neutral()
+        self.rate.reset()  # the first command of a stream is where it starts
 
-    def filter(self, q: np.ndarray) -> np.ndarray:
-        """The command to send for the proposed ``q`` (n,); it becomes :attr:`last`."""
+    def hold(self, t: float) -> None:
+        """A frame at ``t`` (s) sends no new command (held input): the rate limit's clock goes on."""
+        self.rate.hold(t)
+
+    def filter(self, q: np.ndarray, t: float) -> np.ndarray:
+        """The command to send at ``t`` (s) for the proposed ``q`` (n,); it becomes :attr:`last`."""
         q = self.last.copy() if not all_finite(q) else self.hand.clip(q)
+        q = self.hand.complete(self.rate(q, t))
         self.last = q
         return q
 
