@@ -269,6 +269,9 @@ class ObjectConfig:
         lateral_friction, spinning_friction, rolling_friction: friction of the object's surface.
         key_limit: joint limit (rad) of the key, both directions; key_width: plate width (m) across the
             axis; key_thickness: ``"auto"`` (the gap between the thumb and the fingers) or a number (m).
+        settle, settle_time: the first grip places the object once every tip sphere is within
+            ``settle`` (m) of its commanded position, or ``settle_time`` (s) after the gate opened
+            (``settle_time`` 0: at the activation frame, as in rounds 1–5).
         collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
             (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
             outside the geometry, measured: the collision of rounds 1–5, whose real interference was
@@ -295,6 +298,8 @@ class ObjectConfig:
     key_width: float = 0.03
     key_thickness: float | str = "auto"
     collision: str = "exact"
+    settle: float = 0.002
+    settle_time: float = 0.3
 
     def __post_init__(self) -> None:
         if self.collision not in COLLISIONS:

@@ -57,6 +57,18 @@ def _wrap(x: np.ndarray) -> np.ndarray:
     return (x + np.pi) % (2 * np.pi) - np.pi
 
 
+def _settled(scene: SimScene, q_cmd: np.ndarray, cfg: SimConfig, waited: float) -> bool:
+    """The first grip may place the object: every tripod tip sphere is within ``object.settle`` (m) of
+    where the command puts it (else the object would appear around a finger that is still on its way
+    — measured on the left Allegro at 90 Hz: a middle finger 4–6 mm inside the new cap, which turned
+    by 14–90° at once), or ``object.settle_time`` (s) has passed since the gate opened."""
+    if waited >= cfg.object.settle_time:
+        return True
+    _, C_cmd, _ = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
+    C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
+    return float(np.max(np.linalg.norm(C_cmd - C_act, axis=1))) <= cfg.object.settle
+
+
 def _config_json(cfg: SimConfig) -> str:
     return json.dumps(dataclasses.asdict(cfg), default=str)
 
@@ -127,6 +139,10 @@ def run_sim(
             scene.set_base_target(r.arm_cmd, ramp=t > 0)
         ref = r.grip.reference if r.grip is not None else None
         if obj is None and r.intent.active and ref is not None and np.isfinite(r.axis_dev):
+            state.setdefault("t_active", ts[t])
+        else:
+            state.pop("t_active", None)
+        if "t_active" in state and obj is None and _settled(scene, q_cmd, cfg, ts[t] - state["t_active"]):
             T_wp = scene.T_world_palm()
             a_world = T_wp[:3, :3] @ ref.a_ref
             # centroid: the latched c_ref, the point the refinement (and the arm's assisting rotation)
