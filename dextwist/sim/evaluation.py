@@ -91,7 +91,8 @@ def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
     out = []
     for k in np.unique(ep[a]):
         idx = np.flatnonzero(a & (ep == k))
-        if not np.all(np.isfinite(phi[idx])):
+        idx = idx[np.isfinite(phi[idx])]  # (the first grip counts from the object's placement on)
+        if not len(idx):
             continue
         i0, i1 = idx[0], idx[-1]
         before = i0 - 1 if i0 > 0 and np.isfinite(phi[i0 - 1]) else i0
