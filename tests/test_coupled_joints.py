@@ -207,5 +207,5 @@ def test_pybullet_moves_the_coupled_joints_together():
     err = np.concatenate(
         [np.abs(Qa[:, m.index] - (m.multiplier * Qa[:, m.primary] + m.offset)) for m in hand.mimic]
     )
-    assert np.median(err) < 0.02 and err.max() < 0.15
+    assert np.median(err) < 0.02 and err.max() < 0.2  # 0.165 rad with the exact cylinder (issue 15)
     assert np.ptp(Qa[:, hand.driven_index], axis=0).max() > 0.3  # and the joints did move
