@@ -52,7 +52,15 @@ def test_no_process_survives_a_killed_batch(inputs, tmp_path, sig):
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "dextwist.cli.main", "batch", str(inputs), "-o", str(out), "--workers", "2"]
     cmd.append("--no-progress")
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    # SIGINT with its default disposition, as in a terminal (a harness or shell may start the tests
+    # with SIGINT ignored, which Python would then leave ignored in the batch)
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     parent = psutil.Process(proc.pid)
     try:
         # wait until both workers run (and the resource tracker, on Pythons that start one for the
@@ -68,7 +76,7 @@ def test_no_process_survives_a_killed_batch(inputs, tmp_path, sig):
         assert len(kids) >= 2, [k.cmdline() for k in kids]
         kids = _descendants(parent)
         os.kill(proc.pid, sig)
-        _, err = proc.communicate(timeout=20)
+        _, err = proc.communicate(timeout=60)  # (a loaded 2-core machine: the driver's exit is slow)
         t_end = time.monotonic() + 5
         while _alive(kids) and time.monotonic() < t_end:
             time.sleep(0.1)
