@@ -46,7 +46,7 @@ from dextwist.human.frame import HandFrame
 from dextwist.human.units import UnitWarning
 from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
-from dextwist.recording import save_recording
+from dextwist.recording import load_recording, save_recording
 from dextwist.robot.description import load_description
 from dextwist.robots import robot_dir
 
@@ -530,6 +530,30 @@ def cases() -> list[Case]:
             "--mirror",
             other_hand,
             lambda t: ["retarget", str(_valid_npz(t)), "--robot", "allegro_left", "-o", str(t / "o.npz")],
+        )
+    )
+
+    def _relabelled_npz(tmp: Path) -> Path:
+        d = REC.to_arrays()
+        d["hand"] = np.array("left")
+        p = tmp / "relabelled.npz"
+        np.savez(p, **d)
+        return p
+
+    def relabelled(tmp: Path) -> None:
+        from dextwist.runner import run_recording
+
+        run_recording(Retargeter(load_config("allegro_left")), load_recording(_relabelled_npz(tmp)))
+
+    out.append(
+        Case(
+            "stream",
+            "right recording labelled left",
+            "HandednessError naming the label to set",
+            DexTwistError,
+            "relabel it hand = 'right'",
+            relabelled,
+            lambda t: ["retarget", str(_relabelled_npz(t)), "--robot", "allegro_left", "-o", f"{t}/o.npz"],
         )
     )
     return out

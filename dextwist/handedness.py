@@ -80,3 +80,41 @@ def needs_mirror(input_hand: str, robot_hand: str, mirror: bool, robot: str = "t
             "(--mirror on the command line, mirror = true in the config, mirror=True in Python)"
         )
     return True
+
+
+# fingertip height above the palm (median over frames, palm lengths) below which a recording's keypoints
+# are taken for the other hand: every real and generated recording tried gives +0.19 … +0.88 under its
+# own label (the fingers curl toward the palm side, +z of the palm frame) and exactly the negative under
+# the other (13 EgoDex samples, both hands; the MediaPipe recording; every synth family and gestures)
+LABEL_CURL_MIN = -0.1
+
+
+def curl_height(rec: Recording, hand: str | None = None) -> float:
+    """Median over frames of the index, middle and ring tips' mean height above the palm plane, along the
+    palm normal of ``hand``'s palm frame (design §3.2; default: the recording's own label), in palm
+    lengths; NaN when no frame has the keypoints."""
+    from dextwist.human.palm import palm_frames, palm_lengths
+
+    L, kp = rec.layout, rec.keypoints
+    with np.errstate(invalid="ignore", divide="ignore"):
+        T = palm_frames(kp, L, hand or rec.hand)
+        z, p_w = T[:, :3, 2], T[:, :3, 3]
+        tips = [L.tips[f] for f in ("index", "middle", "ring")]
+        h = np.mean([np.einsum("ij,ij->i", kp[:, t] - p_w, z) for t in tips], axis=0)
+        h = h / palm_lengths(kp, L)
+    h = h[np.isfinite(h)]
+    return float(np.median(h)) if h.size else float("nan")
+
+
+def check_label(rec: Recording) -> None:
+    """A recording whose keypoints are plainly the other hand's than its ``hand`` label says (its
+    fingers curl toward the back of the labelled palm) is a :class:`HandednessError` naming the fix:
+    under the wrong label every twist would change sign."""
+    h = curl_height(rec)
+    if h < LABEL_CURL_MIN:
+        other = OTHER[rec.hand]
+        raise HandednessError(
+            f"{rec.source or 'the recording'} is labelled hand = {rec.hand!r}, but its keypoints are a "
+            f"{other} hand's: its fingertips lie {-h:.2f} palm lengths behind the {rec.hand} palm "
+            f"(median over frames; fingers curl toward the palm side); relabel it hand = {other!r}"
+        )

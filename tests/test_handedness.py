@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from _helpers import REAL_RECORDING, shared_data
 
 from dextwist import Retargeter, synth
 from dextwist.cli.main import main
@@ -65,3 +66,34 @@ def test_cli_mirror_flag(tmp_path, capsys):
         main(["retarget", str(path), "--robot", "allegro_left", "--mirror", "-o", str(tmp_path / "o.npz")])
         == 0
     )
+
+
+def test_a_recording_labelled_the_other_hand_is_refused_naming_the_fix(right_rec, tmp_path):
+    # issue 19: a right recording labelled left was retargeted with every twist's sign flipped
+    import dataclasses
+
+    from dextwist.handedness import LABEL_CURL_MIN, curl_height
+    from dextwist.recording import load_recording
+
+    assert curl_height(right_rec) > 0.3 > -0.3 > curl_height(right_rec, "left")
+    real = load_recording(shared_data(REAL_RECORDING))  # a real hand, free motion: far from the threshold
+    assert curl_height(real) > 0.3 and curl_height(real, "left") < LABEL_CURL_MIN
+    wrong = dataclasses.replace(right_rec, hand="left")
+    rt = Retargeter.from_config("allegro_left")
+    with pytest.raises(HandednessError, match="relabel it hand = 'right'"):
+        run_recording(rt, wrong)
+    save_recording(tmp_path / "wrong.npz", wrong)
+    assert (
+        main(
+            [
+                "retarget",
+                str(tmp_path / "wrong.npz"),
+                "--robot",
+                "allegro_left",
+                "-o",
+                str(tmp_path / "o.npz"),
+            ]
+        )
+        != 0
+    )
+    run_recording(rt, mirror_recording(right_rec))  # the true left hand passes

@@ -22,7 +22,7 @@ import numpy as np
 
 from dextwist.errors import DegenerateTripodError
 from dextwist.geometry.tripod import TRIPOD_ROLES
-from dextwist.handedness import mirror_frame, mirror_recording, needs_mirror
+from dextwist.handedness import check_label, mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
 from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.intent.filters import GlitchGuard
@@ -155,7 +155,9 @@ class Retargeter:
     # ---- the human stage -----------------------------------------------------------------------
     def matched(self, rec: Recording) -> Recording:
         """``rec`` itself when its hand is the robot's, its mirror image (truth included) when the config
-        says ``mirror``; else :class:`dextwist.errors.HandednessError` naming the fix."""
+        says ``mirror``; else :class:`dextwist.errors.HandednessError` naming the fix (also for a
+        recording whose keypoints are plainly the other hand's than its label)."""
+        check_label(rec)
         if needs_mirror(rec.hand, self.desc.hand, self.config.mirror, self.desc.name):
             return mirror_recording(rec)
         return rec
