@@ -5,7 +5,9 @@ Angles in radians in, degrees out (the table's unit); distances in metres in, mi
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -260,6 +262,14 @@ def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "", truth
             ("missed", "missed_grips", "{:d}"),
             ("> v lim %", "vel_over_pct", "{:.2f}"),
         ]
+    return render_table(rows, cols, title)
+
+
+def render_table(
+    rows: Sequence[tuple[str, Any]], cols: Sequence[tuple[str, str, str]], title: str = ""
+) -> str:
+    """Plain-text table, one row per ``(name, metrics)`` (metrics with ``as_dict()``); ``cols`` are
+    (heading, key, format) triples."""
     name_w = max([len("method")] + [len(n) for n, _ in rows])
     head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
     lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]

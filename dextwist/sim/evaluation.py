@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from dextwist.evaluation import Method
-from dextwist.evaluation.metrics import concat, nanmean, pearson
+from dextwist.evaluation.metrics import concat, nanmean, pearson, render_table
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.recording import Recording
 from dextwist.sim.config import SimConfig
@@ -377,13 +377,7 @@ def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "", co
     """Plain-text Table II, one row per method: the ``main`` figures, the per-``family`` figures of the
     operator's world (truth, idle motion, travel, forces) or the physics ``diagnostics``."""
     cols = {"main": MAIN_COLUMNS, "family": FAMILY_COLUMNS}.get(columns, DIAGNOSTIC_COLUMNS)
-    name_w = max([len("method")] + [len(n) for n, _ in rows])
-    head = f"{'method':<{name_w}}  " + "  ".join(f"{c:>10}" for c, _, _ in cols)
-    lines = [title, head, "-" * len(head)] if title else [head, "-" * len(head)]
-    for name, m in rows:
-        d = m.as_dict()
-        lines.append(f"{name:<{name_w}}  " + "  ".join(f"{fmt.format(d[k]):>10}" for _, k, fmt in cols))
-    return "\n".join(lines)
+    return render_table(rows, cols, title)
 
 
 # ---- running methods ------------------------------------------------------------------------------
