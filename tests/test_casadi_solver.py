@@ -17,6 +17,7 @@ import dextwist.solvers.casadi_solver as mod  # noqa: E402
 from dextwist.errors import DegenerateTripodError, SolverError  # noqa: E402
 from dextwist.geometry.tripod import TRIPOD_ROLES  # noqa: E402
 from dextwist.objectives import TwistObjective, TwistWeights, VectorObjective  # noqa: E402
+from dextwist.objectives.base import build_problem  # noqa: E402
 from dextwist.objectives.symbolic import SymbolicResidual  # noqa: E402
 from dextwist.robot.model import RobotHand  # noqa: E402
 from dextwist.solvers import LeastSquaresProblem, available, get_solver_class, make_solver  # noqa: E402
@@ -40,16 +41,7 @@ def vector_problem(
     lo, hi = hand.q_lower.copy(), hand.q_upper.copy()
     if box is not None:
         lo, hi = np.maximum(lo, q0 - box), np.minimum(hi, q0 + box)
-    return LeastSquaresProblem(
-        residual=obj.residual,
-        residual_jacobian=obj.residual_jacobian,
-        x0=q0,
-        lower=lo,
-        upper=hi,
-        step_max=step_max,
-        symbolic=obj.symbolic,
-        key="vector",
-    )
+    return build_problem(obj, x0=q0, lower=lo, upper=hi, step_max=step_max, key="vector")
 
 
 def twist_problem(
@@ -73,16 +65,7 @@ def twist_problem(
     base = q_nom[obj.idx]
     lo = np.maximum(hand.q_lower[obj.idx] - base, -delta_max)
     hi = np.minimum(hand.q_upper[obj.idx] - base, delta_max)
-    return LeastSquaresProblem(
-        residual=obj.residual,
-        residual_jacobian=obj.residual_jacobian,
-        x0=np.zeros(len(base)),
-        lower=lo,
-        upper=hi,
-        step_max=step_max,
-        symbolic=obj.symbolic,
-        key="twist",
-    )
+    return build_problem(obj, x0=np.zeros(len(base)), lower=lo, upper=hi, step_max=step_max, key="twist")
 
 
 @pytest.fixture(scope="module")

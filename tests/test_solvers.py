@@ -7,6 +7,7 @@ from conftest import SOLVERS
 
 from dextwist.errors import UnknownSolverError
 from dextwist.objectives import TwistObjective, VectorObjective
+from dextwist.objectives.base import build_problem
 from dextwist.solvers import LeastSquaresProblem, Solver, SolveResult, available, make_solver, register
 from dextwist.solvers.registry import unregister
 
@@ -18,16 +19,7 @@ OPTIONS = {
 
 
 def _problem(obj, x0, lower, upper, step=0.2):
-    return LeastSquaresProblem(
-        residual=obj.residual,
-        residual_jacobian=obj.residual_jacobian,
-        x0=x0,
-        lower=lower,
-        upper=upper,
-        step_max=step,
-        symbolic=obj.symbolic,
-        key=type(obj).__name__,
-    )
+    return build_problem(obj, x0=x0, lower=lower, upper=upper, step_max=step, key=type(obj).__name__)
 
 
 def _twist_problem(hand, rng):
