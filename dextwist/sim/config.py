@@ -15,7 +15,8 @@ import numpy as np
 
 from dextwist.errors import ConfigError
 
-OBJECT_KINDS = ("cap", "key", "knob")
+OBJECT_KINDS = ("cap", "key", "knob", "bolt")
+THREADS = ("right", "left")
 COLLISIONS = ("exact", "hull")
 HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
@@ -225,7 +226,8 @@ def pad_contact(c: HandSimConfig, sphere_radius: float = 0.012) -> PadContact:
 
 @dataclass(frozen=True)
 class ObjectConfig:
-    """The object the tripod turns: ``cap``, ``key`` or ``knob`` (see :mod:`dextwist.sim.objects`).
+    """The object the tripod turns: ``cap``, ``key``, ``knob`` (see :mod:`dextwist.sim.objects`) or
+    ``bolt`` (:mod:`dextwist.sim.bolt`).
 
     Placement happens when the first grip activates: the object's revolute axis is the robot tripod's
     latched screw axis a_ref (robot palm frame → world through the hand's actual pose), through the
@@ -272,6 +274,12 @@ class ObjectConfig:
         settle, settle_time: the first grip places the object once every tip sphere is within
             ``settle`` (m) of its commanded position, or ``settle_time`` (s) after the gate opened
             (``settle_time`` 0: at the activation frame, as in rounds 1–5).
+        pitch: the bolt's thread pitch (m per turn; M8 coarse: 1.25 mm), ``thread`` its hand (``right``:
+            a turn counter-clockwise about the object's axis, which points away from the palm into the
+            hole, drives the head into it; see :mod:`dextwist.sim.bolt`).
+        seat_friction_torque, seat_advance: the bolt's friction torque grows linearly from
+            ``friction_torque`` at placement to ``seat_friction_torque`` (N·m) once the head has advanced
+            ``seat_advance`` (m) into the hole (and back down as it is backed out).
         collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
             (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
             outside the geometry, measured: the collision of rounds 1–5, whose real interference was
@@ -300,6 +308,10 @@ class ObjectConfig:
     collision: str = "exact"
     settle: float = 0.002
     settle_time: float = 0.3
+    pitch: float = 0.00125
+    thread: str = "right"
+    seat_friction_torque: float = 0.06
+    seat_advance: float = 0.0025
 
     def __post_init__(self) -> None:
         if self.collision not in COLLISIONS:
@@ -321,6 +333,15 @@ class ObjectConfig:
             raise ConfigError(f"object.radius must be positive, got {self.radius}")
         if self.friction_torque < 0 or self.damping < 0 or self.mass <= 0 or self.height <= 0:
             raise ConfigError("object: need friction_torque ≥ 0, damping ≥ 0, mass > 0, height > 0")
+        if self.thread not in THREADS:
+            raise ConfigError(f"object.thread must be one of {THREADS}, got {self.thread!r}")
+        if not 0 < self.pitch <= 0.01:
+            raise ConfigError(f"object.pitch must be in (0, 0.01] m per turn, got {self.pitch!r}")
+        if self.seat_friction_torque < 0 or not self.seat_advance > 0:
+            raise ConfigError(
+                f"object: need seat_friction_torque ≥ 0 and seat_advance > 0, got "
+                f"{self.seat_friction_torque!r}, {self.seat_advance!r}"
+            )
 
 
 def object_defaults(kind: str) -> ObjectConfig:
@@ -329,6 +350,8 @@ def object_defaults(kind: str) -> ObjectConfig:
         return ObjectConfig(kind="knob", height=0.012, friction_torque=0.04, damping=2e-4, mass=0.08)
     if kind == "key":
         return ObjectConfig(kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-5)
+    if kind == "bolt":  # a knurled head on an M8 shaft (dextwist.sim.bolt)
+        return ObjectConfig(kind="bolt", height=0.015, mass=0.03, friction_torque=0.02, damping=1e-4)
     return ObjectConfig(kind=kind)
 
 

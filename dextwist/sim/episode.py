@@ -28,6 +28,8 @@ contract) plus:
   ``cmd_orbit`` (T, 3) rad: the commanded sphere centre's angle about the object's axis (in the object's
   placement frame, unwrapped; a rigid turn of the tripod about the object's axis moves all three alike);
   ``tip_gap``, ``tip_orbit``: the same for the measured spheres (NaN before placement);
+- ``object_advance`` (T,) m, ``object_axial_force`` (T,) N: a bolt's advance along its axis (positive
+  into the hole) and its thread's axial force (:meth:`dextwist.sim.bolt.BoltObject.state`);
 - ``object_kind``, ``object_frame`` (frame index of the placement, −1 if no grip ever activated),
   ``object_radius`` (m), ``object_height`` (m), ``object_pose`` (4, 4), ``object_tip_gaps`` (3,) m
   (surface gap of each tip sphere at placement, negative = pressed in), ``object_tip_depths`` (3,) m
@@ -170,6 +172,8 @@ def run_sim(
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]
             out["contact_other"][t] = c["other"]
+            for name, v in obj.state().items():  # (the bolt's advance)
+                out.setdefault(f"object_{name}", np.full(T, nan))[t] = v
             _, C_cmd, radii = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
             C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
             for key, C in (("cmd", C_cmd), ("tip", C_act)):

@@ -1,4 +1,5 @@
-"""Objects the tripod turns — bottle cap, key in a lock, knob — and their placement at the robot tripod.
+"""Objects the tripod turns — bottle cap, key in a lock, knob, bolt (:mod:`dextwist.sim.bolt`) — and
+their placement at the robot tripod.
 
 Each object is a static base (fixed in the world) with one turning link on a revolute joint about the
 object's own z axis. The object frame {Ob}: origin on the turning axis at the middle of the turning part,
@@ -290,6 +291,14 @@ class SimObject:
         """Velocity (m/s, {W}) of the turning part's material point at world ``point``."""
         return self.velocity() * np.cross(self.axis, np.asarray(point) - self.origin)
 
+    def before_step(self) -> None:
+        """Called by :meth:`SimScene.step` before every physics step (an object with a state-dependent
+        drive, the bolt's thread, sets it here); nothing for a plain revolute object."""
+
+    def state(self) -> dict[str, float]:
+        """Extra per-frame figures the episode records as ``object_<name>`` (none here)."""
+        return {}
+
 
 def add_object(
     scene: SimScene,
@@ -328,4 +337,8 @@ def add_object(
             placement = place_at_tripod(cfg_c, axis, tips - tips.mean(axis=0) + o, C, R)
         else:
             placement = place_at_tripod(cfg, axis, tips, C, R)
+    if cfg.kind == "bolt":
+        from dextwist.sim.bolt import BoltObject
+
+        return BoltObject(scene, cfg, placement)
     return SimObject(scene, cfg, placement)

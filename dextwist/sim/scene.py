@@ -443,6 +443,8 @@ class SimScene:
                 self.send_targets(q_from + s * (q_to - q_from))
             elif self.servo is not None:
                 self._pd_drive()  # the PD loop runs every physics step, on the held target
+            for obj in self.objects:
+                obj.before_step()
             self.bc.stepSimulation()
             if on_substep is not None:
                 on_substep(k)
