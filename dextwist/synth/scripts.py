@@ -171,6 +171,7 @@ def twist_session(
     open_span_m: tuple[float, float] | None = None,
     open_time_s: tuple[float, float] | None = None,
     cap_motion: Callable[[np.ndarray], np.ndarray] | None = None,
+    advance_per_rad: float = 0.0,
 ) -> TwistMotion:
     """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad).
 
@@ -180,7 +181,8 @@ def twist_session(
     default 0.25–0.35 s of release, then a return at up to 150°/s and a 0.05–0.25 s pause).
     ``cap_motion(phase)`` → (T, 4, 4): for a cap fixed in the world while the wrist moves, the pose
     of the reference wrist frame (where the cap is placed) in the wrist frame of each frame; the
-    tips' targets follow it (``TwistMotion.cap_pose``).
+    tips' targets follow it (``TwistMotion.cap_pose``). ``advance_per_rad`` (m/rad): the cap moves
+    along its axis by this times its angle (a bolt's head on its thread, :mod:`dextwist.synth.bolt`).
     """
     if skeleton.hand != "right":
         raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
@@ -263,6 +265,8 @@ def twist_session(
     ang = phi_t[cart, None] + alpha_t[cart]  # (Tc, 3)
     offsets = np.array(offsets_k)[rel_t[cart]]  # (Tc, 3, 3)
     targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets
+    if advance_per_rad:  # a head advancing on its thread: the rim moves along the axis with the angle
+        targets[cart] += (advance_per_rad * theta_t[cart])[:, None, None] * cap.axis
     on_rim = cart & (b_t == 0.0)
     cap_pose = np.tile(np.eye(4), (T, 1, 1)) if cap_motion is None else np.asarray(cap_motion(phase_t))
     if cap_motion is not None:  # the cap stays in the world: its targets move with the wrist

@@ -79,20 +79,26 @@ def make_world_twist_recording(
     open_time_s: tuple[float, float] | None = None,
     noise: NoiseModel | None = None,
     layout: str = "avp25",
+    grips: np.ndarray | None = None,
+    lead: float = 0.0,
 ) -> Recording:
     """A twist session on a world-fixed cap (see the module docstring), with its truth.
 
     ``alternate``: the grips alternate in sign (counter-turns); ``approach_m``: range of the distance
     (m) the wrist comes from; ``drift_mm``, ``drift_deg``: about the largest drift of the wrist in the
     session; ``open_span_m``, ``open_time_s``: as in :func:`dextwist.synth.scripts.twist_session`;
-    ``noise``: the tracking imperfections (glitch frames are placed in the grips).
+    ``noise``: the tracking imperfections (glitch frames are placed in the grips); ``grips``: the
+    signed grip angles (rad) instead of drawing ``n_grips`` of them; ``lead`` (m/rad): the cap moves
+    along its axis (away from the palm for a positive ``lead``) by ``lead`` × its angle
+    ``truth_theta_world`` (a bolt's head, :mod:`dextwist.synth.bolt`).
     """
     if hand not in ("right", "left"):
         raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
     get_layout(layout)
     noise = noise or NoiseModel()
     rng = _rng(seed, 1)
-    grips = grip_angles(rng, n_grips, grip_deg, direction)
+    grips = grip_angles(rng, n_grips, grip_deg, direction) if grips is None else np.asarray(grips, float)
+    n_grips = len(grips)
     if alternate:
         grips = np.abs(grips) * np.where(np.arange(n_grips) % 2 == 0, 1.0, -1.0) * rng.choice([-1.0, 1.0])
     cap = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
@@ -133,6 +139,7 @@ def make_world_twist_recording(
         open_span_m=open_span_m,
         open_time_s=open_time_s,
         cap_motion=cap_motion,
+        advance_per_rad=lead if hand == "right" else -lead,
     )
     worst = float(m.tip_error[m.active].max(initial=0.0))
     if worst > RIM_TOLERANCE_M:
