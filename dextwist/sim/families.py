@@ -24,11 +24,12 @@ from dextwist.sim.evaluation import SimMetrics, run_sim_methods, sim_metrics
 SEED_SETS = ("report", "tuning")
 
 
-def twist_family_names() -> list[str]:
-    """The families of :mod:`dextwist.synth.families` that have grips (the ones Table II is about)."""
+def twist_family_names(object_kind: str | None = None) -> list[str]:
+    """The families of :mod:`dextwist.synth.families` that have grips (the ones Table II is about);
+    with ``object_kind``, only those whose grips hold that kind of object (``cap``, ``bolt``)."""
     from dextwist.synth.families import FAMILIES
 
-    return [n for n, f in FAMILIES.items() if f.twist]
+    return [n for n, f in FAMILIES.items() if f.twist and object_kind in (None, f.object)]
 
 
 def family_seeds(n: int, seeds: str = "report", start: int = 0) -> list[int]:

@@ -43,20 +43,22 @@ def report_seeds(n: int, start: int = 0) -> list[int]:
 
 @dataclass(frozen=True)
 class Family:
-    """A scenario family: ``make(seed)`` gives its recording for a seed; ``twist``: it has grips."""
+    """A scenario family: ``make(seed)`` gives its recording for a seed; ``twist``: it has grips;
+    ``object``: the kind of object its grips hold (a :mod:`dextwist.sim` object kind)."""
 
     name: str
     description: str
     make: Callable[[int], Recording]
     twist: bool = True
+    object: str = "cap"
 
 
 FAMILIES: dict[str, Family] = {}
 
 
-def _register(name: str, description: str, twist: bool = True):
+def _register(name: str, description: str, twist: bool = True, object: str = "cap"):
     def deco(fn: Callable[[int], Recording]) -> Callable[[int], Recording]:
-        FAMILIES[name] = Family(name, description, fn, twist)
+        FAMILIES[name] = Family(name, description, fn, twist, object)
         return fn
 
     return deco
@@ -143,6 +145,34 @@ def tracking_noise(seed: int) -> Recording:
         confidence="egodex",
     )
     return _twist("tracking_noise", seed, noise=noise, open_span_m=(0.070, 0.100))
+
+
+@_register(
+    "bolt_drive",
+    "a bolt's round head driven in by 750–850° through 10–13 grips (M8, 1.25 mm per turn: the head "
+    "advances 2.6–3.0 mm along its axis), bolt fixed in the world, the wrist approaching and drifting",
+    object="bolt",
+)
+def bolt_drive(seed: int) -> Recording:
+    from dextwist.synth.bolt import make_bolt_recording
+
+    r = _draws("bolt_drive", seed)
+    p = _common(r, seed)
+    for _ in range(8):  # a head the hand cannot hold through its grips: draw again
+        try:
+            return make_bolt_recording(
+                seed,
+                head_radius=float(r.uniform(0.014, 0.020)),
+                axis_tilt_deg=float(r.uniform(0.0, 10.0)),
+                approach_m=(0.10, 0.15),
+                drift_mm=6.0,
+                drift_deg=2.5,
+                noise=NoiseModel(1.0),
+                **p,
+            )
+        except InputError:
+            continue
+    raise InputError(f"bolt_drive: no holdable bolt head drawn for seed {seed}")
 
 
 @_register("gestures", "free-space gestures (wave, fist, point, pinch, flex): no twist", twist=False)
