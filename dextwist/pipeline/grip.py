@@ -28,7 +28,7 @@ from dextwist.geometry.se3 import (  # noqa: F401 - re-exported: the rigid motio
 from dextwist.pipeline.sections import check_choice, check_range
 
 CLOSURE_REFS = ("robot", "human")
-STRATEGIES = ("fingers", "ratchet")
+STRATEGIES = ("fingers", "ratchet", "bolt")
 DIRECTIONS = ("previous", "none")
 
 
@@ -155,6 +155,30 @@ class RatchetConfig:
         check_range("ratchet", "lift", self.lift, 0.0, 0.05)
         check_range("ratchet", "dock", self.dock, 0.0, 0.2)
         check_range("ratchet", "relief", self.relief, 0.0, 0.005)
+
+
+@dataclass(frozen=True)
+class BoltConfig:
+    """The ``bolt`` strategy's own settings (``[twist.bolt]``): the ratchet whose grip follows a
+    bolt's head along its axis as it turns (:mod:`dextwist.pipeline.strategies.bolt_grip`).
+
+    Attributes:
+        pitch: the thread's pitch (m per turn; M8 coarse 1.25 mm).
+        thread: ``right`` (a turn counter-clockwise about the grip's screw axis, which points away
+            from the palm, drives the head away from the palm) or ``left``.
+    """
+
+    pitch: float = 0.00125
+    thread: str = "right"
+
+    def __post_init__(self) -> None:
+        check_range("bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
+        check_choice("bolt", "thread", self.thread, ("right", "left"))
+
+    @property
+    def lead(self) -> float:
+        """Signed advance (m) along the screw axis per radian turned about it."""
+        return (1.0 if self.thread == "right" else -1.0) * self.pitch / (2.0 * np.pi)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:

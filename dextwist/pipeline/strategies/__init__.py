@@ -2,6 +2,7 @@
 
 - ``fingers`` (:mod:`.fingers`): the twist refinement turns the tripod joints, the arm the rest;
 - ``ratchet`` (:mod:`.ratchet`): the fingers hold, the arm turns the grip, the hand re-grasps;
+- ``bolt`` (:mod:`.bolt_grip`): the ratchet, its grip following a bolt's head along the axis;
 - ``vector`` (:mod:`.vector_only`, ``mode = "vector"``): the null strategy.
 
 :func:`make_strategy` builds the one a config names; a new strategy is a module with a class that
@@ -46,6 +47,22 @@ def _ratchet(rt: Any) -> GripStrategy:
     )
 
 
+def _bolt(rt: Any) -> GripStrategy:
+    from dextwist.pipeline.strategies.bolt_grip import BoltStrategy
+
+    cfg = rt.config
+    return BoltStrategy(
+        rt.hand,
+        rt.tripod_idx,
+        cfg.twist.grip,
+        cfg.twist.ratchet,
+        cfg.vector.pinch.t_ramp,
+        rt.T_mount_palm,
+        rt.levers,
+        bolt=cfg.twist.bolt,
+    )
+
+
 def _vector(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.vector_only import VectorOnlyStrategy
 
@@ -57,6 +74,7 @@ def _vector(rt: Any) -> GripStrategy:
 BUILDERS: dict[str, Callable[[Any], GripStrategy]] = {
     "fingers": _fingers,
     "ratchet": _ratchet,
+    "bolt": _bolt,
     "vector": _vector,
 }
 
