@@ -166,14 +166,20 @@ class BoltConfig:
         pitch: the thread's pitch (m per turn; M8 coarse 1.25 mm).
         thread: ``right`` (a turn counter-clockwise about the grip's screw axis, which points away
             from the palm, drives the head away from the palm) or ``left``.
+        hold_axis: a docked re-grasp keeps the last grip's screw axis, centre and contact points
+            (moved by its advance) instead of re-latching them from the re-grasp's own tips: a bolt's
+            axis does not move, and re-latching adds each re-grasp's IK error to the memory.
     """
 
     pitch: float = 0.00125
     thread: str = "right"
+    hold_axis: bool = True
 
     def __post_init__(self) -> None:
         check_range("bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
         check_choice("bolt", "thread", self.thread, ("right", "left"))
+        if not isinstance(self.hold_axis, bool):
+            raise ConfigError(f"bolt.hold_axis must be true or false, got {self.hold_axis!r}")
 
     @property
     def lead(self) -> float:
