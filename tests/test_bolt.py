@@ -121,3 +121,36 @@ def test_bolt_settings_are_checked():
     with pytest.raises(ConfigError, match="thread"):
         ObjectConfig(kind="bolt", thread="middle")
     assert lead(ObjectConfig(kind="bolt")) == pytest.approx(0.00125 / (2 * np.pi))
+
+
+def test_a_short_bolt_session_through_the_pipeline():
+    """Four or five grips (~300°) of a bolt session on the Allegro with the bolt strategy, in PyBullet: the
+    head turns as the operator meant, advances by the pitch, and the hand follows it along the axis."""
+    from dextwist.pipeline.config import load_config
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.pipeline.sections import replace
+    from dextwist.sim.bolt_eval import bolt_run
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import sim_metrics
+    from dextwist.synth.bolt import make_bolt_recording
+
+    rec = make_bolt_recording(3, total_deg=(290.0, 310.0), min_grips=4, rate=30.0)
+    cfg = replace(load_config("allegro_right"), {"mode": "dextwist", "twist.grip.strategy": "bolt"})
+    res = run_sim(Retargeter(cfg), rec, sim_config("bolt"), progress=False)
+    m = sim_metrics([res])
+    assert m.grips == rec.truth["truth_grip"].max() + 1 >= 4 and m.lost_grips == 0
+    assert m.rmse_deg < 8.0 and m.rho > 0.98
+    b = bolt_run(res)
+    assert b.turns > 0.7  # ~0.8 turns driven in
+    assert b.advance == pytest.approx(b.expected, rel=0.02)
+    assert b.advance == pytest.approx(b.intended, rel=0.1)
+    # the hand followed the head: the arm's pose at the last grip's start moved along the object's
+    # axis by the advance so far (within 0.1 mm), and not across it
+    a = np.asarray(res["active"], bool)
+    starts = np.flatnonzero(a & ~np.r_[False, a[:-1]])
+    axis = np.asarray(res["object_pose"])[:3, 2]
+    d = res["arm_cmd"][starts[-1], :3, 3] - res["arm_cmd"][starts[0], :3, 3]
+    adv = res["object_advance"][starts[-1]]  # (0 at placement, during the first grip's start)
+    assert adv > 0.5 * b.advance
+    assert d @ axis == pytest.approx(adv, abs=1e-4)
+    assert np.linalg.norm(d - (d @ axis) * axis) < 1e-4

@@ -64,6 +64,7 @@ def make_bolt_recording(
     pitch: float = M8_PITCH,
     thread: str = "right",
     total_deg: tuple[float, float] = (750.0, 850.0),
+    min_grips: int = 9,
     direction: str = "in",
     axis_tilt_deg: float = 5.0,
     approach_m: tuple[float, float] = (0.10, 0.15),
@@ -80,7 +81,8 @@ def make_bolt_recording(
         hand, hand_scale, rate, layout: the operator's hand and the stream.
         head_radius: the head's radius (m) the operator's tips hold.
         pitch: the thread's pitch (m per turn); ``thread``: ``right`` or ``left``.
-        total_deg: range of the total turn (deg) drawn for the session (≥ 720° by default).
+        total_deg: range of the total turn (deg) drawn for the session (≥ 720° by default), in at
+            least ``min_grips`` grips (:func:`bolt_grips`).
         direction: ``in`` (driven in, the head advancing away from the palm for a right-hand thread)
             or ``out`` (backed out).
         axis_tilt_deg, approach_m, drift_mm, drift_deg, open_span_m, noise: as in
@@ -93,7 +95,7 @@ def make_bolt_recording(
     if not 0 < pitch <= 0.01:
         raise InputError(f"pitch must be in (0, 0.01] m per turn, got {pitch!r}")
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 16, 1]))
-    grips = bolt_grips(rng, total_deg)
+    grips = bolt_grips(rng, total_deg, min_grips=min_grips)
     # a right-hand thread is driven in by a counter-clockwise turn about the axis pointing into the hole
     turn_sign = (1.0 if direction == "in" else -1.0) * (1.0 if thread == "right" else -1.0)
     lead = (1.0 if thread == "right" else -1.0) * pitch / (2.0 * np.pi)

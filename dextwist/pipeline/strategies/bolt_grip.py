@@ -17,9 +17,15 @@ and the re-grasp all happen about the head where it now is. The axis is the grip
 along the robot palm normal (away from the palm), the direction a right-hand thread driven in by a
 counter-clockwise turn advances.
 
-What the robot knows of the bolt is its pitch (configured) and the twist its own arm has turned
-(θ_arm of each grip): nothing reads the object. The operator's own fingertips do follow the head, but
-by 0.2–0.3 mm per grip, well under their tracking noise, so the advance is not measured from them.
+What the robot knows of the bolt is its pitch (configured) and the twist its own arm has turned (θ_arm of
+each grip): nothing reads the object.
+
+A docked re-grasp keeps the last grip's axis, centre and contact points (``hold_axis``): the wrist ratchet
+re-latches them from each re-grasp's tips, and over the 10–13 re-grasps of a bolt session the re-grasp
+IK's error accumulated in them (the Allegro thumb's commanded gap to the head drifted outward by 0.1 mm
+per grip, 1.2 mm in all, and it let go of the head after the eighth grip; measured on ``bolt_drive``
+tuning seeds 0–1). The operator's own fingertips do follow the head, but by 0.2–0.3 mm per grip, well
+under their tracking noise, so the advance is not measured from them.
 """
 
 from __future__ import annotations
@@ -105,8 +111,15 @@ class BoltStrategy(RatchetStrategy):
         q_latch: np.ndarray,
         tips: np.ndarray,
     ) -> None:
+        prev = self.grip if self.grip is not None and self.grip.docked else None
         super().grip_latched(T_arm, T_base_palm, axis, point, q_latch, tips)
-        self.grip = ScrewGrip.of(self.grip, self.lead, self.advance)
+        g = ScrewGrip.of(self.grip, self.lead, self.advance)
+        if prev is not None and self.bolt.hold_axis:
+            # the re-grasp closed on the last grip's contact points: they, its axis and its centre
+            # stay the memory (the re-grasp's IK error is not latched into it)
+            g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
+            g.__post_init__()
+        self.grip = g
 
     def end(self, f, episode) -> None:
         engaged = self.engaged
