@@ -78,9 +78,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--family",
         default=None,
-        help="a scenario family of dextwist.synth.families (world_cap, regrasp_quick, ...) or 'all' "
-        "(every twist family): Table II per family in the operator's world, -n recordings each "
-        "(default 4), report seeds; without it, the standard suite",
+        help="a scenario family of dextwist.synth.families (world_cap, regrasp_quick, bolt_drive, ...) "
+        "or 'all' (every twist family of the --object: cap families for a cap, bolt_drive for a bolt): "
+        "Table II per family in the operator's world, -n recordings each (default 4), report seeds; "
+        "without it, the standard suite (--object bolt: all)",
     )
     p.add_argument(
         "--seeds",
@@ -123,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
     scfg = sim_config_from_args(args)
     t0 = time.perf_counter()
     progress = not args.no_progress and sys.stderr.isatty()
+    if scfg.object.kind == "bolt" and not args.family:
+        args.family = "all"  # the standard suite twists caps: a bolt is driven by the bolt families
     if args.family:
         return _run_families(args, methods, robot, scfg, progress, t0)
     hand = load_description(robot).hand
@@ -176,7 +179,12 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
     from dextwist.sim.evaluation import format_sim_table
     from dextwist.sim.families import family_seeds, run_family, twist_family_names
 
-    names = twist_family_names() if args.family == "all" else args.family.split(",")
+    kind = scfg.object.kind  # 'all': the families of this object (the cap's for an object none holds)
+    names = (
+        (twist_family_names(kind) or twist_family_names("cap"))
+        if args.family == "all"
+        else args.family.split(",")
+    )
     n = 4 if args.recordings is None else args.recordings
     seeds = family_seeds(n, args.seeds)
     rows = []
@@ -194,6 +202,15 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
     print()
     print(format_sim_table(rows, "the same runs: Table II's main columns"))
     print(FAMILY_LEGEND)
+    if scfg.object.kind == "bolt":
+        from dextwist.sim.bolt_eval import LEGEND, bolt_metrics, format_bolt_table
+
+        rows_b = [
+            (f"{run.family} · {label}", bolt_metrics(rs)) for run in runs for label, rs in run.results.items()
+        ]
+        print()
+        print(format_bolt_table(rows_b, "the bolt: advance along its axis vs pitch × turns"))
+        print(LEGEND)
     if args.save_dir:
         from dextwist.evaluation.runner import save_result
 
@@ -215,6 +232,14 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
                     title=f"{label} · {run.family}, worst recording (seed {seeds[i]}) · "
                     f"{run.recordings[i].source}",
                 )
+                if scfg.object.kind == "bolt":
+                    from dextwist.sim.bolt_eval import plot_bolt
+
+                    plot_bolt(
+                        rs[i],
+                        out / f"{run.family}_{_slug(label)}_worst_advance.png",
+                        title=f"{label} · {run.family}, seed {seeds[i]}: advance",
+                    )
         print(f"figures (the worst recording of each family and method) -> {out}/")
     print(f"({time.perf_counter() - t0:.1f} s, {args.workers} workers)")
     return 0
