@@ -64,6 +64,15 @@ class HumanInputs(NamedTuple):
     T_palm_to_world: np.ndarray
     palm_length: np.ndarray
 
+    def watched(self, k: int) -> np.ndarray:
+        """(4, 3) the points of frame ``k`` a glitch guard watches: the tripod tips and the palm origin
+        in the world (the tips in the palm frame when the frame has no world pose), m."""
+        T = self.T_palm_to_world[k]
+        P = self.tips_in_palm[k]
+        if np.isfinite(T[0, 3]):
+            return np.concatenate([P @ T[:3, :3].T + T[:3, 3], T[None, :3, 3]])
+        return np.concatenate([P, np.zeros((1, 3))])  # (the palm's origin does not move in its own frame)
+
 
 class HumanStage:
     """Converts keypoints of one layout into :class:`HumanInputs` for one robot's vector stage.
@@ -212,19 +221,7 @@ class HumanStage:
         s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
         v_target = [scale_one(s, vecmat_one(sub_one(p, K[layout.wrist]), R_o2p)) for p in P_vec]
         pinch = [scale_one(sp, vecmat_one(sub_one(P_vec[j], P_vec[i]), R_o2p)) for i, j in self._pairs]
-        t_rob = [vecmat_one(t, R_o2p) for t in tips]
-        n = cross_one(sub_one(t_rob[1], t_rob[0]), sub_one(t_rob[2], t_rob[0]))
-        nn = math.sqrt(dot_one(n, n))
-        if not nn > 1e-9:
-            nn = math.nan
-        f = (1.0 if dot_one(n, self._normal) >= 0 else -1.0) / nn
-        T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
-        if frame == "world":
-            T_world = T_P
-        elif T_wrist_to_world is not None:
-            T_world = np.array(matmul_one(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
-        else:
-            T_world = np.full((4, 4), np.nan)
+        n_tripod = _tripod_normal_one([vecmat_one(t, R_o2p) for t in tips], self._normal)
         d = sub_one(K[layout.middle_knuckle], K[layout.wrist])
         P = tips_in_palm
         dists = [
@@ -234,12 +231,35 @@ class HumanStage:
             usable=np.array([ok]),
             tips_in_palm=np.array([tips_in_palm]),
             tip_distances=np.array([dists]),
-            n_tripod_in_robot=np.array([[n[0] * f, n[1] * f, n[2] * f]]),
+            n_tripod_in_robot=np.array([n_tripod]),
             v_target=np.array([v_target]).reshape(1, len(P_vec), 3),
             pinch_target=np.array([pinch]).reshape(1, len(pinch), 3),
-            T_palm_to_world=T_world[None],
+            T_palm_to_world=_world_pose_one(R_P, p_w, frame, T_wrist_to_world)[None],
             palm_length=np.array([math.sqrt(dot_one(d, d))]),
         )
+
+
+def _tripod_normal_one(t_rob: list, palm_normal: list) -> list:
+    """The unit normal of the tripod tips ``t_rob`` (rows of floats, robot palm axes) on the side of
+    ``palm_normal``: the operations of :meth:`HumanStage.convert` (NaN for a degenerate tripod)."""
+    n = cross_one(sub_one(t_rob[1], t_rob[0]), sub_one(t_rob[2], t_rob[0]))
+    nn = math.sqrt(dot_one(n, n))
+    if not nn > 1e-9:
+        nn = math.nan
+    f = (1.0 if dot_one(n, palm_normal) >= 0 else -1.0) / nn
+    return [n[0] * f, n[1] * f, n[2] * f]
+
+
+def _world_pose_one(R_P: list, p_w: list, frame: str, T_wrist_to_world: np.ndarray | None) -> np.ndarray:
+    """(4, 4) the palm pose in the world of one frame: its palm axes ``R_P`` (rows) at the wrist
+    ``p_w`` in the input ``frame`` (``world``, or ``wrist`` with the wrist pose when there is one;
+    NaN without)."""
+    T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
+    if frame == "world":
+        return T_P
+    if T_wrist_to_world is not None:
+        return np.array(matmul_one(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
+    return np.full((4, 4), np.nan)
 
 
 def _size_factor(pinch: PinchConfig, tips) -> float:

@@ -28,14 +28,14 @@ from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.intent.filters import GlitchGuard
 from dextwist.pipeline.arm import ArmCommander
 from dextwist.pipeline.config import RetargeterConfig, default_robot, load_config
-from dextwist.pipeline.grip import circumcentre
+from dextwist.pipeline.gate import GripGate
 from dextwist.pipeline.human_stage import HumanInputs, HumanStage
 from dextwist.pipeline.pinch import PinchSwitch
 from dextwist.pipeline.regrasp import RegraspLevers
 from dextwist.pipeline.result import EpisodeMeter, RetargetResult
 from dextwist.pipeline.safety import CommandSafety
 from dextwist.pipeline.stages import TwistStage, VectorStage
-from dextwist.pipeline.strategies import EpisodeEnd, LatchedGrip, StrategyFrame, make_strategy
+from dextwist.pipeline.strategies import LatchedGrip, StrategyFrame, make_strategy
 from dextwist.recording import Recording
 from dextwist.robot.model import RobotHand
 
@@ -86,10 +86,13 @@ class Retargeter:
         self.safety = CommandSafety(self.hand, cfg.command)
         c = cfg.command  # a frame whose tips or palm jump implausibly is held like a missing one
         self.glitch_guard = GlitchGuard(c.glitch_jump, c.glitch_frames, anchor=True)
+        self._glitch_on = c.glitch_jump > 0
         idx = self.tripod_idx
         self.meter = EpisodeMeter(self.twist.objective, self.hand.q_lower[idx], self.hand.q_upper[idx])
         name = "vector" if cfg.mode == "vector" else cfg.twist.grip.strategy
         self.strategy = make_strategy(name, self)
+        grip_parts = (self.meter, self.levers, self.strategy, cfg.twist.grip.closure_ref, cfg.vector.pinch)
+        self.gate = GripGate(self.hand, self.twist.objective, *grip_parts)
         self.reset()
 
     @classmethod
@@ -145,12 +148,11 @@ class Retargeter:
         """Start a new stream: intent, filters, references and warm starts are forgotten."""
         for part in (self.intent, self.pinch, self.arm, self.vector, self.twist, self.levers):
             part.reset()
-        for part in (self.safety, self.glitch_guard, self.meter, self.strategy):
+        for part in (self.safety, self.glitch_guard, self.meter, self.strategy, self.gate):
             part.reset()
         self._t_prev: float | None = None
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose (robot base frame)
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
-        self._pending = False  # the gate is on and the grip not latched yet (the ratchet waits)
 
     # ---- the human stage -----------------------------------------------------------------------
     def matched(self, rec: Recording) -> Recording:
@@ -200,7 +202,8 @@ class Retargeter:
         """Retarget frame ``k`` of inputs made by :meth:`prepare` (in time order); ``timestamp`` (s).
         Gives exactly what :meth:`step` gives for the same frame."""
         t0 = time.perf_counter() if t0 is None else t0
-        if not inputs.usable[k] or self._glitch(inputs, k, timestamp):
+        guard = self.glitch_guard if self._glitch_on else None  # a frame that jumps implausibly is held
+        if not inputs.usable[k] or (guard is not None and guard.is_glitch(inputs.watched(k), timestamp)):
             return self._held(timestamp, t0)
         e = inputs.tip_distances[k].tolist()
         dt = timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
@@ -223,7 +226,7 @@ class Retargeter:
             pinch_engaged=self.pinch.engaged,
             theta_carry=intent.theta_task - intent.theta_target - self.meter.theta_carried,
         )
-        self._gate(intent, f)
+        self.gate.update(intent, f, self._t_prev)
         _, arm_cmd, twist_cost = self._strategy_and_safety(intent, f, timestamp)
         arm_cmd = self.safety.arm(arm_cmd, self._arm_sent)
         self._arm_sent = arm_cmd
@@ -244,37 +247,6 @@ class Retargeter:
         self.levers.set_terms(obj, pinch_target, frac, dt_pos, t, latched, self._T_base_palm)
         return self.vector.solve(inputs.v_target[k], pinch_target, w_pinch)
 
-    def _gate(self, intent: IntentState, f: StrategyFrame) -> None:
-        """Grips end when the gate closes and are latched when it opens."""
-        self.meter.tri = None
-        waits = hasattr(self.strategy, "ready")  # a strategy that may latch after the gate opens
-        ending = intent.deactivated or (not intent.active and self.meter.grip is not None)
-        if ending and (self.meter.grip is not None or not waits):  # (a grip never latched has no end)
-            m = self.meter
-            self.strategy.end(f, EpisodeEnd(m.theta_episode, m.theta_arm))
-            self.levers.grip_ended(m.end(), self._t_prev if self._t_prev is not None else 0.0)
-        # the ratchet latches once the robot is back (the operator may pinch again sooner)
-        self._pending = intent.active and (self._pending or intent.activated)
-        if self._pending and (not waits or self.strategy.ready):
-            self._pending = False
-            self._latch(intent, f)
-
-    def _latch(self, intent: IntentState, f: StrategyFrame) -> None:
-        q_latch = self.strategy.latch_pose(f)
-        try:
-            ref = self.twist.objective.latch(q_latch)
-        except DegenerateTripodError:
-            return
-        tips = self.hand.tips_in_palm(q_latch, TRIPOD_ROLES)
-        grip = LatchedGrip(ref.a_ref, circumcentre(tips), ref, tips, q_latch, f.T_base_palm.copy())
-        self.meter.begin(grip)
-        self.levers.remember(grip)
-        self.strategy.begin(f, grip)
-        if self.config.twist.grip.closure_ref == "human" and intent.tips_in_palm is not None:
-            P = intent.tips_in_palm
-            e_h = np.linalg.norm(P[[0, 0, 1]] - P[[1, 2, 2]], axis=1)
-            ref.e_ref = self.config.vector.pinch.size_factor(P) * e_h
-
     def _strategy_and_safety(
         self, intent: IntentState, f: StrategyFrame, t: float
     ) -> tuple[np.ndarray, np.ndarray, float]:
@@ -289,19 +261,6 @@ class Retargeter:
             return q, turn.arm_cmd, cmd.twist_cost
         q, arm_cmd = self.strategy.between(f)
         return self.safety.filter(q, t), arm_cmd, float("nan")
-
-    def _glitch(self, inputs: HumanInputs, k: int, t: float) -> bool:
-        """Frame ``k`` at ``t`` (s) jumps implausibly (:class:`GlitchGuard`): the tripod tips and the
-        palm origin in the world (the tips in the palm frame when the frame has no world pose)."""
-        if self.config.command.glitch_jump <= 0:
-            return False
-        T = inputs.T_palm_to_world[k]
-        P = inputs.tips_in_palm[k]
-        if np.isfinite(T[0, 3]):
-            P = np.concatenate([P @ T[:3, :3].T + T[:3, 3], T[None, :3, 3]])
-        else:  # (the palm's origin does not move in its own frame)
-            P = np.concatenate([P, np.zeros((1, 3))])
-        return self.glitch_guard.is_glitch(P, t)
 
     def _held(self, timestamp: float, t0: float) -> RetargetResult:
         """An unusable frame (missing keypoints or a glitch): the last command is held."""
