@@ -351,7 +351,13 @@ def object_defaults(kind: str) -> ObjectConfig:
     if kind == "key":
         return ObjectConfig(kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-5)
     if kind == "bolt":  # a knurled head on an M8 shaft (dextwist.sim.bolt)
-        return ObjectConfig(kind="bolt", height=0.015, mass=0.03, friction_torque=0.02, damping=1e-4)
+        # the head's palm-side face 2 mm below the highest tip-sphere centre: the rim meets the spheres
+        # below their equator, clear of the distal links (measured on bolt_drive tuning seeds 0-3 with
+        # the bolt strategy: carried RMSE 4.8 / 14.0 / 3.3 / 4.2° at 0 mm, 4.0 / 4.4 / 3.4 / 2.9° at
+        # -2 mm; at -4 mm the spheres slip over the edge, 180-290°; +2 mm: 10.8 / 20.1 / 3.3 / 9.5°)
+        return ObjectConfig(
+            kind="bolt", height=0.015, mass=0.03, friction_torque=0.02, damping=1e-4, top_margin=-0.002
+        )
     return ObjectConfig(kind=kind)
 
 
