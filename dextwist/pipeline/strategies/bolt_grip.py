@@ -36,6 +36,7 @@ import numpy as np
 
 from dextwist.pipeline.grip import BoltConfig, GripConfig, RatchetConfig
 from dextwist.pipeline.regrasp import RegraspLevers
+from dextwist.pipeline.strategies.base import ArmTurn, LatchedGrip, StrategyFrame
 from dextwist.pipeline.strategies.ratchet import RatchetStrategy
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip
 from dextwist.robot.model import RobotHand
@@ -101,6 +102,7 @@ class BoltStrategy(RatchetStrategy):
     def reset(self) -> None:
         super().reset()
         self.advance = 0.0  # m: the advance of the grips so far (along each grip's own axis)
+        self.theta_arm = 0.0  # rad: the arm's turn of the grip under way
 
     def grip_latched(
         self,
@@ -120,6 +122,18 @@ class BoltStrategy(RatchetStrategy):
             g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
             g.__post_init__()
         self.grip = g
+        self.theta_arm = 0.0
+
+    def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
+        """The ratchet's arm turn, slew-limited to ``bolt.arm_rate`` (rad/s) when it is set."""
+        t = super().turn(f, grip, theta_fingers)
+        rate = self.bolt.arm_rate
+        if rate <= 0.0:
+            return t
+        step = rate * f.dt
+        self.theta_arm += float(np.clip(t.theta_arm - self.theta_arm, -step, step))
+        self.last_arm = self.grip.arm_turned(self.theta_arm)
+        return ArmTurn(self.theta_arm, self.last_arm)
 
     def end(self, f, episode) -> None:
         engaged = self.engaged
