@@ -174,17 +174,22 @@ class BoltConfig:
             jitter of θ_task (up to 11° in a 30 Hz frame at 1 mm of tracking noise), whose jerks
             slipped the grip by 1–1.5° each (measured on ``bolt_drive`` tuning seeds 0–3: carried
             RMSE 10.6 / 16.0 / 3.3 / 7.0° without, 4.8 / 14.0 / 3.3 / 4.2° with 3 rad/s).
+        relief: the held grip's relief (m) on a bolt, in place of ``[twist.ratchet] relief`` (None:
+            that one).
     """
 
     pitch: float = 0.00125
     thread: str = "right"
     hold_axis: bool = True
     arm_rate: float = 3.0
+    relief: float | None = None
 
     def __post_init__(self) -> None:
         check_range("bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
         check_choice("bolt", "thread", self.thread, ("right", "left"))
         check_range("bolt", "arm_rate", self.arm_rate, 0.0)
+        if self.relief is not None:
+            check_range("bolt", "relief", self.relief, 0.0, 0.005)
         if not isinstance(self.hold_axis, bool):
             raise ConfigError(f"bolt.hold_axis must be true or false, got {self.hold_axis!r}")
 

@@ -31,7 +31,7 @@ GRIP_MAX_DEG = 80.0
 
 def bolt_grips(
     rng: np.random.Generator,
-    total_deg: tuple[float, float] = (750.0, 850.0),
+    total_deg: tuple[float, float] = (820.0, 900.0),
     grip_deg: tuple[float, float] = (45.0, GRIP_MAX_DEG),
     mean_grip_deg: float = 68.0,
     min_grips: int = 9,
@@ -63,7 +63,7 @@ def make_bolt_recording(
     head_radius: float = 0.017,
     pitch: float = M8_PITCH,
     thread: str = "right",
-    total_deg: tuple[float, float] = (750.0, 850.0),
+    total_deg: tuple[float, float] = (820.0, 900.0),
     min_grips: int = 9,
     direction: str = "in",
     axis_tilt_deg: float = 5.0,
@@ -81,7 +81,8 @@ def make_bolt_recording(
         hand, hand_scale, rate, layout: the operator's hand and the stream.
         head_radius: the head's radius (m) the operator's tips hold.
         pitch: the thread's pitch (m per turn); ``thread``: ``right`` or ``left``.
-        total_deg: range of the total turn (deg) drawn for the session (≥ 720° by default), in at
+        total_deg: range of the total turn (deg) drawn for the session (820–900° by default: the
+            intent may fall 10 % short of the operator's twist, and the bolt must still turn ≥ 720°), in at
             least ``min_grips`` grips (:func:`bolt_grips`).
         direction: ``in`` (driven in, the head advancing away from the palm for a right-hand thread)
             or ``out`` (backed out).

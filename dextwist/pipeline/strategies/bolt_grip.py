@@ -30,7 +30,7 @@ under their tracking noise, so the advance is not measured from them.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -97,6 +97,8 @@ class BoltStrategy(RatchetStrategy):
     ) -> None:
         self.bolt = bolt
         self.lead = bolt.lead
+        if bolt.relief is not None:
+            ratchet = replace(ratchet, relief=bolt.relief)
         super().__init__(hand, tripod_idx, grip, ratchet, t_ramp, T_mount_palm, levers)
 
     def reset(self) -> None:
