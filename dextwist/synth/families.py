@@ -149,8 +149,8 @@ def tracking_noise(seed: int) -> Recording:
 
 @_register(
     "bolt_drive",
-    "a bolt's round head driven in by 750–850° through 10–13 grips (M8, 1.25 mm per turn: the head "
-    "advances 2.6–3.0 mm along its axis), bolt fixed in the world, the wrist approaching and drifting",
+    "a bolt's round head driven in by 820–900° through 13–14 grips (M8, 1.25 mm per turn: the head "
+    "advances 2.8–3.1 mm along its axis), bolt fixed in the world, the wrist approaching and drifting",
     object="bolt",
 )
 def bolt_drive(seed: int) -> Recording:
