@@ -2,22 +2,38 @@
 
 r(δ) = [√w_rot (θ_r − θ_target); √w_conn (e − squeeze·e_ref); √w_axis (a × a_ref);
         √w_pos (c − c_ref); √w_reg δ]
-with θ_r(q) = a_refᵀ log(R_T(q) R_refᵀ) (palm coordinates, §3.6). The last block (w_reg, small) keeps
-the problem well posed on the joints the task leaves free and pulls toward the nominal pose.
+with θ_r(q) = a_refᵀ log(R_T(q) R_refᵀ) (palm coordinates, §3.6): a stack of terms
+(:mod:`dextwist.objectives.terms`: rotation, closure, axis, centroid, smoothing toward δ = 0). The last
+block (w_reg, small) keeps the problem well posed on the joints the task leaves free and pulls toward
+the nominal pose. At a degenerate robot tripod every row is 1 and the Jacobian 0 (far from any
+sensible grip, a constant residual pushes the solver back).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from dextwist.errors import ConfigError, DegenerateTripodError
-from dextwist.geometry.batch import log3_batch, tripod_batch
-from dextwist.geometry.so3 import Jlog3, log3
-from dextwist.geometry.tripod import TRIPOD_ROLES, Tripod, cross, tripod_from_stack
+from dextwist.geometry.batch import tripod_batch
+from dextwist.geometry.so3 import log3
+from dextwist.geometry.tripod import TRIPOD_ROLES, Tripod, tripod_from_stack
 from dextwist.objectives.base import Objective
+from dextwist.objectives.terms import (
+    AxisAlignment,
+    BatchKinematics,
+    CentroidHold,
+    Kinematics,
+    Smoothing,
+    SymbolicKinematics,
+    TermStack,
+    TripodClosure,
+    TripodKinematics,
+    TwistRotation,
+)
 from dextwist.robot.model import RobotHand
 
 _FLIP = np.diag([1.0, -1.0, -1.0])
@@ -63,22 +79,48 @@ def oriented(tri: Tripod, sign: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 class TwistObjective(Objective):
-    """Residual refinement of the tripod joints toward a target twist.
+    """Residual refinement of the tripod joints toward a target twist: a stack of terms over δ.
 
     Args:
         hand: the robot; joints: indices into q of the refined joints (the tripod's).
         weights: the objective's weights.
+
+    Attributes:
+        rotation, closure, axis, centroid, regularisation: the terms (in row order), ``stack`` their
+            :class:`~dextwist.objectives.terms.TermStack`.
     """
 
     def __init__(self, hand: RobotHand, joints: np.ndarray, weights: TwistWeights | None = None) -> None:
         self.hand = hand
         self.idx = np.asarray(joints, dtype=int)
         self.n_var = len(self.idx)
-        self.weights = weights or TwistWeights()
+        self.weights = w = weights or TwistWeights()
         self._fids = [hand.tip_fids[r] for r in TRIPOD_ROLES]
-        self.ref: TwistReference | None = None
-        self.theta_target = 0.0
+        self.rotation = TwistRotation(w.w_rot)
+        self.closure = TripodClosure(w.w_conn, w.squeeze)
+        self.axis = AxisAlignment(w.w_axis)
+        self.centroid = CentroidHold(w.w_pos)
+        self.regularisation = Smoothing(self.n_var, w.w_reg, np.zeros(self.n_var))
+        self._tripod_terms = (self.rotation, self.closure, self.axis, self.centroid)
+        self.stack = TermStack([*self._tripod_terms, self.regularisation], self.n_var)
+        self._ref: TwistReference | None = None
         self.q_nominal = hand.neutral()
+
+    @property
+    def ref(self) -> TwistReference | None:
+        """The latched reference (None before :meth:`latch`); the terms read it."""
+        return self._ref
+
+    @ref.setter
+    def ref(self, ref: TwistReference | None) -> None:
+        self._ref = ref
+        for t in self._tripod_terms:
+            t.ref = ref
+
+    @property
+    def theta_target(self) -> float:
+        """The twist (rad) to realise relative to the reference."""
+        return self.rotation.theta_target
 
     # ---- robot tripod ------------------------------------------------------------------------
     def tripod(self, q: np.ndarray, jacobian: bool = False) -> tuple[Tripod, np.ndarray | None]:
@@ -100,7 +142,7 @@ class TwistObjective(Objective):
 
     def set_target(self, theta_target: float, q_nominal: np.ndarray) -> None:
         """Twist (rad) to realise relative to the reference, and the nominal configuration (n,)."""
-        self.theta_target = float(theta_target)
+        self.rotation.theta_target = float(theta_target)
         self.q_nominal = np.asarray(q_nominal, dtype=float)
 
     def q_of(self, delta: np.ndarray) -> np.ndarray:
@@ -129,83 +171,68 @@ class TwistObjective(Objective):
         return math.acos(min(abs(float(tri.normal @ self.ref.a_ref)), 1.0))
 
     # ---- residuals ---------------------------------------------------------------------------
-    def _parts(self, delta: np.ndarray, jacobian: bool):
+    def kinematics(self, delta: np.ndarray, jacobian: bool = False) -> Kinematics | None:
+        """The terms' kinematics at δ (k,): the tripod tips' positions, the oriented tripod and, with
+        ``jacobian``, their Jacobians in δ; None at a degenerate tripod."""
         if self.ref is None:
             raise RuntimeError("TwistObjective.latch() must be called before solving")
-        w = self.weights
         q = self.q_of(delta)
-        tri, JP = self.tripod(q, jacobian)
-        ref = self.ref
+        if jacobian:
+            P, JP = self.hand.frame_jacobians(q, self._fids)
+            tri = tripod_from_stack(P, jacobian=True)
+            J = JP.reshape(9, -1)[:, self.idx]  # (9, k): the stacked tips' Jacobian in δ
+        else:
+            P, J = self.hand.frame_positions(q, self._fids), None
+            tri = tripod_from_stack(P)
         if tri.degenerate:
-            # far from any sensible grip; a large constant residual pushes the solver back
-            r = np.full(10 + self.n_var, 1.0)
-            return r, (np.zeros((len(r), self.n_var)) if jacobian else None)
-        a, R_T = oriented(tri, ref.sign)
-        R = R_T @ ref.R_ref.T
-        th = float(ref.a_ref @ log3(R))
-        s = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
-        r = np.concatenate(
-            [
-                [s[0] * (th - self.theta_target)],
-                s[1] * (tri.closure - w.squeeze * ref.e_ref),
-                s[2] * cross(a, ref.a_ref),
-                s[3] * (tri.centroid - ref.c_ref),
-                s[4] * delta,
-            ]
-        )
-        if not jacobian:
-            return r, None
-        jac = tri.jac
-        Jq = JP[:, self.idx]  # (9, k)
-        da = ref.sign * jac.da
-        a_x = np.array(
-            [
-                [0.0, -ref.a_ref[2], ref.a_ref[1]],
-                [ref.a_ref[2], 0.0, -ref.a_ref[0]],
-                [-ref.a_ref[1], ref.a_ref[0], 0.0],
-            ]
-        )
-        dth = ref.a_ref @ Jlog3(R) @ R.T @ jac.dw  # (9,)
-        J = np.vstack(
-            [
-                s[0] * (dth @ Jq)[None, :],
-                s[1] * (jac.de @ Jq),
-                s[2] * (-a_x @ da @ Jq),
-                s[3] * (jac.dc @ Jq),
-                s[4] * np.eye(self.n_var),
-            ]
-        )
-        return r, J
+            return None
+        a, R_T = oriented(tri, self.ref.sign)
+        JP_x = J.reshape(3, 3, -1) if jacobian else None
+        return Kinematics(P, JP_x, TripodKinematics(tri, a, R_T, J))
 
     def residual(self, delta: np.ndarray) -> np.ndarray:
-        return self._parts(delta, False)[0]
+        kin = self.kinematics(delta, False)
+        if kin is None:
+            return np.full(self.stack.n_rows, 1.0)
+        return self.stack.residual(kin, delta)
+
+    def residual_jacobian(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        kin = self.kinematics(delta, True)
+        if kin is None:
+            return np.full(self.stack.n_rows, 1.0), np.zeros((self.stack.n_rows, self.n_var))
+        return self.stack.residual_jacobian(kin, delta)
 
     def residual_batch(self, deltas: np.ndarray) -> np.ndarray:
         """Residuals (B, m) of many residuals δ (B, k) at once (for derivative-free backends)."""
-        ref, w = self.ref, self.weights
+        if self.ref is None:
+            raise RuntimeError("TwistObjective.latch() must be called before solving")
         B = len(deltas)
         Q = np.repeat(self.q_nominal[None], B, axis=0)
         Q[:, self.idx] += deltas
         P = np.array([self.hand.frame_positions(q, self._fids) for q in Q])
         c, a, e, R_T, deg = tripod_batch(P)
-        if ref.sign < 0:
+        if self.ref.sign < 0:
             a, R_T = -a, R_T @ _FLIP
-        R = R_T @ ref.R_ref.T
-        th = log3_batch(R) @ ref.a_ref
-        s = np.sqrt([w.w_rot, w.w_conn, w.w_axis, w.w_pos, w.w_reg])
-        r = np.concatenate(
-            [
-                s[0] * (th - self.theta_target)[:, None],
-                s[1] * (e - w.squeeze * ref.e_ref),
-                s[2] * np.cross(a, ref.a_ref),
-                s[3] * (c - ref.c_ref),
-                s[4] * deltas,
-            ],
-            axis=1,
-        )
+        r = self.stack.residual_batch(BatchKinematics(P, (c, a, e, R_T, deg)), deltas)
         r[deg] = 1.0
         return r
 
-    def residual_jacobian(self, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r, J = self._parts(delta, True)
-        return r, J
+    # ---- the symbolic form (dextwist.objectives.symbolic) -------------------------------------
+    def context_params(self) -> np.ndarray:
+        """The parameters of the map δ → kinematics: q_nominal (n), the normal's sign."""
+        if self.ref is None:
+            raise RuntimeError("TwistObjective.latch() must be called before solving")
+        return np.append(self.q_nominal, float(self.ref.sign))
+
+    def symbolic_kinematics(self, x: Any, p: Any, frames: Any) -> SymbolicKinematics:
+        """The CasADi twin of the terms' kinematics at δ = x (k, 1) for context parameters p
+        (:meth:`context_params`); ``frames``: q → the frame positions (robot.symbolic)."""
+        import casadi as ca
+
+        from dextwist.geometry.symbolic import tripod_sym
+
+        n = self.hand.n
+        where = {int(j): i for i, j in enumerate(self.idx)}
+        q = ca.vertcat(*[p[j] + x[where[j]] if j in where else p[j] for j in range(n)])
+        P = frames(q)
+        return SymbolicKinematics(P, tripod_sym(P[0], P[1], P[2], p[n]))

@@ -25,6 +25,7 @@ when off, see :class:`dextwist.pipeline.grip.GripConfig`), all in the robot palm
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -36,6 +37,7 @@ from dextwist.objectives.terms import (
     RegraspClearance,
     RegraspPlace,
     Smoothing,
+    SymbolicKinematics,
     TermStack,
     TipVectors,
 )
@@ -62,6 +64,7 @@ def _delegate(term: str, attr: str, doc: str) -> property:
     return property(get, set, doc=doc)
 
 
+_NO_PARAMS = np.zeros(0)
 _OFF = {
     "axis": np.array([0.0, 0.0, 1.0]),
     "target": np.zeros(3),
@@ -183,12 +186,26 @@ class VectorObjective(Objective):
         P = self.hand.frame_positions(q, self._fids)
         return P[:-1] - P[-1]
 
+    def kinematics(self, q: np.ndarray, jacobian: bool = False) -> Kinematics:
+        """The terms' kinematics at q (n,): the tip and origin frames' positions (and Jacobians)."""
+        if jacobian:
+            return Kinematics(*self.hand.frame_jacobians(q, self._fids))
+        return Kinematics(self.hand.frame_positions(q, self._fids))
+
     def residual(self, q: np.ndarray) -> np.ndarray:
-        return self.stack.residual(Kinematics(self.hand.frame_positions(q, self._fids)), q)
+        return self.stack.residual(self.kinematics(q), q)
 
     def residual_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        P, JP = self.hand.frame_jacobians(q, self._fids)
-        return self.stack.residual_jacobian(Kinematics(P, JP), q)
+        return self.stack.residual_jacobian(self.kinematics(q, True), q)
+
+    def context_params(self) -> np.ndarray:
+        """No parameters besides the terms' (x = q)."""
+        return _NO_PARAMS
+
+    def symbolic_kinematics(self, x: Any, p: Any, frames: Any) -> SymbolicKinematics:
+        """The CasADi twin of the terms' kinematics at q = x (n, 1); ``frames``: q → the frame
+        positions (robot.symbolic)."""
+        return SymbolicKinematics(frames(x))
 
     def vector_loss(self, q: np.ndarray) -> float:
         """Mean L_δ(‖v(q) − target‖) (m) over the vectors, without the smoothing term: the loss value

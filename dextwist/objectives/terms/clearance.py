@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import Kinematics, Term, sym_dot
+from dextwist.objectives.terms.base import Kinematics, SymbolicKinematics, Term, sym_dot
 
 
 class RegraspClearance(Term):
@@ -52,8 +52,10 @@ class RegraspClearance(Term):
     def params(self, p: np.ndarray) -> None:
         p[:3], p[3:6], p[6], p[7] = self.axis, self.point, self.radius, math.sqrt(self.weight)
 
-    def symbolic(self, P: list[Any], q: Any, p: Any) -> Any:
+    def symbolic(self, kin: SymbolicKinematics, x: Any, p: Any) -> Any:
         import casadi as ca
+
+        P = kin.P
 
         a, o, rho, sw = p[0:3], p[3:6], p[6], p[7]
         rows = []

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import Kinematics, Term
+from dextwist.objectives.terms.base import Kinematics, SymbolicKinematics, Term
 
 
 class PinchPairs(Term):
@@ -43,8 +43,10 @@ class PinchPairs(Term):
         p[: self.n_rows] = self.target.ravel()
         p[self.n_rows] = math.sqrt(self.weight)
 
-    def symbolic(self, P: list[Any], q: Any, p: Any) -> Any:
+    def symbolic(self, kin: SymbolicKinematics, x: Any, p: Any) -> Any:
         import casadi as ca
+
+        P = kin.P
 
         sw = p[self.n_rows]
         rows = [sw * (P[j] - P[i] - p[3 * t : 3 * t + 3]) for t, (i, j) in enumerate(zip(self.pi, self.pj))]

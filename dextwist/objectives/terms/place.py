@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import Kinematics, Term, sym_dot
+from dextwist.objectives.terms.base import Kinematics, SymbolicKinematics, Term, sym_dot
 
 
 class RegraspPlace(Term):
@@ -45,7 +45,8 @@ class RegraspPlace(Term):
     def params(self, p: np.ndarray) -> None:
         p[:3], p[3:6], p[6] = self.axis, self.target, math.sqrt(self.weight)
 
-    def symbolic(self, P: list[Any], q: Any, p: Any) -> Any:
+    def symbolic(self, kin: SymbolicKinematics, x: Any, p: Any) -> Any:
+        P = kin.P
         a, c_t, sw = p[0:3], p[3:6], p[6]
         t0, t1, t2 = (int(i) for i in self.tri)
         u = (P[t0] + P[t1] + P[t2]) / 3.0 - c_t

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import Kinematics, Term, sym_dot
+from dextwist.objectives.terms.base import Kinematics, SymbolicKinematics, Term, sym_dot
 
 
 class TipVectors(Term):
@@ -64,8 +64,10 @@ class TipVectors(Term):
         p[: 3 * self.k] = self.target.ravel()
         p[3 * self.k], p[3 * self.k + 1] = self.delta, self.w
 
-    def symbolic(self, P: list[Any], q: Any, p: Any) -> Any:
+    def symbolic(self, kin: SymbolicKinematics, x: Any, p: Any) -> Any:
         import casadi as ca
+
+        P = kin.P
 
         k = self.k
         delta, w = p[3 * k], p[3 * k + 1]
