@@ -31,12 +31,7 @@ The first solve of a structure builds the graphs (~0.1 s) and, once per machine,
 
 from __future__ import annotations
 
-import hashlib
 import os
-import shutil
-import subprocess
-import tempfile
-import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar
@@ -46,156 +41,33 @@ import numpy as np
 from dextwist.errors import SolverError
 
 from .base import LeastSquaresProblem, Solver, SolveResult, clip_box  # dextwist.solvers.base
-from .casadi_graphs import (
-    AT_MINIMUM,
-    STALLED,
-    STATUS,
-    loop_function,
-    normal_equations_function,
-    qp_options,
-    trial_function,
+from .casadi_codegen import (
+    _JAC_CACHE,  # noqa: F401 - the pieces' cache (tests clear it)
+    Buffered,
+    ResidualEvaluator,
+    _dense_pieces,
+    compile_functions,
+    compiled_pieces,
+    default_cache_dir,
+    qp_link_arguments,
 )
+from .casadi_graphs import AT_MINIMUM, STALLED, STATUS, loop_function, qp_options, trial_function
 
 try:  # optional dependency (extra "casadi")
     import casadi as ca
 except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
     ca = None
 
+__all__ = ["CasadiSolver", "compile_functions", "default_cache_dir", "qp_link_arguments"]
 MODES = ("gn", "nlpsol")
 _NLP_SOLVERS = ("sqpmethod", "ipopt")
 
-# shared by all instances, keyed by structure key and build options:
-_JAC_CACHE: dict[tuple, tuple[Any, Any, Any, bool]] = {}  # → (r, (r, J), normal equations, compiled)
+# shared by all instances, keyed by structure key and build options (the pieces' cache, _JAC_CACHE,
+# is casadi_codegen's):
 _LOOP_CACHE: dict[tuple, tuple[Any, Any]] = {}  # → (Gauss-Newton loop Function, how it is compiled)
 # nlpsol instances: (structure key, solver, options repr) → Function
 _NLP_CACHE: dict[tuple, Any] = {}
 _SYMBOLIC_TYPES: set[type] = set()  # types of symbolic forms that have every attribute needed
-
-
-def default_cache_dir() -> Path:
-    """Where compiled functions are kept: $DEXTWIST_CACHE_DIR, else $XDG_CACHE_HOME or ~/.cache."""
-    env = os.environ.get("DEXTWIST_CACHE_DIR")
-    if env:
-        return Path(env) / "casadi"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "dextwist" / "casadi"
-
-
-def _dense_function(fun: Any) -> Any:
-    """``fun`` with every output dense (buffers are written nonzero by nonzero)."""
-    if all(fun.sparsity_out(i).is_dense() for i in range(fun.n_out())):
-        return fun
-    ins = [ca.SX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
-    outs = [ca.densify(o) for o in fun.call(ins)]
-    return ca.Function(fun.name(), ins, outs, fun.name_in(), fun.name_out())
-
-
-def _dense_pieces(sym: Any) -> tuple[Any, Any, Any]:
-    """The residual, Jacobian and normal-equation Functions of a symbolic form, with dense outputs."""
-    fj = _dense_function(sym.jacobian)
-    return _dense_function(sym.function), fj, _dense_function(normal_equations_function(fj))
-
-
-def compile_functions(
-    funs: Sequence[Any],
-    cache_dir: Path,
-    cflags: Sequence[str] = ("-O1",),
-    link: Sequence[str] = (),
-) -> list[Any]:
-    """``funs`` generated as C into one shared library, cached under a hash of the functions; loaded
-    back with ``casadi.external`` (same names, same signatures). ``link``: extra compiler arguments
-    (include folders, static libraries) for generated code that calls a solver library.
-
-    The cache key is the functions' serialization (deterministic, and a quarter of the cost of
-    generating their C, which is only done on a miss), CasADi's version, the compiler and its flags."""
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if not cc:
-        raise SolverError("no C compiler found (set $CC) for casadi code generation")
-    name = funs[0].name()
-    h = hashlib.sha256("\0".join(["codegen-v2", ca.__version__, cc, *cflags, *link]).encode())
-    for f in funs:
-        ser = f.serialize()
-        h.update(ser.encode() if isinstance(ser, str) else bytes(ser))
-    digest = h.hexdigest()[:20]
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    lib = cache_dir / f"{name}_{digest}.so"
-    if not lib.exists():
-        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-        for f in funs:
-            cg.add(f)
-        src = cg.dump()
-        with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
-            c_file = Path(tmp) / f"{name}.c"
-            c_file.write_text(src)
-            out = Path(tmp) / "lib.so"
-            cmd = [cc, *cflags, "-fPIC", "-shared", str(c_file), "-o", str(out), *link, "-lm"]
-            proc = subprocess.run(cmd, capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise SolverError(f"compiling {name} failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
-            os.replace(out, lib)  # atomic: concurrent processes see a whole library or none
-    return [ca.external(f.name(), str(lib)) for f in funs]
-
-
-def qp_link_arguments(plugin: str) -> list[str] | None:
-    """Compiler arguments to build generated code that calls the conic plugin ``plugin`` (its headers
-    and static library as shipped inside the casadi package), or None when that is not possible:
-    ``qrqp`` is CasADi's own (nothing to link), ``daqp`` needs ``include/daqp`` and ``libdaqpstat.a``."""
-    root = Path(ca.__file__).parent
-    if plugin == "qrqp":
-        return []
-    if plugin == "daqp":
-        inc, lib = root / "include", root / "libdaqpstat.a"
-        if (inc / "daqp" / "daqp.h").exists() and lib.exists():
-            return ["-I", str(inc), "-I", str(inc / "daqp"), str(lib)]
-    return None
-
-
-class _Buffered:
-    """A casadi Function called through ``Function.buffer()`` on fixed numpy arrays."""
-
-    def __init__(self, fun: Any, inputs: dict[str, np.ndarray], outputs: dict[str, np.ndarray]) -> None:
-        self.fun = fun
-        self._buf, self._trig = fun.buffer()
-        self._keep: list[np.ndarray] = []
-        for i, nm in enumerate(fun.name_in()):
-            if fun.nnz_in(i) == 0:
-                continue
-            arr = inputs.get(nm)
-            if arr is None:
-                arr = np.zeros(fun.nnz_in(i))
-                self._keep.append(arr)
-            self._buf.set_arg(i, memoryview(arr))
-        for i, nm in enumerate(fun.name_out()):
-            arr = outputs.get(nm)
-            if arr is None:
-                arr = np.zeros(fun.nnz_out(i))
-                self._keep.append(arr)
-            self._buf.set_res(i, memoryview(arr))
-        self.inputs, self.outputs = inputs, outputs
-
-    def __call__(self) -> None:
-        self._trig()
-
-
-class _ResidualEvaluator:
-    """(r, J) at x for one structure, the parameters set once per problem."""
-
-    def __init__(self, fun: Any, n: int, m: int, n_p: int) -> None:
-        self.x = np.zeros(n)
-        self.p = np.zeros(n_p)
-        self.r = np.zeros(m)
-        self.Jt = np.zeros((n, m))  # casadi stores J (m, n) by columns: rows of Jt
-        self.compiled = False
-        self._call = _Buffered(
-            fun,
-            {fun.name_in(0): self.x, fun.name_in(1): self.p},
-            {fun.name_out(0): self.r, fun.name_out(1): self.Jt},
-        )
-
-    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        self.x[:] = x
-        self._call()
-        return self.r.copy(), self.Jt.T.copy()
 
 
 class _Loop:
@@ -212,7 +84,7 @@ class _Loop:
         )
         self.x_opt, self.cost, self.iters, self.status = np.zeros(n), np.zeros(1), np.zeros(1), np.zeros(1)
         self.compiled = self.whole = False
-        self._call = _Buffered(
+        self._call = Buffered(
             fun,
             {"x": self.x, "p": self.p, "lo": self.lo, "hi": self.hi, "sm": self.sm},
             {"x_opt": self.x_opt, "cost": self.cost, "iters": self.iters, "status": self.status},
@@ -280,7 +152,7 @@ class CasadiSolver(Solver):
             raise SolverError(f"qp_interface must be 'conic' or 'qpsolvers', not {qp_interface!r}")
         self.qp_interface = qp_interface
         self._loops: dict[str, _Loop] = {}
-        self._evals: dict[str, _ResidualEvaluator] = {}
+        self._evals: dict[str, ResidualEvaluator] = {}
         self._last_step: dict[str, np.ndarray] = {}
         self.compiled: bool | None = None  # whether the last structure solved used compiled code
         self.loop_compiled: bool | None = None  # ... for the whole loop, QP solver included
@@ -309,24 +181,7 @@ class CasadiSolver(Solver):
     def _functions(self, sym: Any) -> tuple[Any, Any, Any, bool]:
         """Residual, Jacobian and normal-equation Functions (dense outputs) for this structure,
         compiled if possible."""
-        ck = (sym.key, self.codegen, self.cflags, str(self.cache_dir))
-        hit = _JAC_CACHE.get(ck)
-        if hit is None:
-            (fr, fj, fn), compiled = _dense_pieces(sym), False
-            if self.codegen:
-                try:
-                    fr, fj, fn = compile_functions([fr, fj, fn], self.cache_dir, self.cflags)
-                    compiled = True
-                except (SolverError, OSError, RuntimeError) as exc:
-                    if self.codegen is True:
-                        raise SolverError(f"casadi code generation failed: {exc}") from exc
-                    warnings.warn(
-                        f"casadi code generation unavailable ({exc}); using the SX virtual machine",
-                        RuntimeWarning,
-                        stacklevel=4,
-                    )
-            _JAC_CACHE[ck] = hit = (fr, fj, fn, compiled)
-        return hit
+        return compiled_pieces(sym, self.codegen, self.cflags, self.cache_dir)
 
     def _loop(self, sym: Any) -> _Loop:
         lp = self._loops.get(sym.key)
@@ -366,11 +221,11 @@ class CasadiSolver(Solver):
         _LOOP_CACHE[lk] = hit = (loop(fr, fn), compiled)
         return hit
 
-    def _evaluator(self, sym: Any) -> _ResidualEvaluator:
+    def _evaluator(self, sym: Any) -> ResidualEvaluator:
         ev = self._evals.get(sym.key)
         if ev is None:
             _, fj, _, compiled = self._functions(sym)
-            ev = _ResidualEvaluator(fj, sym.n_x, sym.n_r, len(sym.params))
+            ev = ResidualEvaluator(fj, sym.n_x, sym.n_r, len(sym.params))
             ev.compiled = compiled
             self._evals[sym.key] = ev
         self.compiled = ev.compiled

@@ -5,27 +5,57 @@ min(upper − x, step_max); it is accepted when it lowers ‖r‖², otherwise �
 retried. Stops after ``max_iter`` iterations or when the step or the relative cost decrease falls
 under ``tol``. The QP solver (``qp_solver``) is any name qpsolvers knows: daqp (default), osqp,
 proxqp, quadprog, clarabel, ...
+
+Where r and J come from (``evaluate``): with ``"auto"`` (default), through the problem's compiled
+CasADi form when CasADi is installed and the problem has a symbolic form (``problem.symbolic``: the
+objective's terms' CasADi forms), else the problem's numpy ``residual_jacobian``; ``"compiled"``
+insists on the compiled form (a SolverError without CasADi or a symbolic form), ``"numpy"`` never uses
+it. The compiled form is one C function (x, p) → (‖r‖², JᵀJ, Jᵀr), built once per problem structure
+(the problem's symbolic key) and cached in the process and on disk
+(:mod:`dextwist.solvers.casadi_codegen`); a frame only sets its parameters p. A start where the
+compiled residual is not finite (a degenerate tripod, say) is solved with the numpy form, which
+defines the residual there. The QPs are the same either way.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
-import scipy.sparse
 
 from dextwist.errors import SolverError
+from dextwist.solvers import casadi_codegen as codegen  # (imports CasADi only when it is installed)
 from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, SolveStatus, clip_box
+from dextwist.solvers.box_qp import BoxQP
 
-# QP solvers whose qpsolvers interface accepts an initial guess
-_WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
-# QP solvers that want the Hessian as a sparse matrix
-_SPARSE = {"osqp", "clarabel", "scs", "highs", "qpalm", "piqp"}
+EVALUATE = ("auto", "compiled", "numpy")
+
+
+class _NumpyNormal:
+    """(‖r(x)‖², JᵀJ, Jᵀr) at x from a problem's numpy ``residual_jacobian`` (the interface of
+    :class:`dextwist.solvers.casadi_codegen.NormalEquations`)."""
+
+    compiled = False
+
+    def __init__(self, residual_jacobian) -> None:
+        self._rj = residual_jacobian
+        self.JtJ = self.Jtr = None
+
+    def __call__(self, x: np.ndarray) -> float:
+        r, J = self._rj(x)
+        self.JtJ, self.Jtr = J.T @ J, J.T @ r
+        return float(r @ r)
+
+    def take(self) -> tuple[np.ndarray, np.ndarray]:
+        """JᵀJ and Jᵀr of the last call."""
+        return self.JtJ, self.Jtr
 
 
 class GaussNewtonQPSolver(Solver):
-    """Options: max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp")."""
+    """Options: max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp"), evaluate ("auto":
+    see the module docstring)."""
 
     name: ClassVar[str] = "gn_qp"
     needs_jacobian: ClassVar[bool] = True
@@ -37,9 +67,12 @@ class GaussNewtonQPSolver(Solver):
         tol: float = 1e-6,
         damping: float = 1e-6,
         qp_solver: str = "daqp",
+        evaluate: str = "auto",
         **options: Any,
     ) -> None:
         super().__init__(**options)
+        if evaluate not in EVALUATE:
+            raise SolverError(f"gn_qp option evaluate must be one of {list(EVALUATE)}, not {evaluate!r}")
         if qp_solver not in qpsolvers.available_solvers:
             raise SolverError(
                 f"QP solver {qp_solver!r} is not installed; available: {sorted(qpsolvers.available_solvers)}"
@@ -48,105 +81,78 @@ class GaussNewtonQPSolver(Solver):
         self.tol = float(tol)
         self.damping = float(damping)
         self.qp_solver = qp_solver
+        self.evaluate = evaluate
         self._last_step: dict[str, np.ndarray] = {}
-        self._last_active: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.box_qp = BoxQP(qp_solver)
+        self._compiled: dict[str, Any] = {}  # symbolic key → NormalEquations
+        self._eye: dict[int, np.ndarray] = {}
+        self.compiled: bool | None = None  # whether the last solve evaluated through compiled code
 
     def reset(self) -> None:
         self._last_step.clear()
-        self._last_active.clear()
+        self.box_qp.reset()
 
-    @staticmethod
-    def _kkt_guess(
-        P: np.ndarray, q: np.ndarray, lb: np.ndarray, ub: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray
-    ) -> np.ndarray | None:
-        """The box QP's solution if the guessed active set (at_lo, at_hi masks) is the right one.
-
-        With the active coordinates fixed at their bounds, the free ones solve P_FF d_F = −(q + P d)_F;
-        the guess is right exactly when d_F lies inside its bounds and the multipliers g = P d + q have
-        the KKT signs (g ≥ 0 at a lower bound, g ≤ 0 at an upper one). Otherwise None.
-        """
-        fixed = at_lo | at_hi
-        try:
-            if not fixed.any():  # no active bound: the unconstrained minimiser
-                d = np.linalg.solve(P, -q)
-                return d if (d >= lb - 1e-12).all() and (d <= ub + 1e-12).all() else None
-            d = lb * at_lo + ub * at_hi
-            F = np.flatnonzero(~fixed)
-            if len(F):
-                d[F] = np.linalg.solve(P[F][:, F], -(q[F] + P[F] @ d))
-        except np.linalg.LinAlgError:
-            return None
-        if (d < lb - 1e-12).any() or (d > ub + 1e-12).any():
-            return None
-        g = P @ d + q
-        if (g[at_lo] < -1e-9).any() or (g[at_hi] > 1e-9).any():
-            return None
-        return d
-
-    def _qp(
-        self,
-        JtJ: np.ndarray,
-        Jtr: np.ndarray,
-        lb: np.ndarray,
-        ub: np.ndarray,
-        lam: float,
-        init: np.ndarray | None,
-        key: str = "",
-    ) -> np.ndarray | None:
-        P = JtJ + lam * np.eye(len(Jtr))
-        # The box QP's solution can be verified cheaply for a guessed active set (KKT): first the
-        # active set of this problem stream's last step, then none. The QP solver runs only when both
-        # guesses fail, and its active set becomes the next guess.
-        none = np.zeros(len(Jtr), dtype=bool)
-        guesses = [(none, none)]
-        if key in self._last_active and len(self._last_active[key][0]) == len(Jtr):
-            guesses.insert(0, self._last_active[key])
-        for at_lo, at_hi in guesses:
-            d = self._kkt_guess(P, Jtr, lb, ub, at_lo, at_hi)
-            if d is not None:
-                self._last_active[key] = (at_lo, at_hi)
-                return d
-        kw: dict[str, Any] = {}
-        if init is not None and self.qp_solver in _WARM:
-            kw["initvals"] = init
-        if self.qp_solver in _SPARSE:  # these take sparse matrices (a dense one is converted)
-            P = scipy.sparse.csc_matrix(P)
-        prob = qpsolvers.Problem(P, Jtr, lb=lb, ub=ub)
-        sol = qpsolvers.solve_problem(prob, solver=self.qp_solver, **kw)
-        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
-            return None
-        d = clip_box(np.asarray(sol.x), lb, ub)
-        self._last_active[key] = (d <= lb + 1e-9, d >= ub - 1e-9)
-        return d
-
-    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
+    def _normal(self, problem: LeastSquaresProblem) -> Any:
+        """The evaluator of (‖r‖², JᵀJ, Jᵀr) for this problem: compiled or numpy (``evaluate``)."""
+        if self.evaluate != "numpy" and problem.symbolic is not None:
+            ev = self._compiled_normal(problem)
+            if ev is not None:
+                return ev
+        if self.evaluate == "compiled":
+            raise SolverError("gn_qp evaluate='compiled' needs CasADi and a problem with a symbolic form")
         if problem.residual_jacobian is None:
             raise SolverError("gn_qp needs a problem with residual_jacobian")
+        return _NumpyNormal(problem.residual_jacobian)
+
+    def _compiled_normal(self, problem: LeastSquaresProblem) -> Any:
+        """The compiled evaluator of this problem's structure with its parameters set, or None
+        without CasADi."""
+        if codegen.ca is None:
+            if self.evaluate == "compiled":
+                raise SolverError("gn_qp evaluate='compiled' needs CasADi: pip install 'dextwist[casadi]'")
+            return None
+        sym = problem.symbolic() if callable(problem.symbolic) else problem.symbolic
+        ev = self._compiled.get(sym.key)
+        if ev is None:
+            _, _, fn, compiled = codegen.compiled_pieces(sym, "auto", ("-O1",), codegen.default_cache_dir())
+            ev = self._compiled[sym.key] = codegen.NormalEquations(fn, sym.n_x, len(sym.params), compiled)
+        ev.p[:] = sym.params
+        return ev
+
+    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
         x = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
-        step_max = np.broadcast_to(np.asarray(problem.step_max, dtype=float), x.shape)
-        r, J = problem.residual_jacobian(x)
-        cost = float(r @ r)
+        normal = self._normal(problem)
+        cost = normal(x)
+        if normal.compiled and not math.isfinite(cost):  # the numpy form defines the residual there
+            normal = _NumpyNormal(problem.residual_jacobian)
+            cost = normal(x)
+        self.compiled = normal.compiled
+        JtJ, Jtr = normal.take()
+        step_max = problem.step_max  # a scalar broadcasts; an array must be (n,)
+        step_max = float(step_max) if np.ndim(step_max) == 0 else np.asarray(step_max, dtype=float)
         lam = self.damping
+        n = len(x)
+        eye = self._eye.get(n)
+        if eye is None:
+            eye = self._eye[n] = np.eye(n)
         it = 0
         status = SolveStatus.MAX_ITER
         for it in range(1, self.max_iter + 1):  # noqa: B007
             lb = np.maximum(problem.lower - x, -step_max)
             ub = np.minimum(problem.upper - x, step_max)
-            JtJ = J.T @ J
-            Jtr = J.T @ r
             accepted = tiny = False
             for _ in range(4):
-                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key), problem.key)
+                P = JtJ + lam * eye
+                d = self.box_qp.solve(P, Jtr, lb, ub, self._last_step.get(problem.key), problem.key)
                 if d is None:
                     lam = max(10.0 * lam, 1e-4)
                     continue
                 x_new = x + d
-                r_new, J_new = problem.residual_jacobian(x_new)
-                c_new = float(r_new @ r_new)
-                if np.isfinite(c_new) and c_new <= cost:
+                c_new = normal(x_new)
+                if math.isfinite(c_new) and c_new <= cost:
                     accepted = True
                     break
-                if np.max(np.abs(d)) < self.tol:  # a step this small and no decrease: at the minimum
+                if abs(d).max() < self.tol:  # a step this small and no decrease: at the minimum
                     tiny = True
                     break
                 lam = max(10.0 * lam, 1e-4)
@@ -154,10 +160,11 @@ class GaussNewtonQPSolver(Solver):
                 status = SolveStatus.CONVERGED if tiny else SolveStatus.STALLED
                 break
             decrease = cost - c_new
-            x, r, J, cost = x_new, r_new, J_new, c_new
+            x, cost = x_new, c_new
+            JtJ, Jtr = normal.take()
             self._last_step[problem.key] = d
             lam = max(lam * 0.3, self.damping)
-            if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
+            if abs(d).max() < self.tol or decrease <= self.tol * max(cost, 1e-12):
                 status = SolveStatus.CONVERGED
                 break
-        return SolveResult(x=x, cost=cost, iterations=it, status=status)
+        return SolveResult(x=x, cost=cost, iterations=it, status=status, info={"compiled": self.compiled})
