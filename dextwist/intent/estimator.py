@@ -18,6 +18,7 @@ from dextwist.geometry.so3 import inplane_rotation
 from dextwist.geometry.tripod import tripod_shape
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, TripodGate
+from dextwist.intent.twist_filter import NoiseLevel, TwistKalman
 
 MAX_TIP_M = 1e3  # tips further than this (m) from the palm are not a hand: treated as missing
 
@@ -32,15 +33,24 @@ class IntentConfig:
         outlier_deg: a normal further than this from a_task adds no twist.
         glitch_speed: a tip faster than this (m/s) for one frame is a glitch and is ignored.
         glitch_frames: after this many consecutive glitch frames the jump is accepted as real.
-        key_angle: the twist is measured from a key frame of the tips (not summed frame by frame, so
-            tracking noise does not accumulate); the key frame advances when the twist since it
-            exceeds this (rad), so the measured rotation stays small and well defined.
+        twist_q: spectral density (rad²/s³) of the white angular acceleration of the twist's Kalman
+            filter (:mod:`dextwist.intent.twist_filter`): the twist is measured once per frame as the
+            least-squares in-plane rotation of the raw tips against the reference taken at activation
+            (one reference per grip: no re-anchoring, so noise does not accumulate) and filtered by a
+            constant-rate model (no lag on a steady twist); larger follows changes of rate faster.
+        angle_sigma0: the per-frame angle noise (rad) assumed until the stream has shown its own
+            (estimated online from the measurements' second differences, kept across grips).
+        anchor_window: the grip's start is anchored on the frames of up to this long (s) before
+            activation in which the tripod was already closed and settled (the gate's condition),
+            measured by the same filter, not on the activation frame alone; every later frame of the
+            grip refines the anchor too (fixed-point smoothing, :class:`TwistKalman`).
+        rate_sigma0: σ (rad/s) of the twist rate at the reference frame.
         open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
-            settled value is opening or closing, not turning: such frames add no twist (0
-            disables). While the tripod closes further the settled value and the reference follow
-            it; while it opens the reference of the last rigid frame is kept (so a noise blip
-            loses no twist); while it holds the settled value follows slowly (``open_follow``).
-        filter_min_cutoff, filter_beta: One-Euro filter of the tips (``filter=False`` disables it).
+            settled value is opening or closing, not turning: such frames are not measured (0
+            disables). While the tripod closes further the settled value follows it; while it holds
+            the settled value follows slowly (``open_follow``).
+        filter_min_cutoff, filter_beta: One-Euro filter of the tips for the gate and the axis
+            (``filter=False`` disables it; the twist is measured on the raw tips, see ``twist_q``).
         default_rate: frame rate (Hz) assumed for the first frame's interval.
     """
 
@@ -52,7 +62,10 @@ class IntentConfig:
     open_tol: float = 0.006
     open_follow: float = 0.05
     open_raw: bool = True
-    key_angle: float = 0.35
+    twist_q: float = 30.0
+    angle_sigma0: float = 0.05
+    anchor_window: float = 0.2
+    rate_sigma0: float = 0.3
     filter: bool = True
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
@@ -119,8 +132,13 @@ class IntentEstimator:
         # the axes (unit 3-tuples) and the key frame's centred tips (rows) are kept as Python floats
         self._a_task: tuple[float, float, float] | None = None
         self._a_prev: tuple[float, float, float] | None = None
-        self._P_key: list[list[float]] | None = None  # centred tips of the key frame
-        self._theta_key = 0.0  # θ_task at the key frame
+        self._P_ref: list[list[float]] | None = None  # centred raw tips of the grip's reference
+        self._kf = TwistKalman(c.twist_q, c.rate_sigma0)
+        self._angle_noise = NoiseLevel(c.angle_sigma0)  # per-frame angle noise of the stream (rad)
+        self._theta_base = 0.0  # the grip's twist (rad) at its reference (0, or at a re-latch)
+        self._pre: list[tuple[float, list[list[float]]]] = []  # settled closed frames before activation
+        self._t_kf: float | None = None  # time of the filter's state
+        self._measured_last = False  # the previous valid frame was measured (for the noise level)
         self._t_last: float | None = None  # time of the last valid frame
         self._t_prev: float | None = None  # time of the previous frame (valid or not)
         self._P_last_raw: np.ndarray | None = None
@@ -216,60 +234,62 @@ class IntentEstimator:
         ev = self.gate.update(
             tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
         )
+        if not ev.active or ev.activated:
+            self._remember_settled(tri, rate_f, palm_scale, t, gap)
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
             nx, ny, nz = tri.normal
             a = (nx, ny, nz) if nz >= 0 else (-nx, -ny, -nz)  # on the palm side (+z of {P})
             self._a_task = self._a_prev = a
-            self._set_key(_centred(P), t)
             self._e_grip = e_mean_raw
             self._theta_at_activation = self.theta_task
+            self._latch_reference(self._pre)
+            self._pre = []
             self.episode += 1
             return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
         if ev.deactivated or not ev.active:
             self._a_task = None
+            self._measured_last = False
             return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
         # active, continuing
-        P_c = _centred(P)
+        skip = self._skip
         if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
             dev = e_mean_raw - self._e_grip
-            if dev < -max(c.open_tol, 2.5 * self._noise):  # closing further: grip and reference follow
-                self._e_grip += 0.5 * dev
-                self._set_key(P_c, t)
-                return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
             # thresholds above the tracking noise (estimated online from raw − filtered tips)
             tol = max(c.open_tol, 2.5 * self._noise)
+            if dev < -tol:  # closing further: the grip's size follows, the frame is not measured
+                self._e_grip += 0.5 * dev
+                return skip(P)
             v = (
                 max(self.gate.config.v_settle, 2.5 * self._noise / 0.1)
                 if self.gate.config.v_settle > 0
                 else 0
             )
             if dev > tol or (v > 0 and rate > v):
-                # opening: keep the last rigid reference, add no twist (yet)
-                return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+                return skip(P)  # opening: not turning, not measured (the filter waits)
             self._e_grip += c.open_follow * dev
-        if gap or self._P_key is None:
-            self._set_key(P_c, t)
+        if gap or self._P_ref is None:
+            # a long gap: the operator may have re-placed the tips; a new reference, no twist across
+            self._latch_reference([(t, _centred(self._P_last_raw))])
             return self._state(False, False, 0.0, valid=True, relatched=True, P=P)
         if tri.degenerate:
-            return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+            return skip(P)
         nx, ny, nz = tri.normal
         px, py, pz = self._a_prev
         a = (nx, ny, nz) if nx * px + ny * py + nz * pz >= 0 else (-nx, -ny, -nz)
         tx, ty, tz = self._a_task
         if a[0] * tx + a[1] * ty + a[2] * tz < math.cos(math.radians(c.outlier_deg)):
-            return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+            return skip(P)
         self._a_prev = a
-        # the twist since the key frame, not a sum of frame-to-frame increments: tracking noise
-        # then does not accumulate as a random walk; the key frame advances every key_angle
-        phi = inplane_rotation(self._P_key, P_c, self._a_task)
+        # this frame's twist since the reference: the least-squares in-plane rotation of the raw tips
+        # (the filter smooths it; filtering the tips first would only add lag)
+        self._measure(_centred(self._P_last_raw), t)
         lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
-        dtheta = min(max(self._theta_key + phi - self.theta_task, -lim), lim)
+        target = self._theta_at_activation + self._theta_base + self._kf.twist
+        dtheta = min(max(target - self.theta_task, -lim), lim)
         self.theta_task += dtheta
         self._t_ref = t
-        if abs(phi) > c.key_angle:
-            self._set_key(P_c, t)
         if c.axis_smoothing > 0:
             w0, w1 = 1.0 - c.axis_smoothing, c.axis_smoothing
             mx, my, mz = w0 * tx + w1 * a[0], w0 * ty + w1 * a[1], w0 * tz + w1 * a[2]
@@ -277,9 +297,54 @@ class IntentEstimator:
             self._a_task = (mx / mn, my / mn, mz / mn)
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
 
-    def _set_key(self, P_c: list[list[float]], t: float) -> None:
-        """Take the centred tips P_c as the key frame the twist is measured from."""
-        self._P_key, self._theta_key, self._t_ref = P_c, self.theta_task, t
+    def _skip(self, P: np.ndarray) -> IntentState:
+        """An active frame that is not measured (opening, closing, degenerate, an outlier normal)."""
+        self._measured_last = False
+        return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
+
+    def _remember_settled(self, tri, rate_f: float, scale: float, t: float, gap: bool) -> None:
+        """Keep the raw tips of the recent frames (``anchor_window`` s) in which the tripod was closed
+        and settled, as the gate wants it before it activates (for the grip's anchor)."""
+        g = self.gate.config
+        k = scale if g.relative else 1.0
+        ok = not tri.degenerate and tri.max_distance < g.d_on * k
+        ok = ok and (g.v_settle <= 0 or abs(rate_f) <= g.v_settle * k)
+        if not ok or gap:
+            self._pre = []
+            if not ok:
+                return
+        self._pre.append((t, _centred(self._P_last_raw)))
+        while self._pre[0][0] < t - self.config.anchor_window - 1e-9:
+            self._pre.pop(0)
+
+    def _latch_reference(self, frames: list[tuple[float, list[list[float]]]]) -> None:
+        """A new reference: the first of ``frames`` ((t, centred raw tips), the last one is this frame);
+        the others are measured against it, and the grip is anchored on the filtered angle at the last."""
+        t0, self._P_ref = frames[0]
+        self._theta_base = self.theta_task - self._theta_at_activation
+        sigma = self._angle_noise.sigma
+        self._kf.start(sigma * sigma)
+        self._angle_noise.break_run()
+        self._measured_last = False
+        self._t_kf = t0
+        for t, P_c in frames[1:]:
+            self._measure(P_c, t)
+        self._kf.anchor()
+        self._t_ref = frames[-1][0]
+
+    def _measure(self, P_c: list[list[float]], t: float) -> None:
+        """Measure the centred raw tips ``P_c`` at ``t`` s against the reference and filter the angle."""
+        z = inplane_rotation(self._P_ref, P_c, self._a_task)
+        kf = self._kf
+        kf.predict(max(t - self._t_kf, 0.0))
+        self._t_kf = t
+        z += 2.0 * math.pi * round((kf.y - z) / (2.0 * math.pi))  # unwrapped near the prediction
+        if not self._measured_last:
+            self._angle_noise.break_run()
+        self._angle_noise.add(z)
+        self._measured_last = True
+        sigma = self._angle_noise.sigma
+        kf.update(z, sigma * sigma)
 
     def _closure_rate(self, h: list[tuple[float, float]], t: float, e_mean: float) -> float:
         """Rate (m/s) of the mean tip distance over the last ``max(t_on, 0.1)`` s (history ``h``): a
