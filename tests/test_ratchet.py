@@ -118,3 +118,26 @@ def test_bad_strategy_and_dock_are_config_errors():
         GripConfig(strategy="wrist")
     with pytest.raises(ConfigError, match=r"ratchet\.dock"):
         RatchetConfig(dock=-0.01)
+
+
+def test_an_undock_during_the_release_lets_it_finish(rng):
+    """The operator leaving while the tips still open: the arm stays where the grip ended until they
+    are open, lifts, and only then blends into the operator's command (an undock used to cut the
+    release short and sweep the half-open tips over the object)."""
+    g = _grip(rng)
+    g.end(0.4, docked=True)
+    T_end, T_live = g.T_end.copy(), _pose(rng)
+    hold, ret, lift = 0.15, 0.4, 0.01
+    g.t_since_end = 0.05
+    g.undock(_pose(rng), hold)
+    assert not g.docked
+    T, phase = g.arm_after(T_live, hold, ret, lift, closing=0.0)
+    assert phase == "retreat"
+    np.testing.assert_allclose(T, T_end)
+    g.t_since_end = 2.0 * hold - 1e-9  # lifted off the object along −axis, still above it
+    T, phase = g.arm_after(T_live, hold, ret, lift, closing=0.0)
+    np.testing.assert_allclose(T, g.lifted(T_end, lift), atol=1e-9)
+    g.t_since_end = 2.0 * hold + 1.01 * ret
+    T, phase = g.arm_after(T_live, hold, ret, lift, closing=0.0)
+    assert phase == "undocked"
+    np.testing.assert_allclose(T, T_live)

@@ -1,5 +1,7 @@
 """The ratchet strategy (dextwist.pipeline.strategies.ratchet) over a stream and alone."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -172,3 +174,32 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
         if not ctl.engaged:
             break
     assert not ctl.engaged and np.allclose(q_cmd[idx], q[idx])
+
+
+def test_a_noisy_live_command_does_not_undock_the_grip():
+    """tracking_noise, tuning seed 0 (1–4 mm keypoint noise, NaN bursts, glitches; a cap fixed in the
+    world): one frame of that noise moves the operator's live command's grip centre by 10–31 mm, and a
+    single frame beyond ``ratchet.dock`` (30 mm) used to let the grip go at once — the arm then followed
+    the operator's noisy wrist and came back to the cap somewhere else (in PyBullet: 150° of cap motion
+    in one pause, the next two grips missed the cap). Every re-grasp must dock at the previous grip's
+    arm pose, and every release must open before the arm moves."""
+    from dextwist.synth.families import FAMILIES
+
+    cfg = apply_changes(dextwist.load_config("default"), {"twist": {"grip": {"strategy": "ratchet"}}})
+    rt = dextwist.Retargeter(cfg)
+    rec = FAMILIES["tracking_noise"].make(0)
+    grips, A, active = [], [], []
+    for f in rec:
+        r = rt.step(f)
+        A.append(r.arm_cmd)
+        active.append(r.intent.active)
+        if r.intent.active and rt.strategy.grip is not None and not any(rt.strategy.grip is g for g in grips):
+            grips.append(rt.strategy.grip)
+    assert len(grips) >= 3
+    for prev, nxt in itertools.pairwise(grips):  # docked: latched at the previous grip's arm pose
+        np.testing.assert_allclose(nxt.T_arm, prev.T_arm, atol=1e-3)
+    A, a = np.array(A), np.array(active)
+    hold = round(cfg.twist.grip.retreat_time * rec.rate)
+    for e in np.flatnonzero(a[:-1] & ~a[1:]) + 1:  # the first frame after each grip
+        if e + hold < len(A):  # the tips open first, with the arm where the grip ended
+            np.testing.assert_allclose(A[e : e + hold - 1], np.broadcast_to(A[e - 1], (hold - 1, 4, 4)))

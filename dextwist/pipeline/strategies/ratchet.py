@@ -59,6 +59,11 @@ class RatchetStrategy:
     CATCH_UP_RATE = 3.0
     #: rad/s: how fast the fingers that do not grip are moved out of the way
     CLEAR_RATE = 3.0
+    #: s: the operator's live command must stay beyond ``ratchet.dock`` this long, in a row, before the
+    #: ratchet lets the grip go (one frame of 1–4 mm keypoint noise moves the live command's grip centre
+    #: by 10–31 mm: on ``tracking_noise`` tuning seeds 0–1, 5 of the 9 pauses between grips undocked
+    #: within their first two frames and the arm followed the noisy wrist: 150–360° of cap motion)
+    UNDOCK_TIME = 0.15
 
     def reset(self) -> None:
         self.grip: RatchetGrip | None = None  # the grip being held or returned to
@@ -220,13 +225,15 @@ class RatchetStrategy:
         contact points and close onto them while the operator pinches (over the pinch ramp) as the
         hand lowers. The dock is the grip's own arm pose while the operator's live command stays within
         ``ratchet.dock`` of it; once the operator moves further (or ``memory_time`` after the grip) the
-        ratchet lets go: the arm blends into the live command and the fingers into ``q``, after which
-        :attr:`engaged` is false.
+        ratchet lets go (beyond it for :attr:`UNDOCK_TIME` in a row: a single noisy frame does not): the
+        arm blends into the live command and the fingers into ``q``, after which :attr:`engaged` is
+        false.
         """
         g, r, rg = self.g, self.r, self.grip
         T = g.retreat_time
         rg.t_since_end += dt
-        if rg.docked and (rg.offset_from_dock(T_live) > r.dock or rg.t_since_end > g.memory_time):
+        rg.t_beyond = rg.t_beyond + dt if rg.offset_from_dock(T_live) > r.dock else 0.0
+        if rg.docked and (rg.t_beyond >= self.UNDOCK_TIME or rg.t_since_end > g.memory_time):
             rg.undock(T_sent, T)
         if r.dock <= 0.0 and rg.docked:
             rg.docked = False  # (no docking: the arm returns to the operator)

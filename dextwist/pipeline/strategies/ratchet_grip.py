@@ -53,6 +53,7 @@ class RatchetGrip:
     docked: bool = True  # the arm returns to the grip's pose (T_arm), not to the operator's
     q_relieved: np.ndarray | None = None  # (k,) the held pose with the tips eased out (ratchet.relief)
     t_held: float = 0.0  # time since activation (s)
+    t_beyond: float = 0.0  # how long (s) the operator's live command has been beyond the dock, in a row
     lift_end: float | None = None  # the lift of T_end (None: it is lifted by the release)
     _open: np.ndarray = field(default=None, repr=False)  # (3, 3) unit radial directions of the tips
 
@@ -85,9 +86,13 @@ class RatchetGrip:
         return float(np.linalg.norm(T_live[:3, :3] @ x_hand + T_live[:3, 3] - self.point))
 
     def undock(self, T_now: np.ndarray, hold: float) -> None:
-        """Stop holding the arm at the grip: from the command ``T_now`` it blends into the live one
-        (the return phase starts again) and the re-grasp is given up."""
+        """Stop holding the arm at the grip and give the re-grasp up: the arm blends from the command
+        ``T_now`` into the operator's live one (the return phase starts again). During the release
+        (the first ``2 · hold`` s: the tips open, then the hand lifts) the release goes on as it was:
+        the hand leaves the object only once the tips are open and it is lifted."""
         self.docked = False
+        if self.t_since_end < 2.0 * hold:
+            return
         self.T_end = np.array(T_now, dtype=float)
         self.t_since_end = 2.0 * hold
         self.lift_end = 0.0
