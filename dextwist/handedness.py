@@ -50,8 +50,9 @@ def mirror_frame(frame: HandFrame) -> HandFrame:
 def mirror_recording(rec: Recording) -> Recording:
     """The mirror image of a recording (keypoints, wrist poses, hand label and the known truth)."""
     truth = dict(rec.truth)
-    if "truth_theta" in truth:
-        truth["truth_theta"] = -np.asarray(truth["truth_theta"])
+    for key in ("truth_theta", "truth_theta_world"):  # a mirror reverses every sense of turning
+        if key in truth:
+            truth[key] = -np.asarray(truth[key])
     if "truth_axis_in_palm" in truth:
         truth["truth_axis_in_palm"] = _mirror_points(truth["truth_axis_in_palm"])
     return dataclasses.replace(

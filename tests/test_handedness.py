@@ -97,3 +97,18 @@ def test_a_recording_labelled_the_other_hand_is_refused_naming_the_fix(right_rec
         != 0
     )
     run_recording(rt, mirror_recording(right_rec))  # the true left hand passes
+
+
+def test_a_mirrored_world_cap_turns_the_other_way_in_the_world_too():
+    """A world-fixed cap (issue 15's families) carries its own angle in the world
+    (``truth_theta_world``): the mirror image turns it the other way, as it does the palm-frame
+    truth (unmirrored, the LEAP hand's left recordings were scored against a twist of the wrong
+    sign: true ρ down to −0.66 in the last round's Table II)."""
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["world_cap"].make(1)
+    m = mirror_recording(rec)
+    for key in ("truth_theta", "truth_theta_world"):
+        np.testing.assert_allclose(m.truth[key], -np.asarray(rec.truth[key]))
+    act = np.asarray(m.truth["truth_active"], bool)
+    assert np.corrcoef(m.truth["truth_theta"][act], m.truth["truth_theta_world"][act])[0, 1] > 0.99
