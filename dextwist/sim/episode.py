@@ -20,6 +20,9 @@ contract) plus:
   ``contact_slip`` (T, 3) m: tangential sliding at the contact integrated over the frame's steps;
   ``contact_frac`` (T, 3): the share of the frame's steps with contact; ``contact_other`` (T,) N: force
   from the other links (palm, ring finger);
+- ``strategy_phase`` (T,) str: the grip strategy's phase between grips after the frame (the ratchet's
+  ``retreat``, ``return``, ``regrasp``, ``undocked``; ``grip`` while a grip is held, ``""`` when it is
+  not engaged or the strategy has no phases), to split the object's motion while no grip is on;
 - ``q_actual`` (T, n) rad: measured joints; ``q_target`` (T, n): the joint target sent at the frame's
   last physics step (finite and within the limits, always); ``mount_actual`` (T, 4, 4): the mount
   frame's actual pose in the world;
@@ -67,6 +70,15 @@ def _settled(scene: SimScene, q_cmd: np.ndarray, cfg: SimConfig, waited: float) 
     _, C_cmd, _ = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
     C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
     return float(np.max(np.linalg.norm(C_cmd - C_act, axis=1))) <= cfg.object.settle
+
+
+def _phase(rt: Retargeter, r: RetargetResult) -> str:
+    """The strategy's phase after frame ``r`` (see ``strategy_phase`` in the module docstring)."""
+    if r.intent.active and rt.grip is not None:
+        return "grip"
+    if not getattr(rt.strategy, "engaged", False):
+        return ""
+    return str(getattr(rt.strategy, "phase", ""))
 
 
 def _config_json(cfg: SimConfig) -> str:
@@ -118,6 +130,7 @@ def run_sim(
         "cmd_orbit": np.full((T, k), nan),
         "tip_gap": np.full((T, k), nan),
         "tip_orbit": np.full((T, k), nan),
+        "strategy_phase": np.full(T, "", dtype="<U9"),
     }
     state: dict = {"obj": None, "frame": -1}
     acc = ContactAccumulator(k=k, dt=cfg.time_step)
@@ -157,6 +170,7 @@ def run_sim(
         cb = None if obj is None else (lambda _k: acc.add(sample_contacts(scene, obj, TRIPOD_ROLES)))
         scene.step(n_sub, q_cmd, on_substep=cb)
         out["n_substeps"][t] = n_sub
+        out["strategy_phase"][t] = _phase(rt, r)
         out["q_target"][t] = scene.q_target
         out["q_actual"][t] = scene.q_actual()
         out["mount_actual"][t] = scene.T_world_mount()
