@@ -29,7 +29,7 @@ from dextwist.human.palm import palm_frame
 from dextwist.recording import Recording
 from dextwist.synth.motion import DEG, min_jerk, palm_down_base, to_world, wrist_poses
 from dextwist.synth.noise import NoiseModel, apply_noise
-from dextwist.synth.scripts import PHASE_APPROACH, PHASE_OPEN, grip_angles, place_cap, twist_session
+from dextwist.synth.scripts import PHASE_APPROACH, PHASE_OPEN, Cap, grip_angles, place_cap, twist_session
 from dextwist.synth.skeleton import MIRROR, HandSkeleton, to_layout
 
 RIM_TOLERANCE_M = 0.5e-3
@@ -79,23 +79,30 @@ def make_world_twist_recording(
     open_time_s: tuple[float, float] | None = None,
     noise: NoiseModel | None = None,
     layout: str = "avp25",
+    grips: np.ndarray | None = None,
+    cap: Cap | None = None,
 ) -> Recording:
     """A twist session on a world-fixed cap (see the module docstring), with its truth.
 
     ``alternate``: the grips alternate in sign (counter-turns); ``approach_m``: range of the distance
     (m) the wrist comes from; ``drift_mm``, ``drift_deg``: about the largest drift of the wrist in the
     session; ``open_span_m``, ``open_time_s``: as in :func:`dextwist.synth.scripts.twist_session`;
-    ``noise``: the tracking imperfections (glitch frames are placed in the grips).
+    ``noise``: the tracking imperfections (glitch frames are placed in the grips); ``grips``: the
+    signed grip angles (rad, right-hand sense) instead of drawing ``n_grips`` of them; ``cap``: the
+    held object (anything with :class:`~dextwist.synth.scripts.Cap`'s interface, e.g. a key's bow,
+    :mod:`dextwist.synth.key`) instead of a cap of ``cap_radius`` tilted by ``axis_tilt_deg``.
     """
     if hand not in ("right", "left"):
         raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
     get_layout(layout)
     noise = noise or NoiseModel()
     rng = _rng(seed, 1)
-    grips = grip_angles(rng, n_grips, grip_deg, direction)
+    drawn = grip_angles(rng, n_grips, grip_deg, direction)
+    grips = drawn if grips is None else np.asarray(grips, dtype=float)
     if alternate:
         grips = np.abs(grips) * np.where(np.arange(n_grips) % 2 == 0, 1.0, -1.0) * rng.choice([-1.0, 1.0])
-    cap = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
+    placed = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
+    cap = placed if cap is None else cap
     sk = HandSkeleton(hand_scale, "right")
     r_w = _rng(seed, 2)  # the wrist's own stream
     R_base = palm_down_base(r_w)
