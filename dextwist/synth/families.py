@@ -154,6 +154,18 @@ def gestures(seed: int) -> Recording:
     return make_gesture_recording(seed, duration=12.0, noise_mm=1.0, **p)
 
 
+@_register(
+    "key_unlock",
+    "a world-fixed key pinched on its bow's faces, turned 60–90° to unlock (in one grip or two), or "
+    "unlocked and turned back to lock; both directions (dextwist.synth.key)",
+)
+def key_unlock(seed: int) -> Recording:
+    from dextwist.synth.key import key_family_params, make_key_recording
+
+    r = _draws("key_unlock", seed)
+    return make_key_recording(seed, **_common(r, seed), **key_family_params(seed, r))
+
+
 def family_names() -> list[str]:
     return list(FAMILIES)
 
