@@ -1,0 +1,219 @@
+"""The key in its lock (issue 16): a thin plate on a revolute joint with limits and a detent.
+
+The key is a plate (``key_width`` across the axis, ``height`` along it, its thickness from the gap
+between the thumb and the fingers, or fixed) placed between the robot's thumb and its index and
+middle fingers: the tripod with contacts on the plate's two faces (docs/simulation.md "Key"). Its
+frame is the object frame {Ob} of :mod:`dextwist.sim.objects` (z the turning axis, x across the
+plate's thickness toward the thumb at placement); its angle is 0 at placement (the locked position).
+
+The lock, symmetric in both directions (a lock that opens either way):
+
+- **limits**: the URDF joint's ±``key_limit`` (90°): past them the key stops;
+- **detent**: a spring-like torque resisting the turn, −``key_detent_torque`` · θ / ``key_detent``
+  while |θ| < ``key_detent`` (20°), nothing beyond (the click: the resistance drops at once); a torque
+  below ``key_detent_torque`` therefore never turns the key past the detent, and when it is let go
+  inside the detent it springs back to 0. It is applied every physics step (:meth:`KeyObject.before_step`);
+- **Coulomb friction** ``friction_torque`` as every object (the joint's velocity motor);
+- **open**: the key is unlocked once |θ| ≥ ``key_open`` (55°).
+
+Every physics step also measures the hand's torque on the key about its axis (from the contact
+points: normal and friction forces, :func:`hand_torque`); while the key is at a limit the part of
+it pressing toward that limit is the **limit press** (N·m), which a grip should keep below the
+detent torque (the hand would otherwise lean on the lock's stop).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dextwist.sim.config import ObjectConfig
+from dextwist.sim.objects import Placement, SimObject
+from dextwist.sim.scene import SimScene
+
+#: rad: the key counts as at its limit within this of it
+AT_LIMIT = np.radians(0.5)
+
+
+def detent_torque(theta: float, cfg: ObjectConfig) -> float:
+    """The detent's torque (N·m) on the key at angle ``theta`` (rad): −τ_d θ/θ_d inside ±θ_d, 0 beyond."""
+    if cfg.key_detent <= 0 or abs(theta) >= cfg.key_detent:
+        return 0.0
+    return -cfg.key_detent_torque * theta / cfg.key_detent
+
+
+@dataclass(frozen=True)
+class KeyShape:
+    """A key's placement quantities: its centre ``origin`` (3,) ({W}), half ``radius`` of its thickness
+    (m), ``width`` (m) and the tip spheres' surface gaps ``tip_gaps`` (3,) m."""
+
+    origin: np.ndarray
+    radius: float
+    width: float
+    tip_gaps: np.ndarray
+
+
+def place_key(
+    cfg: ObjectConfig, o: np.ndarray, u: np.ndarray, radial: np.ndarray, rs: np.ndarray
+) -> KeyShape:
+    """A plate across the thumb–fingers line: its thin dimension along ``u`` (toward the thumb), its
+    mid-plane midway between the thumb's sphere and the mean of the fingers'.
+
+    Args:
+        cfg: the key's parameters (``key_thickness``, ``key_width``, ``interference``).
+        o: (3,) the axis point of the tripod (circumcentre), {W}.
+        u: (3,) unit direction across the plate (from the axis toward the thumb, ⊥ the axis).
+        radial: (3, 3) in-plane offsets of the thumb, index, middle sphere centres from ``o``.
+        rs: (3,) the spheres' radii.
+    """
+    f = 0.5 * (radial[1] + radial[2])  # the fingers' mean, in-plane, relative to o
+    t = radial[0]
+    gap = float((t - f) @ u) - rs[0] - 0.5 * (rs[1] + rs[2])
+    mid = 0.5 * float((t + f) @ u)
+    if isinstance(cfg.key_thickness, str):
+        thick = float(np.clip(gap + 2 * cfg.interference, 0.002, 0.03))
+    else:
+        thick = float(cfg.key_thickness)
+    half = 0.5 * thick
+    finger = (mid - f @ u) - half - 0.5 * (rs[1] + rs[2])
+    gaps = np.array([(t @ u - mid) - half - rs[0], finger, finger])
+    return KeyShape(o + u * mid, half, cfg.key_width, gaps)
+
+
+def key_urdf_parts(cfg: ObjectConfig, pl: Placement) -> dict[str, str | tuple[float, float, float]]:
+    """The key's URDF pieces for :func:`dextwist.sim.objects.object_urdf`: its ``geom``, ``inertia``
+    (the plate's plus the lock's plug, ``key_inertia`` about the axis), joint ``limit`` and ``jtype``,
+    the lock's ``base_vis`` and the ``colour``."""
+    size = (2 * pl.radius, pl.width, pl.height)
+    m = cfg.mass
+    sx, sy, sz = size
+    inertia = (m * (sy * sy + sz * sz) / 12.0, m * (sx * sx + sz * sz) / 12.0, m * (sx * sx + sy * sy) / 12.0)
+    k = cfg.key_inertia  # the plug: a cylinder about the axis (half of it about the cross axes)
+    inertia = (inertia[0] + 0.5 * k, inertia[1] + 0.5 * k, inertia[2] + k)
+    return {
+        "geom": f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>',
+        "inertia": inertia,
+        "limit": (
+            f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        ),
+        "jtype": "revolute",
+        # the lock: a short cylinder behind the key (visual only)
+        "base_vis": (
+            f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
+            f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
+            f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>'
+        ),
+        "colour": "0.8 0.7 0.3 1",
+    }
+
+
+def key_face_gaps(rel: np.ndarray, angle: float, half: float, radii: np.ndarray) -> np.ndarray:
+    """Gap (k,) m between spheres at ``rel`` (k, 3) in {Ob} (radii (k,)) and the key's faces, the key
+    at ``angle`` (rad): across the plate's thickness."""
+    across = rel[:, 0] * np.cos(angle) + rel[:, 1] * np.sin(angle)
+    return np.abs(across) - half - np.asarray(radii)
+
+
+def hand_torque(scene: SimScene, obj: SimObject) -> float:
+    """The hand's torque (N·m) on the key about its axis now, from the contact points (normal and
+    friction forces on the key: Bullet's normal points from the key toward the hand)."""
+    a, o = obj.axis, obj.origin
+    tau = 0.0
+    for c in scene.bc.getContactPoints(bodyA=scene.body, bodyB=obj.body):
+        pb = np.asarray(c[6])
+        f_on_hand = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
+        tau -= float(np.cross(pb - o, f_on_hand) @ a)
+    return tau
+
+
+class KeyObject(SimObject):
+    """A key in its lock (module docstring): the detent applied before every physics step, the hand's
+    torque and the limit press measured after it; :meth:`frame_state` gives a frame's figures."""
+
+    def __init__(self, scene: SimScene, cfg: ObjectConfig, placement: Placement) -> None:
+        super().__init__(scene, cfg, placement)
+        self._reset_frame()
+
+    def _reset_frame(self) -> None:
+        self._press = 0.0  # the largest limit press of the frame's steps (N·m)
+        self._tau_sum = 0.0
+        self._n = 0
+
+    def before_step(self) -> None:
+        """Apply the detent's torque for the next physics step (Bullet clears external forces after a
+        step); measure the hand's torque of the last one."""
+        theta = self.angle()
+        tau_hand = hand_torque(self.scene, self)
+        self._tau_sum += tau_hand
+        self._n += 1
+        lim = self.config.key_limit
+        if theta >= lim - AT_LIMIT:
+            self._press = max(self._press, tau_hand)
+        elif theta <= -lim + AT_LIMIT:
+            self._press = max(self._press, -tau_hand)
+        tau = detent_torque(theta, self.config)
+        if tau != 0.0:
+            self.scene.bc.applyExternalTorque(
+                self.body, 0, (self.axis * tau).tolist(), self.scene.p.WORLD_FRAME
+            )
+
+    def frame_state(self) -> dict[str, float]:
+        """The figures of the physics steps since the last call: ``key_limit_press`` (N·m, the largest
+        press toward a limit the key was at, 0 if it was not), ``key_hand_torque`` (N·m, the hand's
+        mean torque about the axis)."""
+        out = {
+            "key_limit_press": self._press,
+            "key_hand_torque": self._tau_sum / self._n if self._n else 0.0,
+        }
+        self._reset_frame()
+        return out
+
+
+@dataclass(frozen=True)
+class KeySession:
+    """A simulated key session's lock figures: ``open_frame`` the first frame the key is open
+    (|angle| ≥ ``key_open``; −1 never), ``open_time`` (s, NaN never), ``max_angle_deg`` the largest
+    |angle|, ``limit_press_nm`` the largest press against a limit (N·m), ``detent_nm`` the detent torque,
+    ``unlock`` whether the operator's session unlocks the key (its truth, else the intent, reaches the
+    open angle)."""
+
+    open_frame: int
+    open_time: float
+    max_angle_deg: float
+    limit_press_nm: float
+    detent_nm: float
+    unlock: bool
+
+    @property
+    def opened(self) -> bool:
+        return self.open_frame >= 0
+
+    @property
+    def pressed(self) -> bool:
+        """Pressed against a limit by more than the detent torque."""
+        return self.limit_press_nm > self.detent_nm
+
+
+def key_session(r: dict[str, np.ndarray]) -> KeySession:
+    """The lock figures of one simulated key run (from :func:`dextwist.sim.episode.run_sim`)."""
+    import json
+
+    cfg = json.loads(str(np.asarray(r["sim_config"])))["object"]
+    ang = np.asarray(r["object_angle"], float)
+    fin = np.isfinite(ang)
+    open_at = np.flatnonzero(fin & (np.abs(np.where(fin, ang, 0.0)) >= cfg["key_open"]))
+    open_frame = int(open_at[0]) if len(open_at) else -1
+    ts = np.asarray(r["timestamps"]) if "timestamps" in r else None
+    open_time = float(ts[open_frame] - ts[0]) if open_frame >= 0 and ts is not None else float("nan")
+    press = np.asarray(r.get("key_limit_press", np.zeros(len(ang))), float)
+    ref = r.get("truth_theta_world", r["theta_task"])
+    unlock = bool(np.nanmax(np.abs(np.asarray(ref, float))) >= cfg["key_open"])
+    return KeySession(
+        open_frame,
+        open_time,
+        float(np.degrees(np.nanmax(np.abs(ang)))) if fin.any() else float("nan"),
+        float(np.nanmax(press)) if len(press) else 0.0,
+        float(cfg["key_detent_torque"]),
+        unlock,
+    )
