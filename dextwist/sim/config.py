@@ -268,7 +268,11 @@ class ObjectConfig:
             2·I/dt).
         lateral_friction, spinning_friction, rolling_friction: friction of the object's surface.
         key_limit: joint limit (rad) of the key, both directions; key_width: plate width (m) across the
-            axis; key_thickness: ``"auto"`` (the gap between the thumb and the fingers) or a number (m).
+            axis; key_thickness: ``"auto"`` (the gap between the thumb and the fingers) or a number (m);
+            key_detent, key_detent_torque: the lock's detent (:mod:`dextwist.sim.key`): a spring-like
+            torque growing to ``key_detent_torque`` (N·m) at ``key_detent`` (rad), nothing beyond;
+            key_open: the angle (rad) beyond which the key is open; key_inertia: the lock plug's
+            inertia about the axis (kg·m²), added to the plate's.
         settle, settle_time: the first grip places the object once every tip sphere is within
             ``settle`` (m) of its commanded position, or ``settle_time`` (s) after the gate opened
             (``settle_time`` 0: at the activation frame, as in rounds 1–5).
@@ -297,6 +301,10 @@ class ObjectConfig:
     key_limit: float = 1.5708
     key_width: float = 0.03
     key_thickness: float | str = "auto"
+    key_detent: float = 0.349
+    key_detent_torque: float = 0.03
+    key_open: float = 0.96
+    key_inertia: float = 2e-5
     collision: str = "exact"
     settle: float = 0.002
     settle_time: float = 0.3
@@ -319,6 +327,13 @@ class ObjectConfig:
                 raise ConfigError(f"object.radius must be a number or 'auto', got {self.radius!r}")
         elif not self.radius > 0:
             raise ConfigError(f"object.radius must be positive, got {self.radius}")
+        if not (0 <= self.key_detent < self.key_open <= self.key_limit) or self.key_detent_torque < 0:
+            raise ConfigError(
+                "object: need 0 ≤ key_detent < key_open ≤ key_limit and key_detent_torque ≥ 0, got "
+                f"{self.key_detent}, {self.key_open}, {self.key_limit}, {self.key_detent_torque}"
+            )
+        if self.key_inertia < 0:
+            raise ConfigError(f"object.key_inertia must be ≥ 0, got {self.key_inertia}")
         if self.friction_torque < 0 or self.damping < 0 or self.mass <= 0 or self.height <= 0:
             raise ConfigError("object: need friction_torque ≥ 0, damping ≥ 0, mass > 0, height > 0")
 
@@ -328,7 +343,9 @@ def object_defaults(kind: str) -> ObjectConfig:
     if kind == "knob":
         return ObjectConfig(kind="knob", height=0.012, friction_torque=0.04, damping=2e-4, mass=0.08)
     if kind == "key":
-        return ObjectConfig(kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-5)
+        return ObjectConfig(
+            kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-3, top_margin=0.003
+        )
     return ObjectConfig(kind=kind)
 
 

@@ -1,4 +1,5 @@
-"""Objects the tripod turns — bottle cap, key in a lock, knob — and their placement at the robot tripod.
+"""Objects the tripod turns — bottle cap, key in a lock (:mod:`dextwist.sim.key`), knob — and their
+placement at the robot tripod.
 
 Each object is a static base (fixed in the world) with one turning link on a revolute joint about the
 object's own z axis. The object frame {Ob}: origin on the turning axis at the middle of the turning part,
@@ -105,26 +106,10 @@ def place_at_tripod(
     x = _unit(x - (x @ a) * a)
     width = 0.0
     if cfg.kind == "key":
-        # a plate across the thumb–fingers line: its thin dimension along x (toward the thumb)
-        u = x
-        f = 0.5 * (radial[1] + radial[2])  # fingers' mean, in-plane, relative to o
-        t = radial[0]
-        gap = float((t - f) @ u) - rs[0] - 0.5 * (rs[1] + rs[2])
-        mid = 0.5 * float((t + f) @ u)
-        o = o + u * mid
-        if isinstance(cfg.key_thickness, str):
-            thick = float(np.clip(gap + 2 * cfg.interference, 0.002, 0.03))
-        else:
-            thick = float(cfg.key_thickness)
-        radius = 0.5 * thick
-        width = cfg.key_width
-        tip_gaps = np.array(
-            [
-                (t @ u - mid) - radius - rs[0],
-                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
-                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
-            ]
-        )
+        from dextwist.sim.key import place_key
+
+        key = place_key(cfg, o, x, radial, rs)
+        o, radius, width, tip_gaps = key.origin, key.radius, key.width, key.tip_gaps
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
@@ -150,20 +135,17 @@ def _inertia_box(m: float, sx: float, sy: float, sz: float) -> tuple[float, floa
 def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
     """URDF text of the object (static base + turning link about z), in its own frame {Ob}."""
     if cfg.kind == "key":
-        size = (2 * pl.radius, pl.width, pl.height)
-        geom = f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>'
-        I = _inertia_box(cfg.mass, *size)
-        limit = (
-            f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        from dextwist.sim.key import key_urdf_parts
+
+        k = key_urdf_parts(cfg, pl)
+        geom, I, limit, jtype, base_vis, colour = (
+            k["geom"],
+            k["inertia"],
+            k["limit"],
+            k["jtype"],
+            k["base_vis"],
+            k["colour"],
         )
-        jtype = "revolute"
-        # the lock: a short cylinder behind the key (visual only)
-        base_vis = (
-            f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
-            f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
-            f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>'
-        )
-        colour = "0.8 0.7 0.3 1"
     else:
         geom = f'<cylinder radius="{pl.radius:.6f}" length="{pl.height:.6f}"/>'
         I = _inertia_cylinder(cfg.mass, pl.radius, pl.height)
@@ -279,9 +261,9 @@ class SimObject:
         d = np.hypot(rel[:, 0], rel[:, 1])
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         if self.kind == "key":
-            a = self.angle()
-            u = rel[:, 0] * np.cos(a) + rel[:, 1] * np.sin(a)  # across the plate's thickness
-            gap = np.abs(u) - self.placement.radius - np.asarray(radii)
+            from dextwist.sim.key import key_face_gaps
+
+            gap = key_face_gaps(rel, self.angle(), self.placement.radius, radii)
         else:
             gap = d - self.placement.radius - np.asarray(radii)
         return gap, ang
@@ -328,4 +310,8 @@ def add_object(
             placement = place_at_tripod(cfg_c, axis, tips - tips.mean(axis=0) + o, C, R)
         else:
             placement = place_at_tripod(cfg, axis, tips, C, R)
+    if cfg.kind == "key":
+        from dextwist.sim.key import KeyObject
+
+        return KeyObject(scene, cfg, placement)
     return SimObject(scene, cfg, placement)
