@@ -170,6 +170,9 @@ def run_sim(
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]
             out["contact_other"][t] = c["other"]
+            if hasattr(obj, "frame_state"):  # an object's own figures (the key's limit press)
+                for key, v in obj.frame_state().items():
+                    out.setdefault(key, np.full(T, nan))[t] = v
             _, C_cmd, radii = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
             C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
             for key, C in (("cmd", C_cmd), ("tip", C_act)):

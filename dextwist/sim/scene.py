@@ -443,6 +443,9 @@ class SimScene:
                 self.send_targets(q_from + s * (q_to - q_from))
             elif self.servo is not None:
                 self._pd_drive()  # the PD loop runs every physics step, on the held target
+            for o in self.objects:  # objects with forces of their own (the key's detent)
+                if hasattr(o, "before_step"):
+                    o.before_step()
             self.bc.stepSimulation()
             if on_substep is not None:
                 on_substep(k)
