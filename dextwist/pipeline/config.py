@@ -22,7 +22,7 @@ from dextwist.errors import ConfigError, UnknownSolverError
 from dextwist.intent.estimator import IntentConfig
 from dextwist.intent.filters import CommandConfig
 from dextwist.objectives.twist import TwistWeights
-from dextwist.pipeline.grip import FingersConfig, GripConfig, RatchetConfig
+from dextwist.pipeline.grip import FingersConfig, GripConfig, KeyConfig, RatchetConfig
 from dextwist.pipeline.pinch import PinchConfig
 from dextwist.pipeline.sections import build, check_choice, check_range, replace
 
@@ -87,7 +87,7 @@ class VectorConfig:
 @dataclass(frozen=True)
 class TwistConfig:
     """The residual refinement (§3.9): weights, residual bound (rad), per-iteration step bound (rad);
-    the grip levers (``grip``) and each strategy's own settings (``fingers``, ``ratchet``)."""
+    the grip levers (``grip``) and each strategy's own settings (``fingers``, ``ratchet``, ``key``)."""
 
     weights: TwistWeights = field(default_factory=TwistWeights)
     delta_max: float = 0.6
@@ -96,6 +96,7 @@ class TwistConfig:
     grip: GripConfig = field(default_factory=GripConfig)
     fingers: FingersConfig = field(default_factory=FingersConfig)
     ratchet: RatchetConfig = field(default_factory=RatchetConfig)
+    key: KeyConfig = field(default_factory=KeyConfig)
 
     def __post_init__(self) -> None:
         check_range("twist", "delta_max", self.delta_max, 0.0, lo_open=True)

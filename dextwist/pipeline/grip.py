@@ -28,7 +28,7 @@ from dextwist.geometry.se3 import (  # noqa: F401 - re-exported: the rigid motio
 from dextwist.pipeline.sections import check_choice, check_range
 
 CLOSURE_REFS = ("robot", "human")
-STRATEGIES = ("fingers", "ratchet")
+STRATEGIES = ("fingers", "ratchet", "key")
 DIRECTIONS = ("previous", "none")
 
 
@@ -41,7 +41,8 @@ class GripConfig:
             takes what they cannot reach; settings in ``[twist.fingers]``) or ``ratchet``
             (:mod:`dextwist.pipeline.strategies.ratchet`: the tripod joints hold, the arm turns the
             whole grip about its screw axis, and the robot re-grasps where its last grip was;
-            settings in ``[twist.ratchet]``).
+            settings in ``[twist.ratchet]``) or ``key`` (:mod:`dextwist.pipeline.strategies.key_grip`:
+            a face pinch on a plate, turned by the arm within the lock's range; ``[twist.key]``).
         closure_ref: ``robot`` (the robot tripod's closure at activation, the paper) or ``human``
             (the operator's tripod at activation, times ``vector.pinch.scaling``: a pinch sized for
             the object).
@@ -155,6 +156,53 @@ class RatchetConfig:
         check_range("ratchet", "lift", self.lift, 0.0, 0.05)
         check_range("ratchet", "dock", self.dock, 0.0, 0.2)
         check_range("ratchet", "relief", self.relief, 0.0, 0.005)
+
+
+@dataclass(frozen=True)
+class KeyConfig:
+    """The ``key`` strategy's own settings (``[twist.key]``, :mod:`dextwist.pipeline.strategies.key_grip`):
+    the face pinch on a key's bow, turned by the arm. Metres, radians, seconds.
+
+    Attributes:
+        pinch_gap: the gap the pinch closes to between the thumb's tip sphere and the fingers' (the
+            bow's thickness less the press).
+        spread: the index and middle sphere centres this far apart along the bow's width.
+        open: the release opens the pinch this far from the faces (each side), across the bow.
+        turn_range: the largest turn of the key from where the first grip found it (its lock range,
+            less a margin): the arm never turns the key beyond it, so the hand does not lean on the
+            lock's stop.
+        turn_rate: the arm's turn follows the operator's at up to this rate (rad/s; a grip latched
+            late catches up at it).
+        close_time: after a grip is latched the arm waits this long before it turns (the fingers
+            close on the faces).
+        dock: after a grip the arm stays where the grip left it (turned with the key) while the
+            operator's hand stays within this distance of where it let go; beyond it, or
+            ``grip.memory_time`` after the grip, the hand lifts off and follows the operator.
+        lift: the hand lifts this far along −axis, off the bow, before it follows the operator.
+        pad_radius: the radius of the fingertip pads (the role tips are their centres; the Allegro's
+            and the LEAP hand's tip spheres: 12 mm).
+    """
+
+    pinch_gap: float = 0.001
+    spread: float = 0.025
+    open: float = 0.015
+    turn_range: float = 1.536
+    turn_rate: float = 3.0
+    close_time: float = 0.1
+    dock: float = 0.03
+    lift: float = 0.012
+    pad_radius: float = 0.012
+
+    def __post_init__(self) -> None:
+        check_range("key", "pad_radius", self.pad_radius, 0.0, 0.05)
+        check_range("key", "pinch_gap", self.pinch_gap, 0.0, 0.02)
+        check_range("key", "spread", self.spread, 0.0, 0.06)
+        check_range("key", "open", self.open, 0.0, 0.05)
+        check_range("key", "turn_range", self.turn_range, 0.0, np.pi, lo_open=True)
+        check_range("key", "turn_rate", self.turn_rate, 0.0, lo_open=True)
+        check_range("key", "close_time", self.close_time, 0.0, 1.0)
+        check_range("key", "dock", self.dock, 0.0, 0.2)
+        check_range("key", "lift", self.lift, 0.0, 0.05)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:
