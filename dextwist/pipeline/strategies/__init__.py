@@ -2,6 +2,7 @@
 
 - ``fingers`` (:mod:`.fingers`): the twist refinement turns the tripod joints, the arm the rest;
 - ``ratchet`` (:mod:`.ratchet`): the fingers hold, the arm turns the grip, the hand re-grasps;
+- ``key`` (:mod:`.key_grip`): a face pinch on a key's bow, the arm turns it within the lock's range;
 - ``vector`` (:mod:`.vector_only`, ``mode = "vector"``): the null strategy.
 
 :func:`make_strategy` builds the one a config names; a new strategy is a module with a class that
@@ -46,6 +47,15 @@ def _ratchet(rt: Any) -> GripStrategy:
     )
 
 
+def _key(rt: Any) -> GripStrategy:
+    from dextwist.pipeline.strategies.key_grip import KeyStrategy
+
+    cfg = rt.config
+    return KeyStrategy(
+        rt.hand, rt.tripod_idx, cfg.twist.grip, cfg.twist.key, cfg.vector.pinch.t_ramp, rt.T_mount_palm
+    )
+
+
 def _vector(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.vector_only import VectorOnlyStrategy
 
@@ -57,6 +67,7 @@ def _vector(rt: Any) -> GripStrategy:
 BUILDERS: dict[str, Callable[[Any], GripStrategy]] = {
     "fingers": _fingers,
     "ratchet": _ratchet,
+    "key": _key,
     "vector": _vector,
 }
 
