@@ -9,7 +9,7 @@ pytest.importorskip("pybullet")
 
 from dextwist.errors import ConfigError
 from dextwist.sim.config import ObjectConfig, sim_config
-from dextwist.sim.key import KeyObject, detent_torque
+from dextwist.sim.key import STOP_STIFFNESS, KeyObject, detent_torque, stop_torque
 from dextwist.sim.objects import Placement, add_object
 from dextwist.sim.scene import SimScene
 
@@ -48,6 +48,8 @@ def test_detent_profile():
     assert detent_torque(0.5 * c.key_detent, c) == pytest.approx(-0.5 * c.key_detent_torque)
     assert detent_torque(-0.99 * c.key_detent, c) == pytest.approx(0.99 * c.key_detent_torque)
     assert detent_torque(1.01 * c.key_detent, c) == 0.0  # past the click nothing resists
+    assert stop_torque(0.99 * c.key_limit, 0.0, c.key_limit) == 0.0
+    assert stop_torque(-c.key_limit - 0.01, 0.0, c.key_limit) == pytest.approx(STOP_STIFFNESS * 0.01)
     with pytest.raises(ConfigError, match="key_detent"):
         ObjectConfig(kind="key", key_detent=1.2, key_open=1.0)
 
@@ -77,9 +79,15 @@ def test_torque_past_the_detent_opens_the_key_and_the_limit_stops_it(sign):
     with scene:
         ang = _apply(scene, obj, sign * 1.5 * c.key_detent_torque, 1.5)
         assert np.abs(ang).max() >= c.key_open  # it clicked past the detent and opened
-        # the limit stops it: never more than a fraction of a degree beyond
-        assert np.abs(ang).max() < c.key_limit + 0.5 * DEG
-        assert sign * ang[-1] == pytest.approx(c.key_limit, abs=0.5 * DEG)
+        # the stop holds it: τ / k beyond the limit (0.3° for the 0.045 N·m less the 0.01 of friction)
+        tau = 1.5 * c.key_detent_torque
+        assert np.abs(ang).max() < c.key_limit + tau / STOP_STIFFNESS + 0.5 * DEG
+        assert sign * ang[-1] == pytest.approx(c.key_limit, abs=tau / STOP_STIFFNESS + 0.2 * DEG)
+        # and measures the press: the applied torque less the joint's friction, give or take it
+        obj.frame_state()
+        _apply(scene, obj, sign * tau, 0.2)
+        press = obj.frame_state()["key_limit_press"]
+        assert tau - 2 * c.friction_torque <= press <= tau + 0.005
         # past the detent nothing pulls it back: let go, it stays open
         rest = _apply(scene, obj, 0.0, 0.5)
         assert np.abs(rest).min() >= c.key_open

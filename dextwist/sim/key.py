@@ -8,7 +8,10 @@ plate's thickness toward the thumb at placement); its angle is 0 at placement (t
 
 The lock, symmetric in both directions (a lock that opens either way):
 
-- **limits**: the URDF joint's ±``key_limit`` (90°): past them the key stops;
+- **limits**: a stop at ±``key_limit`` (90°): past it a stiff spring-damper (:data:`STOP_STIFFNESS`,
+  :data:`STOP_DAMPING`) pushes the key back, so a hand pressing the key against its stop with a torque
+  τ holds it τ / 2 N·m/rad beyond (0.9° at the detent torque) and that torque is measured exactly (the
+  stop's own); the URDF joint's hard limits sit :data:`HARD_MARGIN` further out as a backstop;
 - **detent**: a spring-like torque resisting the turn, −``key_detent_torque`` · θ / ``key_detent``
   while |θ| < ``key_detent`` (20°), nothing beyond (the click: the resistance drops at once); a torque
   below ``key_detent_torque`` therefore never turns the key past the detent, and when it is let go
@@ -16,10 +19,10 @@ The lock, symmetric in both directions (a lock that opens either way):
 - **Coulomb friction** ``friction_torque`` as every object (the joint's velocity motor);
 - **open**: the key is unlocked once |θ| ≥ ``key_open`` (55°).
 
-Every physics step also measures the hand's torque on the key about its axis (from the contact
-points: normal and friction forces, :func:`hand_torque`); while the key is at a limit the part of
-it pressing toward that limit is the **limit press** (N·m), which a grip should keep below the
-detent torque (the hand would otherwise lean on the lock's stop).
+The stop's torque is the **limit press** (N·m): what the hand leans on the lock's stop with, which
+a grip should keep below the detent torque. (The hand's torque summed from Bullet's contact points
+was tried and is not used: its normal and friction parts nearly cancel and their sum missed the
+key's measured friction and damping torque by 0.01–0.03 N·m, as large as what it was to measure.)
 """
 
 from __future__ import annotations
@@ -32,8 +35,22 @@ from dextwist.sim.config import ObjectConfig
 from dextwist.sim.objects import Placement, SimObject
 from dextwist.sim.scene import SimScene
 
-#: rad: the key counts as at its limit within this of it
-AT_LIMIT = np.radians(0.5)
+#: N·m/rad, N·m·s/rad: the stop beyond ±key_limit (explicit: stable while k dt² / I < 1 with the
+#: plug's 2e-5 kg·m² at 480 Hz: k < 4.6)
+STOP_STIFFNESS = 2.0
+STOP_DAMPING = 0.01
+#: rad: the URDF's hard limits beyond the stop
+HARD_MARGIN = np.radians(3.0)
+
+
+def stop_torque(theta: float, omega: float, limit: float) -> float:
+    """The stop's torque (N·m) at angle ``theta`` (rad) and speed ``omega`` (rad/s) beyond ±``limit``:
+    a spring-damper pushing back (the damper only while it moves further in); 0 inside."""
+    over = abs(theta) - limit
+    if over <= 0.0:
+        return 0.0
+    s = 1.0 if theta > 0 else -1.0
+    return -s * (STOP_STIFFNESS * over + STOP_DAMPING * max(0.0, s * omega))
 
 
 def detent_torque(theta: float, cfg: ObjectConfig) -> float:
@@ -86,6 +103,7 @@ def key_urdf_parts(cfg: ObjectConfig, pl: Placement) -> dict[str, str | tuple[fl
     (the plate's plus the lock's plug, ``key_inertia`` about the axis), joint ``limit`` and ``jtype``,
     the lock's ``base_vis`` and the ``colour``."""
     size = (2 * pl.radius, pl.width, pl.height)
+    hard = cfg.key_limit + HARD_MARGIN
     m = cfg.mass
     sx, sy, sz = size
     inertia = (m * (sy * sy + sz * sz) / 12.0, m * (sx * sx + sz * sz) / 12.0, m * (sx * sx + sy * sy) / 12.0)
@@ -94,9 +112,7 @@ def key_urdf_parts(cfg: ObjectConfig, pl: Placement) -> dict[str, str | tuple[fl
     return {
         "geom": f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>',
         "inertia": inertia,
-        "limit": (
-            f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
-        ),
+        "limit": (f'<limit lower="{-hard:.6f}" upper="{hard:.6f}" effort="100" velocity="20"/>'),
         "jtype": "revolute",
         # the lock: a short cylinder behind the key (visual only)
         "base_vis": (
@@ -115,18 +131,6 @@ def key_face_gaps(rel: np.ndarray, angle: float, half: float, radii: np.ndarray)
     return np.abs(across) - half - np.asarray(radii)
 
 
-def hand_torque(scene: SimScene, obj: SimObject) -> float:
-    """The hand's torque (N·m) on the key about its axis now, from the contact points (normal and
-    friction forces on the key: Bullet's normal points from the key toward the hand)."""
-    a, o = obj.axis, obj.origin
-    tau = 0.0
-    for c in scene.bc.getContactPoints(bodyA=scene.body, bodyB=obj.body):
-        pb = np.asarray(c[6])
-        f_on_hand = c[9] * np.asarray(c[7]) + c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13])
-        tau -= float(np.cross(pb - o, f_on_hand) @ a)
-    return tau
-
-
 class KeyObject(SimObject):
     """A key in its lock (module docstring): the detent applied before every physics step, the hand's
     torque and the limit press measured after it; :meth:`frame_state` gives a frame's figures."""
@@ -136,36 +140,27 @@ class KeyObject(SimObject):
         self._reset_frame()
 
     def _reset_frame(self) -> None:
-        self._press = 0.0  # the largest limit press of the frame's steps (N·m)
-        self._tau_sum = 0.0
-        self._n = 0
+        self._press = 0.0  # the largest stop torque of the frame's steps (N·m)
 
     def before_step(self) -> None:
-        """Apply the detent's torque for the next physics step (Bullet clears external forces after a
-        step); measure the hand's torque of the last one."""
-        theta = self.angle()
-        tau_hand = hand_torque(self.scene, self)
-        self._tau_sum += tau_hand
-        self._n += 1
-        lim = self.config.key_limit
-        if theta >= lim - AT_LIMIT:
-            self._press = max(self._press, tau_hand)
-        elif theta <= -lim + AT_LIMIT:
-            self._press = max(self._press, -tau_hand)
-        tau = detent_torque(theta, self.config)
+        """Apply the detent's and the stop's torques for the next physics step (Bullet clears external
+        forces after a step) and keep the largest stop torque of the frame."""
+        theta, omega = self.angle(), self.velocity()
+        stop = stop_torque(theta, omega, self.config.key_limit)
+        if stop != 0.0:
+            # (the spring part: what holds the key against a steady push)
+            over = abs(theta) - self.config.key_limit
+            self._press = max(self._press, STOP_STIFFNESS * over)
+        tau = detent_torque(theta, self.config) + stop
         if tau != 0.0:
             self.scene.bc.applyExternalTorque(
                 self.body, 0, (self.axis * tau).tolist(), self.scene.p.WORLD_FRAME
             )
 
     def frame_state(self) -> dict[str, float]:
-        """The figures of the physics steps since the last call: ``key_limit_press`` (N·m, the largest
-        press toward a limit the key was at, 0 if it was not), ``key_hand_torque`` (N·m, the hand's
-        mean torque about the axis)."""
-        out = {
-            "key_limit_press": self._press,
-            "key_hand_torque": self._tau_sum / self._n if self._n else 0.0,
-        }
+        """The figures of the physics steps since the last call: ``key_limit_press`` (N·m), the largest
+        torque the key was pressed against its stop with (0 if it was not)."""
+        out = {"key_limit_press": self._press}
         self._reset_frame()
         return out
 

@@ -74,6 +74,8 @@ class KeyStrategy:
     name = "key"
     #: rad/s: how fast the fingers that do not grip move out of the way while a key is held
     CLEAR_RATE = 3.0
+    #: IK passes of the face pinch (the plate moved toward the thumb by what it fell short)
+    PLACE_PASSES = 4
 
     def __init__(
         self,
@@ -111,8 +113,18 @@ class KeyStrategy:
         tips = self.hand.tips_in_palm(q0, TRIPOD_ROLES)
         fp = face_pinch(tips, axis_in_palm)
         half = 0.5 * self.k.pinch_gap + self.k.pad_radius
-        goal = face_pinch_goals(fp, half, self.k.spread)
-        q_closed = solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.idx, 30, adaptive=True, tol=2e-4)
+        q_closed = q0
+        for _ in range(self.PLACE_PASSES):
+            goal = face_pinch_goals(fp, half, self.k.spread)
+            q_closed = solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.idx, 30, adaptive=True, tol=2e-4)
+            P = self.hand.tips_in_palm(q_closed, TRIPOD_ROLES)
+            # the thumb (the shortest reach) falls short across the plate: the plate moves toward it
+            # and the fingers, which reach further, follow
+            short = float((P[0] - goal[0]) @ fp.normal)
+            if abs(short) < 5e-4:
+                break
+            fp = fp._replace(centre=fp.centre + short * fp.normal)
+        fp = face_pinch(self.hand.tips_in_palm(q_closed, TRIPOD_ROLES), axis_in_palm)
         goal_open = face_pinch_goals(fp, half + self.k.open, self.k.spread)
         q_open = solve_tips(
             self.hand, q_closed, goal_open, TRIPOD_ROLES, self.idx, 30, adaptive=True, tol=5e-4
