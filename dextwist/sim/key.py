@@ -212,3 +212,49 @@ def key_session(r: dict[str, np.ndarray]) -> KeySession:
         float(cfg["key_detent_torque"]),
         unlock,
     )
+
+
+@dataclass(frozen=True)
+class KeyMetrics:
+    """The lock's figures over several key runs: ``unlock_sessions`` runs whose operator unlocks the
+    key, ``opened`` of them whose simulated key reached its open angle, ``pressed`` runs in which the
+    key was pressed against its stop by more than the detent torque, ``press_max_nm`` the largest such
+    press (N·m), ``open_time_s`` the mean time from the start to the key's opening (s, opened runs)."""
+
+    unlock_sessions: int
+    opened: int
+    pressed: int
+    press_max_nm: float
+    open_time_s: float
+
+
+def key_metrics(results: list[dict[str, np.ndarray]]) -> KeyMetrics:
+    """Pool :func:`key_session` over simulated key runs."""
+    ss = [key_session(r) for r in results]
+    times = [s.open_time for s in ss if s.opened and np.isfinite(s.open_time)]
+    return KeyMetrics(
+        sum(s.unlock for s in ss),
+        sum(s.unlock and s.opened for s in ss),
+        sum(s.pressed for s in ss),
+        max((s.limit_press_nm for s in ss), default=float("nan")),
+        float(np.mean(times)) if times else float("nan"),
+    )
+
+
+def draw_lock(ax, r: dict[str, np.ndarray], t: np.ndarray) -> None:
+    """On a matplotlib axis of angles (deg) over ``t`` (s): the key's true angle in the world, its open
+    angle and its stops (±), and the moment it opened."""
+    import json
+
+    cfg = json.loads(str(np.asarray(r["sim_config"])))["object"]
+    ax.plot(
+        t, np.degrees(r["truth_theta_world"]), color="0.5", lw=0.8, ls=":", label="true key angle (world)"
+    )
+    for v, style, name in ((cfg["key_open"], "--", "open"), (cfg["key_limit"], "-", "stop")):
+        for s in (1.0, -1.0):
+            ax.axhline(s * np.degrees(v), color="tab:brown", lw=0.7, ls=style, label=name if s > 0 else None)
+    k = key_session(r)
+    if k.opened:
+        ax.axvline(
+            t[k.open_frame], color="tab:brown", lw=0.8, ls=":", label=f"opened ({t[k.open_frame]:.1f} s)"
+        )
