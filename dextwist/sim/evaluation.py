@@ -151,6 +151,11 @@ class SimMetrics:
     tip_travel_max_mm: float = float("nan")
     peak_force_n: float = float("nan")
     grip_force_n: float = float("nan")
+    key_unlock_sessions: int = -1
+    key_opened: int = -1
+    key_pressed: int = -1
+    key_press_max_nm: float = float("nan")
+    key_open_time_s: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -189,7 +194,10 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     run's summed |Δ object angle| over the frames with no grip on (after placement: the pauses and
     the end); ``tip_travel_max``: the worst grip's largest tip travel (mm); ``peak_force``: the
     largest normal force of one tripod finger in one physics step in any grip (N); ``grip_force``:
-    the mean over grips of each grip's mean normal force of a touching finger (N).
+    the mean over grips of each grip's mean normal force of a touching finger (N); ``key_*``: for
+    runs of a key (:func:`dextwist.sim.key.key_metrics`; −1 / NaN otherwise): how many runs unlock,
+    how many of those reached the open angle, how many pressed the key against its stop by more than
+    the detent torque, the largest press (N·m) and the mean time to open (s).
     """
     e_o, e_r, e_or, phis, tasks, e_g = [], [], [], [], [], []
     g_obj = g_task = 0.0
@@ -271,7 +279,20 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     def rms(x: np.ndarray) -> float:
         return float(deg(np.sqrt(np.mean(x**2)))) if len(x) else float("nan")
 
+    key = {}
+    if results and all("key_limit_press" in r for r in results):
+        from dextwist.sim.key import key_metrics
+
+        k = key_metrics(list(results))
+        key = {
+            "key_unlock_sessions": k.unlock_sessions,
+            "key_opened": k.opened,
+            "key_pressed": k.pressed,
+            "key_press_max_nm": k.press_max_nm,
+            "key_open_time_s": k.open_time_s,
+        }
     return SimMetrics(
+        **key,
         rmse_deg=rms(eo),
         mae_deg=float(deg(np.mean(np.abs(eo)))) if len(eo) else float("nan"),
         rho=pearson(concat(phis), concat(tasks)),
@@ -359,6 +380,13 @@ FAMILY_COLUMNS = [
     ("grips", "grips", "{:d}"),
     ("lost", "lost_grips", "{:d}"),
 ]
+KEY_COLUMNS = [
+    ("unlocks", "key_unlock_sessions", "{:d}"),
+    ("opened", "key_opened", "{:d}"),
+    ("pressed", "key_pressed", "{:d}"),
+    ("press N·m", "key_press_max_nm", "{:.3f}"),
+    ("open at s", "key_open_time_s", "{:.1f}"),
+]
 DIAGNOSTIC_COLUMNS = [
     ("obj-rob°", "object_vs_robot_rmse_deg", "{:.1f}"),
     ("contact%", "contact_pct", "{:.0f}"),
@@ -375,8 +403,11 @@ DIAGNOSTIC_COLUMNS = [
 
 def format_sim_table(rows: Sequence[tuple[str, SimMetrics]], title: str = "", columns: str = "main") -> str:
     """Plain-text Table II, one row per method: the ``main`` figures, the per-``family`` figures of the
-    operator's world (truth, idle motion, travel, forces) or the physics ``diagnostics``."""
-    cols = {"main": MAIN_COLUMNS, "family": FAMILY_COLUMNS}.get(columns, DIAGNOSTIC_COLUMNS)
+    operator's world (truth, idle motion, travel, forces), the ``key`` lock's figures or the physics
+    ``diagnostics``."""
+    cols = {"main": MAIN_COLUMNS, "family": FAMILY_COLUMNS, "key": KEY_COLUMNS}.get(
+        columns, DIAGNOSTIC_COLUMNS
+    )
     return render_table(rows, cols, title)
 
 
