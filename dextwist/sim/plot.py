@@ -48,7 +48,11 @@ def plot_sim(
     ax.plot(t, deg(result["theta_robot"]), color="tab:blue", lw=1.3, ls="--", label="robot tripod θ_robot")
     if "object_angle" in result:
         ax.plot(t, deg(aligned_object_angle(result)), color="tab:red", lw=1.6, label="object angle")
-    if "truth_theta" in result:
+    if str(np.asarray(result.get("object_kind", ""))) == "key" and "truth_theta_world" in result:
+        from dextwist.sim.key import draw_lock
+
+        draw_lock(ax, result, t)
+    elif "truth_theta" in result:
         ax.plot(t, deg(result["truth_theta"]), color="0.5", lw=0.8, ls=":", label="true (human) cap angle")
     ax.set_ylabel("turning angle (deg)")
     ax.legend(loc="upper left", fontsize=8, frameon=False)
