@@ -63,9 +63,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
     p.add_argument(
         "--strategies",
-        default="fingers,ratchet",
+        default=None,
         help="comma-separated grip strategies of the DexTwist rows: fingers (the tripod joints turn the "
-        "grip), ratchet (the arm turns it while the fingers hold; docs/simulation.md)",
+        "grip), ratchet (the arm turns it while the fingers hold), key (a face pinch on a key's bow, "
+        "turned by the arm; docs/simulation.md); default fingers,ratchet, with --object key: key",
     )
     p.add_argument(
         "-n",
@@ -107,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.sim.evaluation import format_sim_table, run_sim_methods, sim_metrics
 
     cfg_name = method_config_name(args)
+    key = getattr(args, "object", None) == "key"
+    if args.strategies is None:
+        args.strategies = "key" if key else "fingers,ratchet"
+    if key and not args.family:
+        args.family = "key_unlock"  # (the standard suite's 100-250° twists cannot respect a lock's range)
     methods = with_strategies(
         standard_methods(cfg_name, args.solvers.split(","), args.refine.split(",")),
         args.strategies.split(","),
@@ -172,6 +178,12 @@ grip; grip N: mean normal force of a touching finger; lost: grips in which fewer
 most of the grip."""
 
 
+KEY_LEGEND = """unlocks: runs whose operator turns the key to its open angle (the truth in the world, else the
+intent); opened: those of them whose simulated key reached its open angle (object.key_open); pressed: runs
+in which the key was pressed against its stop by more than the detent torque (object.key_detent_torque);
+press: the largest torque against the stop (N·m); open at: mean time from the start to the key's opening."""
+
+
 def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
     from dextwist.sim.evaluation import format_sim_table
     from dextwist.sim.families import family_seeds, run_family, twist_family_names
@@ -193,7 +205,12 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
     print(format_sim_table(rows, title, columns="family"))
     print()
     print(format_sim_table(rows, "the same runs: Table II's main columns"))
+    if scfg.object.kind == "key":
+        print()
+        print(format_sim_table(rows, "the same runs: the lock", columns="key"))
     print(FAMILY_LEGEND)
+    if scfg.object.kind == "key":
+        print(KEY_LEGEND)
     if args.save_dir:
         from dextwist.evaluation.runner import save_result
 
