@@ -129,8 +129,11 @@ def test_key_and_knob_are_placed_at_the_tripod(kind, servo):
         scene.step(48, q)
         assert np.isfinite(obj.angle()) and abs(obj.angle()) < 10 * DEG
         if kind == "key":
+            from dextwist.sim.key import HARD_MARGIN
+
             info = scene.bc.getJointInfo(obj.body, 0)
-            lim = cfg.object.key_limit
+            # the lock's stop is at key_limit (sim.key: a stiff spring), the URDF's hard limits beyond
+            lim = cfg.object.key_limit + HARD_MARGIN
             assert info[8] == pytest.approx(-lim) and info[9] == pytest.approx(lim)
         # the tips are at the object's surface, give or take the interference
         assert np.all(np.abs(obj.placement.tip_gaps) < 0.01)
