@@ -63,39 +63,57 @@ def detent_torque(theta: float, cfg: ObjectConfig) -> float:
 @dataclass(frozen=True)
 class KeyShape:
     """A key's placement quantities: its centre ``origin`` (3,) ({W}), half ``radius`` of its thickness
-    (m), ``width`` (m) and the tip spheres' surface gaps ``tip_gaps`` (3,) m."""
+    (m), ``width`` (m), the tip spheres' surface gaps ``tip_gaps`` (3,) m and ``across`` (3,) the unit
+    direction across the plate toward the thumb (the object frame's x)."""
 
     origin: np.ndarray
     radius: float
     width: float
     tip_gaps: np.ndarray
+    across: np.ndarray
 
 
 def place_key(
     cfg: ObjectConfig, o: np.ndarray, u: np.ndarray, radial: np.ndarray, rs: np.ndarray
 ) -> KeyShape:
-    """A plate across the thumb–fingers line: its thin dimension along ``u`` (toward the thumb), its
-    mid-plane midway between the thumb's sphere and the mean of the fingers'.
+    """A plate between the thumb and the fingers: its fingers' face along the line through the index's
+    and the middle's sphere centres (both touch it alike: a plate across the thumb–fingers line
+    instead would be pressed harder by one of them and turned at once by the difference), its
+    mid-plane midway between that line and the thumb's sphere.
 
     Args:
         cfg: the key's parameters (``key_thickness``, ``key_width``, ``interference``).
         o: (3,) the axis point of the tripod (circumcentre), {W}.
-        u: (3,) unit direction across the plate (from the axis toward the thumb, ⊥ the axis).
+        u: (3,) unit direction from the axis toward the thumb, ⊥ the axis.
         radial: (3, 3) in-plane offsets of the thumb, index, middle sphere centres from ``o``.
         rs: (3,) the spheres' radii.
+
+    Returns the shape; its ``origin`` is the plate's centre and the caller's x axis must be
+    :attr:`KeyShape.across`.
     """
+    line = radial[1] - radial[2]
+    a = np.cross(line, u)
+    a /= np.linalg.norm(a)
+    n = np.cross(line, a)  # in-plane, ⊥ the fingers' line
+    n /= np.linalg.norm(n)
+    if n @ u < 0:
+        n = -n
     f = 0.5 * (radial[1] + radial[2])  # the fingers' mean, in-plane, relative to o
     t = radial[0]
-    gap = float((t - f) @ u) - rs[0] - 0.5 * (rs[1] + rs[2])
-    mid = 0.5 * float((t + f) @ u)
+    r_f = 0.5 * (rs[1] + rs[2])
+    gap = float((t - f) @ n) - rs[0] - r_f
+    mid = 0.5 * float((t + f) @ n)
     if isinstance(cfg.key_thickness, str):
         thick = float(np.clip(gap + 2 * cfg.interference, 0.002, 0.03))
     else:
         thick = float(cfg.key_thickness)
     half = 0.5 * thick
-    finger = (mid - f @ u) - half - 0.5 * (rs[1] + rs[2])
-    gaps = np.array([(t @ u - mid) - half - rs[0], finger, finger])
-    return KeyShape(o + u * mid, half, cfg.key_width, gaps)
+    # the plate's centre: on the mid-plane, across from the thumb (where the axis of the tripod's
+    # circumcentre meets it)
+    centre = o + n * mid
+    finger = (mid - f @ n) - half - r_f
+    gaps = np.array([(t @ n - mid) - half - rs[0], finger, finger])
+    return KeyShape(centre, half, cfg.key_width, gaps, n)
 
 
 def key_urdf_parts(cfg: ObjectConfig, pl: Placement) -> dict[str, str | tuple[float, float, float]]:
