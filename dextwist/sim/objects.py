@@ -109,7 +109,7 @@ def place_at_tripod(
         from dextwist.sim.key import place_key
 
         key = place_key(cfg, o, x, radial, rs)
-        o, radius, width, tip_gaps = key.origin, key.radius, key.width, key.tip_gaps
+        o, radius, width, tip_gaps, x = key.origin, key.radius, key.width, key.tip_gaps, key.across
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
