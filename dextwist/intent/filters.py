@@ -140,22 +140,28 @@ class GlitchGuard:
     """Flags frames whose points jump implausibly far from where their track predicts them.
 
     Each point (k, 3) m is predicted from its last accepted position and a smoothed velocity. A frame
-    is a glitch when one point of the group (the fingertips) deviates from its prediction by more
-    than ``jump`` m beyond the others' mean deviation (the hand's own acceleration moves them alike), or the
+    is a glitch when one point of the group deviates from its prediction by more than ``jump`` m (with
+    ``relative``, beyond the others' mean deviation: the hand's own acceleration moves them alike), or the
     whole group or the anchor (the palm) more than ``jump`` from its prediction (a jump of the whole
     hand). The tracks keep their state; at most ``max_frames`` in a row: a jump that stays is real,
     and the tracks restart there; after a gap longer than ``max_gap`` s they restart too. With
     tracking noise σ per axis a residual is about 1.6 σ per axis.
     """
 
-    SMOOTH = 0.5  # weight of a new velocity sample
+    SMOOTH = 0.5  # weight of a new velocity sample (relative)
+    ALPHA, BETA = 0.6, 0.2  # gains of the alpha-beta tracks (not relative: points in the hand's frame)
     hand_factor = 1.0  # a jump of the whole hand: hand_factor × jump
 
-    def __init__(self, jump: float, max_frames: int, max_gap: float = 0.1, anchor: bool = False) -> None:
+    def __init__(
+        self, jump: float, max_frames: int, max_gap: float = 0.1, anchor: bool = False, relative: bool = True
+    ) -> None:
         self.jump = float(jump)
         self.max_frames = int(max_frames)
         self.max_gap = float(max_gap)
         self.anchor = bool(anchor)  # the last point is the hand's root (the palm), not one of the group
+        # True: a group point is tested against the others' mean (points in the world, which the hand's
+        # own motion moves alike); False: each on its own (points in the hand's frame, e.g. its bones)
+        self.relative = bool(relative)
         self.reset()
 
     def reset(self) -> None:
@@ -187,9 +193,14 @@ class GlitchGuard:
         if self._count:  # the jump stayed: it is real
             self._restart(P, t)
             return False
-        v_new = np.where(ok[:, None], (P - self._p) / dt, self._v)
-        self._v = self._v + self.SMOOTH * (v_new - self._v)
-        self._p = np.where(ok[:, None], P, self._p)
+        if self.relative:
+            v_new = np.where(ok[:, None], (P - self._p) / dt, self._v)
+            self._v = self._v + self.SMOOTH * (v_new - self._v)
+            self._p = np.where(ok[:, None], P, self._p)
+        else:  # an alpha-beta track: its prediction carries less of the tracking noise than the last point
+            r0 = np.where(ok[:, None], r, 0.0)
+            self._p = self._p + self._v * dt + self.ALPHA * r0
+            self._v = self._v + (self.BETA / dt) * r0
         self._t = t
         return False
 
@@ -198,7 +209,9 @@ class GlitchGuard:
         ``jump`` away from the others' mean, or the group (or the anchor) that moved ``jump`` from
         its prediction (a whole-hand jump)."""
         g = (r[: len(r) - 1] if self.anchor else r)[ok[: len(r) - 1] if self.anchor else ok]
-        if len(g) >= 2:
+        if not self.relative and len(g) and np.sqrt((g * g).sum(axis=1)).max() > self.jump:
+            return True
+        if self.relative and len(g) >= 2:
             # each point against the mean of the others (a glitching point does not pull its own
             # reference); the mean of all against the whole-hand bound
             others = (g.sum(axis=0) - g) / (len(g) - 1)
