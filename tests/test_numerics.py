@@ -132,7 +132,7 @@ def test_step_survives_absurd_keypoints_and_holds(twist_rec, config):
     L = twist_rec.layout
     frames = list(twist_rec)
     rng = np.random.default_rng(7)
-    need = rt.human_stage._needed(L)
+    need, _ = rt.human_stage._needed(L)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i, f in enumerate(frames):

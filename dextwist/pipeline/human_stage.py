@@ -43,9 +43,10 @@ class HumanInputs(NamedTuple):
     """Per-frame inputs of the sequential pipeline, for T frames (rows of unusable frames are NaN).
 
     Attributes:
-        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`,
-            confident) and proper palm frames.
+        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`; the
+            palm's and the tripod tips' seen: confidence ≥ ``min_confidence``) and proper palm frames.
         tips_in_palm: (T, 3, 3) thumb, index, middle tips in the human palm frame {P} (m).
+        bones_in_palm: (T, 3, 3) their distal bones (tip − the finger's last joint) in {P} (m).
         tip_distances: (T, 3) their pairwise distances th–ind, th–mid, ind–mid (m).
         n_tripod_in_robot: (T, 3) the unit normal of the tripod tips in robot palm axes, on the side of
             the robot's palm normal (for the grip's pre-rotation of the pinch targets).
@@ -63,15 +64,14 @@ class HumanInputs(NamedTuple):
     pinch_target: np.ndarray
     T_palm_to_world: np.ndarray
     palm_length: np.ndarray
+    bones_in_palm: np.ndarray
 
     def watched(self, k: int) -> np.ndarray:
-        """(4, 3) the points of frame ``k`` a glitch guard watches: the tripod tips and the palm origin
-        in the world (the tips in the palm frame when the frame has no world pose), m."""
-        T = self.T_palm_to_world[k]
-        P = self.tips_in_palm[k]
-        if np.isfinite(T[0, 3]):
-            return np.concatenate([P @ T[:3, :3].T + T[:3, 3], T[None, :3, 3]])
-        return np.concatenate([P, np.zeros((1, 3))])  # (the palm's origin does not move in its own frame)
+        """(4, 3) what a glitch guard watches in frame ``k`` (m): the tripod's distal bones in {P} (a tip
+        jumping alone changes its bone, a fast finger moves it little) and the palm origin in the world."""
+        T, B = self.T_palm_to_world[k], self.bones_in_palm[k]
+        o = T[None, :3, 3] if np.isfinite(T[0, 3]) else np.zeros((1, 3))  # (no world pose: zeros)
+        return np.concatenate([np.where(np.abs(B) <= MAX_COORD_M, B, np.nan), o])
 
 
 class HumanStage:
@@ -111,14 +111,15 @@ class HumanStage:
         self._pairs = list(zip(self._pi.tolist(), self._pj.tolist()))
         self._need: dict[tuple[int, ...], np.ndarray] = {}
 
-    def _needed(self, L: Layout) -> np.ndarray:
-        """The keypoint rows a frame must have (once per layout)."""
-        key = (L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle)
-        key += tuple(L.tips[r] for r in TRIPOD_ROLES + self.vector_fingers)
-        rows = self._need.get(key)
-        if rows is None:
-            rows = self._need[key] = np.unique(key)
-        return rows
+    def _needed(self, L: Layout) -> tuple[np.ndarray, np.ndarray]:
+        """The keypoint rows a frame must have finite, and those it must have seen (the palm's and the
+        tripod tips: another finger's tip that is not seen keeps the tracker's last position)."""
+        seen = (L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle)
+        seen += tuple(L.tips[r] for r in TRIPOD_ROLES)
+        key = seen + tuple(L.tips[r] for r in self.vector_fingers)
+        if key not in self._need:
+            self._need[key] = (np.unique(key), np.unique(seen))
+        return self._need[key]
 
     def convert(
         self,
@@ -150,16 +151,17 @@ class HumanStage:
             )
 
     def _convert(self, kp, layout, hand, frame, T_wrist_to_world, confidence) -> HumanInputs:
-        need = self._needed(layout)
+        need, seen = self._needed(layout)
         ok = (np.abs(kp[:, need]) <= MAX_COORD_M).all(axis=(1, 2))  # NaN compares False
         if confidence is not None:
-            ok &= (np.asarray(confidence, float)[:, need] >= self.min_confidence).all(axis=1)
+            ok &= (np.asarray(confidence, float)[:, seen] >= self.min_confidence).all(axis=1)
         T_P = palm_frames(kp, layout, hand)
         T_O = operator_frames(kp, layout, hand)
         ok &= np.isfinite(T_P).all(axis=(1, 2)) & np.isfinite(T_O).all(axis=(1, 2))
         R_P, p_P = T_P[:, :3, :3], T_P[:, :3, 3]
         tips = kp[:, [layout.tips[r] for r in TRIPOD_ROLES]]
         tips_in_palm = matmul(tips - p_P[:, None, :], R_P)
+        bones = matmul(tips - kp[:, [layout.chains[r][-2] for r in TRIPOD_ROLES]], R_P)
         R_o2p = matmul(T_O[:, :3, :3], self._M)  # input frame → robot palm axes
         P_vec = kp[:, [layout.tips[r] for r in self.vector_fingers]]
         v_target = self.vector_scaling * matmul(P_vec - kp[:, layout.wrist, None, :], R_o2p)
@@ -186,6 +188,7 @@ class HumanStage:
             pinch_target=pinch_target,
             T_palm_to_world=T_world,
             palm_length=palm_lengths(kp, layout),
+            bones_in_palm=bones,
         )
 
     def convert_one(
@@ -206,16 +209,17 @@ class HumanStage:
         the same commands.
         """
         kp = np.asarray(keypoints, float)
-        need = self._needed(layout)
+        need, seen = self._needed(layout)
         ok = bool((np.abs(kp[need]) <= MAX_COORD_M).all())  # NaN compares False
         if confidence is not None:
-            ok = ok and bool((np.asarray(confidence, float)[need] >= self.min_confidence).all())
+            ok = ok and bool((np.asarray(confidence, float)[seen] >= self.min_confidence).all())
         K = kp.tolist()
         p_w = K[layout.wrist]
         R_P, R_O, finite = _palm_and_operator_rows(K, layout, hand)
         ok = ok and finite
         tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
         tips_in_palm = [vecmat_one(sub_one(t, p_w), R_P) for t in tips]
+        bones = [vecmat_one(sub_one(t, K[layout.chains[r][-2]]), R_P) for t, r in zip(tips, TRIPOD_ROLES)]
         R_o2p = [vecmat_one(row, self._M_rows) for row in R_O]
         P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
         s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
@@ -236,6 +240,7 @@ class HumanStage:
             pinch_target=np.array([pinch]).reshape(1, len(pinch), 3),
             T_palm_to_world=_world_pose_one(R_P, p_w, frame, T_wrist_to_world)[None],
             palm_length=np.array([math.sqrt(dot_one(d, d))]),
+            bones_in_palm=np.array([bones]),
         )
 
 

@@ -85,7 +85,7 @@ class Retargeter:
         self.levers = RegraspLevers(cfg.twist.grip, cfg.vector.pinch)
         self.safety = CommandSafety(self.hand, cfg.command)
         c = cfg.command  # a frame whose tips or palm jump implausibly is held like a missing one
-        self.glitch_guard = GlitchGuard(c.glitch_jump, c.glitch_frames, anchor=True)
+        self.glitch_guard = GlitchGuard(c.glitch_jump, c.glitch_frames, anchor=True, relative=False)
         self._glitch_on = c.glitch_jump > 0
         idx = self.tripod_idx
         self.meter = EpisodeMeter(self.twist.objective, self.hand.q_lower[idx], self.hand.q_upper[idx])
