@@ -36,7 +36,8 @@ class FacePinch(NamedTuple):
     Attributes:
         axis: (3,) unit turning axis (the tripod's normal, oriented as the caller's ``axis``).
         centre: (3,) the point of the axis on the plate's mid-plane: midway between the thumb and the
-            mean of index and middle, across the plate.
+            mean of index and middle across the plate, centred between index and middle along its width
+            (the plate centred on the fingers that hold its face; the thumb may sit off its middle).
         normal: (3,) unit, across the plate, from the fingers' face toward the thumb's (⊥ axis).
         width: (3,) unit, along the plate's width: axis × normal.
         gap: thumb-to-fingers distance across the plate (m).
@@ -72,7 +73,7 @@ def face_pinch(tips: np.ndarray, axis: np.ndarray, skew: float = 0.5) -> FacePin
         raise DegenerateTripodError(f"face pinch: thumb {gap * 1e3:.2f} mm from the fingers across the axis")
     n = d / gap
     w = np.cross(a, n)
-    c = 0.5 * (P[0] + fingers)
+    c = fingers + 0.5 * gap * n  # across: midway; along the width: centred on index and middle
     rel = P - c
     across, along = rel @ n, rel @ w
     faces = bool(

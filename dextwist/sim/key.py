@@ -79,7 +79,8 @@ def place_key(
     """A plate between the thumb and the fingers: its fingers' face along the line through the index's
     and the middle's sphere centres (both touch it alike: a plate across the thumb–fingers line
     instead would be pressed harder by one of them and turned at once by the difference), its
-    mid-plane midway between that line and the thumb's sphere.
+    mid-plane midway between that line and the thumb's sphere, its axis centred between index and
+    middle along its width (as :func:`dextwist.intent.face_pinch.face_pinch` estimates it).
 
     Args:
         cfg: the key's parameters (``key_thickness``, ``key_width``, ``interference``).
@@ -108,9 +109,9 @@ def place_key(
     else:
         thick = float(cfg.key_thickness)
     half = 0.5 * thick
-    # the plate's centre: on the mid-plane, across from the thumb (where the axis of the tripod's
-    # circumcentre meets it)
-    centre = o + n * mid
+    # the plate's centre: on the mid-plane, centred between index and middle along the width
+    w = np.cross(a, n)
+    centre = o + n * mid + w * float(f @ w)
     finger = (mid - f @ n) - half - r_f
     gaps = np.array([(t @ n - mid) - half - rs[0], finger, finger])
     return KeyShape(centre, half, cfg.key_width, gaps, n)
