@@ -187,8 +187,8 @@ class KeyConfig:
     spread: float = 0.025
     open: float = 0.015
     turn_range: float = 1.536
-    turn_rate: float = 3.0
-    close_time: float = 0.1
+    turn_rate: float = 6.0
+    close_time: float = 0.05
     dock: float = 0.03
     lift: float = 0.012
     pad_radius: float = 0.012
