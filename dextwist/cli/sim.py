@@ -65,7 +65,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--pad",
         choices=PAD_KINDS,
         default=None,
-        help="fingertip pad: soft (default: Hertz patch, docs/simulation.md) or rigid (rounds 1–3)",
+        help="fingertip pad: soft (default: Hertz patch, docs/simulation.md) or rigid (Bullet's contact)",
     )
     g.add_argument("--pad-modulus", type=float, default=None, help="soft pad: Young's modulus (Pa)")
     g.add_argument("--pad-force", type=float, default=None, help="soft pad: reference normal force (N)")

@@ -21,7 +21,7 @@ HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
 PAD_KINDS = ("rigid", "soft")
 PAD_ROLLING = ("patch", "hysteresis")
-#: ``pad = "rigid"``: the fingertip coefficients of rounds 1–3 (per body; Bullet adds the object's)
+#: ``pad = "rigid"``: the rigid fingertip's coefficients (per body; Bullet adds the object's)
 RIGID_SPINNING = 0.003
 RIGID_ROLLING = 0.0001
 
@@ -60,8 +60,8 @@ class HandSimConfig:
             over the physics steps of one frame (what a hand controller at a higher rate does), instead of
             jumping.
         interpolate_base: ramp the hand's base (the arm) the same way, from its last target to the new
-            arm command over the physics steps of a frame (rounds 1–5 moved the constraint's target once
-            per frame: a 30 Hz arm command reached the hand as a step, every frame).
+            arm command over the physics steps of a frame (off: the constraint's target moves once per
+            frame, so a 30 Hz arm command reaches the hand as a step, every frame).
         base_lead_steps: the ramped target runs this many physics steps ahead: Bullet's fixed
             constraint removes a quarter of its error per step, so it follows a moving target 4 steps
             behind (measured, independent of the hand's mass and of ``erp``: 2.5 mm at 0.3 m/s, 5.8 mm
@@ -75,7 +75,7 @@ class HandSimConfig:
         contact_stiffness, contact_damping: soft-contact parameters of the fingertips (N/m, N·s/m); None
             keeps Bullet's rigid contact (or, with ``pad_stiffness``, the pad's Hertz stiffness).
         pad: fingertip pad model. ``"rigid"``: spinning 0.003 m and rolling 0.0001 m per body (Bullet
-            adds the object's own 0.003 / 0.0001: pair values 0.006 / 0.0002 m), the values of rounds 1–3.
+            adds the object's own 0.003 / 0.0001: pair values 0.006 / 0.0002 m).
             ``"soft"``: an elastomer hemisphere, Hertz patch radius a = (3 N R*/(4 E*))^(1/3) at
             ``pad_force`` (:func:`pad_contact`); the pair's torsional length (3π/16) μ a and rolling length
             a (``pad_rolling = "patch"``: the pressure centre at the patch edge) or (3/16) α a
@@ -248,8 +248,8 @@ class ObjectConfig:
         interference: how far (m) the rim reaches into the tip spheres at placement, so that the position
             servos press the object (a human presses the cap; the vector stage does not know it is there).
             0.8 mm: the default soft pad's Hertz indentation a²/R_eq at about 15 N (0.6 mm at 10 N,
-            0.9 mm at 20 N, on a 20 mm cap); before the soft pad it was 1.5 mm, which the pad's contact
-            stiffness turns into 35–60 N on a thumb pressing along its own length.
+            0.9 mm at 20 N, on a 20 mm cap); 1.5 mm suits the rigid pad, and the soft pad's contact
+            stiffness turns it into 35–60 N on a thumb pressing along its own length.
         centre: ``"circumcentre"`` (default: the axis through the centre of the circle through the
             three tip-sphere centres, projected on the plane ⊥ a_ref, so that all three touch a round rim)
             or ``"centroid"`` (through the tip frames' centroid, about which the kinematic objective turns
@@ -275,11 +275,11 @@ class ObjectConfig:
             inertia about the axis (kg·m²), added to the plate's.
         settle, settle_time: the first grip places the object once every tip sphere is within
             ``settle`` (m) of its commanded position, or ``settle_time`` (s) after the gate opened
-            (``settle_time`` 0: at the activation frame, as in rounds 1–5).
+            (``settle_time`` 0: at the activation frame).
         collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
             (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
-            outside the geometry, measured: the collision of rounds 1–5, whose real interference was
-            therefore ``interference`` + ~1 mm).
+            outside the geometry, measured, so that its real interference is ``interference`` + ~1
+            mm).
     """
 
     kind: str = "cap"
