@@ -3,8 +3,9 @@ equations as dense Functions, compiled to C into a shared library cached on disk
 machine without a compiler), and called through ``Function.buffer()`` on fixed numpy arrays.
 
 Used by the ``casadi`` backend (its pieces and its whole loop) and by ``gn_qp`` (which evaluates
-residuals and Jacobians through :class:`NormalEquations` when CasADi is installed). Compiled pieces
-are shared by every solver instance of a process, keyed by the structure key and the build options.
+residuals, Jacobians and its step guess through :class:`GaussNewtonStep` when CasADi is installed).
+Compiled pieces are shared by every solver instance of a process, keyed by the structure key and the
+build options.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 
 from dextwist.errors import SolverError
 
-from .casadi_graphs import normal_equations_function
+from .casadi_graphs import gn_step_function, normal_equations_function
 
 try:  # optional dependency (extra "casadi")
     import casadi as ca
@@ -32,6 +33,8 @@ except ModuleNotFoundError:  # pragma: no cover - exercised only without casadi
 
 # (structure key, codegen, cflags, cache dir) → (r, (r, J), normal equations, compiled)
 _JAC_CACHE: dict[tuple, tuple[Any, Any, Any, bool]] = {}
+# the same key → (gn_qp's step Function, compiled)
+_STEP_CACHE: dict[tuple, tuple[Any, bool]] = {}
 
 
 def default_cache_dir() -> Path:
@@ -187,29 +190,57 @@ class ResidualEvaluator:
         return self.r.copy(), self.Jt.T.copy()
 
 
-class NormalEquations:
-    """(‖r(x)‖², JᵀJ, Jᵀr) at x for one structure in one buffered call (the parameters are set once
-    per problem in ``p``): what a Gauss-Newton step needs of the residual and its Jacobian.
+def compiled_step(sym: Any, codegen: bool | str, cflags: Sequence[str], cache_dir: Path) -> tuple[Any, bool]:
+    """gn_qp's step Function of a symbolic form's structure (:func:`gn_step_function`: ‖r‖², JᵀJ, Jᵀr
+    and the box QP's solution for a guessed active set, in one call), compiled like
+    :func:`compiled_pieces`, and whether it is compiled."""
+    ck = (sym.key, codegen, tuple(cflags), str(cache_dir))
+    hit = _STEP_CACHE.get(ck)
+    if hit is None:
+        fun, compiled = _dense_function(gn_step_function(_dense_pieces(sym)[2])), False
+        if codegen:
+            try:
+                (fun,) = compile_functions([fun], cache_dir, cflags)
+                compiled = True
+            except (SolverError, OSError, RuntimeError) as exc:
+                if codegen is True:
+                    raise SolverError(f"casadi code generation failed: {exc}") from exc
+                warnings.warn(
+                    f"casadi code generation unavailable ({exc}); using the SX virtual machine",
+                    RuntimeWarning,
+                    stacklevel=4,
+                )
+        _STEP_CACHE[ck] = hit = (fun, compiled)
+    return hit
 
-    ``JtJ`` (n, n) and ``Jtr`` (n,) are overwritten by the next call (copy them to keep them)."""
 
-    def __init__(self, fn: Any, n: int, n_p: int, compiled: bool) -> None:
-        self.x = np.zeros(n)
-        self.p = np.zeros(n_p)
-        self._cost = np.zeros(1)
-        self.JtJ = np.zeros((n, n))  # symmetric: casadi's column-major layout is its transpose
-        self.Jtr = np.zeros(n)
+class GaussNewtonStep:
+    """gn_qp's step at x in one buffered call (:func:`gn_step_function`): set :attr:`p`, :attr:`lo`,
+    :attr:`hi`, :attr:`sm` once per problem, the guessed active set :attr:`m_lo`, :attr:`m_hi` (0/1)
+    and λ before a call; read :attr:`JtJ`, :attr:`Jtr`, :attr:`d`, :attr:`at_lo`, :attr:`at_hi` after
+    it (overwritten by the next call)."""
+
+    proposes = True  # its calls propose a step (:attr:`d`, verified when the call returns ok)
+
+    def __init__(self, fun: Any, n: int, n_p: int, compiled: bool) -> None:
         self.compiled = compiled
-        ins, outs = fn.name_in(), fn.name_out()  # (x, p, λ) → (cost, H, g); λ's buffer stays 0
-        self._call = Buffered(
-            fn, {ins[0]: self.x, ins[1]: self.p}, {outs[0]: self._cost, outs[1]: self.JtJ, outs[2]: self.Jtr}
-        )
+        self.x, self.p, self.lam = np.zeros(n), np.zeros(n_p), np.zeros(1)
+        self.lo, self.hi, self.sm, self.m_lo, self.m_hi = (np.zeros(n) for _ in range(5))
+        self._cost, self._ok = np.zeros(1), np.zeros(1)
+        self.JtJ, self.Jtr, self.d = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+        self.at_lo, self.at_hi = np.zeros(n), np.zeros(n)
+        ins = {"x": self.x, "p": self.p, "lam": self.lam, "lo": self.lo, "hi": self.hi, "sm": self.sm}
+        ins.update(m_lo=self.m_lo, m_hi=self.m_hi)
+        outs = {"cost": self._cost, "JtJ": self.JtJ, "Jtr": self.Jtr, "d": self.d, "ok": self._ok}
+        outs.update(at_lo=self.at_lo, at_hi=self.at_hi)
+        self._call = Buffered(fun, ins, outs)
 
-    def __call__(self, x: np.ndarray) -> float:
-        """‖r(x)‖², with JᵀJ and Jᵀr left in :attr:`JtJ` and :attr:`Jtr`."""
+    def __call__(self, x: np.ndarray, lam: float) -> tuple[float, bool]:
+        """‖r(x)‖² and whether :attr:`d` solves the step's box QP for the guessed active set."""
         self.x[:] = x
+        self.lam[0] = lam
         self._call()
-        return float(self._cost[0])
+        return float(self._cost[0]), bool(self._ok[0])
 
     def take(self) -> tuple[np.ndarray, np.ndarray]:
         """Copies of JᵀJ and Jᵀr of the last call."""

@@ -150,3 +150,91 @@ def loop_function(trial: Any, n: int, n_p: int, max_iter: int, tol: float, dampi
         ["x", "p", "lo", "hi", "sm"],
         ["x_opt", "cost", "iters", "status"],
     )
+
+
+def cholesky_solve(A: Any, b: Any) -> Any:
+    """x (n, 1) with A x = b for a symmetric positive definite SX matrix A (n, n): an explicit
+    Cholesky factorisation A = L Lᵀ and two triangular solves (backward stable; a non-positive pivot
+    gives NaN). About n³/6 multiplications: 2k nodes at n = 16."""
+    n = A.size1()
+    L: list[list[Any]] = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        L[j][j] = ca.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t = t - L[i][k] * L[j][k]
+            L[i][j] = t / L[j][j]
+    y: list[Any] = [None] * n
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t = t - L[i][k] * y[k]
+        y[i] = t / L[i][i]
+    x: list[Any] = [None] * n
+    for i in reversed(range(n)):
+        t = y[i]
+        for k in range(i + 1, n):
+            t = t - L[k][i] * x[k]
+        x[i] = t / L[i][i]
+    return ca.vertcat(*x)
+
+
+def _kkt_candidate(H: Any, g: Any, lb: Any, ub: Any, m_lo: Any, m_hi: Any) -> tuple[Any, Any]:
+    """The box QP's KKT point for the active set m_lo, m_hi (0/1; lower wins) and whether it is one:
+    the fixed coordinates at their bounds, the free ones from the reduced normal equations."""
+    at_hi = m_hi * (1 - m_lo)
+    fixed = m_lo + at_hi
+    free = 1 - fixed
+    d_fix = m_lo * lb + at_hi * ub
+    A = H * ca.mtimes(free, free.T) + ca.diag(fixed)
+    d = cholesky_solve(A, free * (-(g + ca.mtimes(H, d_fix))) + d_fix)
+    mult = ca.mtimes(H, d) + g
+    total = ca.sum1(d) + ca.sum1(mult)
+    ok = total == total  # (false for NaN: a failed factorisation or a non-finite residual)
+    for c in (
+        ca.mmin(d - lb + 1e-12) >= 0,
+        ca.mmin(ub + 1e-12 - d) >= 0,
+        ca.mmin(m_lo * mult + 1e-9) >= 0,
+        ca.mmax(at_hi * mult - 1e-9) <= 0,
+    ):
+        ok = ca.logic_and(ok, c)
+    return d, ok
+
+
+def gn_step_function(fn: Any) -> Any:
+    """``gn_qp``'s evaluation and step at x in one Function, over the normal equations ``fn``
+    (:func:`normal_equations_function`):
+
+    (x, p, λ, lo, hi, sm, m_lo, m_hi) → (cost ‖r(x)‖², JtJ, Jtr, d, ok, at_lo, at_hi).
+
+    d solves the step's box QP (½ dᵀ(JᵀJ + λI)d + (Jᵀr)ᵀd within max(lo − x, −sm) ≤ d ≤ min(hi − x,
+    sm)) when ``ok`` is 1: it is the first of three active-set guesses whose KKT conditions hold
+    (inside the bounds to 1e-12, multipliers of the right sign to 1e-9, finite), the guess m_lo, m_hi
+    (0/1 per coordinate), none, and the bounds the unconstrained minimiser crosses (the QP is strictly
+    convex, so such a point is its solution). ``ok`` 0: no guess holds, the caller solves the QP.
+    at_lo, at_hi: d's own active set (within 1e-9), the next guess.
+    """
+    n, n_p = fn.size1_in(0), fn.size1_in(1)
+    S = ca.SX
+    x, p, lam = S.sym("x", n), S.sym("p", n_p), S.sym("lam")
+    lo, hi, sm, m_lo, m_hi = (S.sym(s, n) for s in ("lo", "hi", "sm", "m_lo", "m_hi"))
+    cost, JtJ, g = fn(x, p, 0.0)
+    H = JtJ + lam * S.eye(n)
+    lb, ub = ca.fmax(lo - x, -sm), ca.fmin(hi - x, sm)
+    d1, ok1 = _kkt_candidate(H, g, lb, ub, m_lo, m_hi)
+    zero = S.zeros(n)
+    d2, ok2 = _kkt_candidate(H, g, lb, ub, zero, zero)
+    d3, ok3 = _kkt_candidate(H, g, lb, ub, d2 < lb, d2 > ub)
+    d = ca.if_else(ok1, d1, ca.if_else(ok2, d2, d3))
+    ok = ca.logic_or(ok1, ca.logic_or(ok2, ok3))
+    return ca.Function(
+        "gn_step",
+        [x, p, lam, lo, hi, sm, m_lo, m_hi],
+        [cost, JtJ, g, d, ok, d <= lb + 1e-9, d >= ub - 1e-9],
+        ["x", "p", "lam", "lo", "hi", "sm", "m_lo", "m_hi"],
+        ["cost", "JtJ", "Jtr", "d", "ok", "at_lo", "at_hi"],
+    )

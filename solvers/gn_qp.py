@@ -10,11 +10,16 @@ Where r and J come from (``evaluate``): with ``"auto"`` (default), through the p
 CasADi form when CasADi is installed and the problem has a symbolic form (``problem.symbolic``: the
 objective's terms' CasADi forms), else the problem's numpy ``residual_jacobian``; ``"compiled"``
 insists on the compiled form (a SolverError without CasADi or a symbolic form), ``"numpy"`` never uses
-it. The compiled form is one C function (x, p) → (‖r‖², JᵀJ, Jᵀr), built once per problem structure
-(the problem's symbolic key) and cached in the process and on disk
-(:mod:`dextwist.solvers.casadi_codegen`); a frame only sets its parameters p. A start where the
-compiled residual is not finite (a degenerate tripod, say) is solved with the numpy form, which
-defines the residual there. The QPs are the same either way.
+it. The compiled form is one C function of (x, p, λ, bounds, a guessed active set) → (‖r‖², JᵀJ,
+Jᵀr, and the step's box QP solved for the guess, none, and the bounds the unconstrained minimiser
+crosses, each verified by its KKT conditions), built once per problem structure (the problem's
+symbolic key) and cached in the process and on disk (:mod:`dextwist.solvers.casadi_graphs`,
+:mod:`~dextwist.solvers.casadi_codegen`); a frame only sets its parameters p. So one call per trial
+evaluates the new point and proposes its next step. When no guess verifies, the QP is solved in
+Python (:class:`dextwist.solvers.box_qp.BoxQP`: the same guesses, then qpsolvers); the numpy form
+always takes that path. The QP is strictly convex, so both give its solution (to rounding). A start
+where the compiled residual is not finite (a degenerate tripod, say) is solved with the numpy form,
+which defines the residual there.
 """
 
 from __future__ import annotations
@@ -33,20 +38,20 @@ from dextwist.solvers.box_qp import BoxQP
 EVALUATE = ("auto", "compiled", "numpy")
 
 
-class _NumpyNormal:
-    """(‖r(x)‖², JᵀJ, Jᵀr) at x from a problem's numpy ``residual_jacobian`` (the interface of
-    :class:`dextwist.solvers.casadi_codegen.NormalEquations`)."""
+class _NumpyStep:
+    """(‖r(x)‖², JᵀJ, Jᵀr) at x from a problem's numpy ``residual_jacobian``; it proposes no step (the
+    interface of :class:`dextwist.solvers.casadi_codegen.GaussNewtonStep`)."""
 
-    compiled = False
+    compiled = proposes = False
 
     def __init__(self, residual_jacobian) -> None:
         self._rj = residual_jacobian
         self.JtJ = self.Jtr = None
 
-    def __call__(self, x: np.ndarray) -> float:
+    def __call__(self, x: np.ndarray, lam: float) -> tuple[float, bool]:
         r, J = self._rj(x)
         self.JtJ, self.Jtr = J.T @ J, J.T @ r
-        return float(r @ r)
+        return float(r @ r), False
 
     def take(self) -> tuple[np.ndarray, np.ndarray]:
         """JᵀJ and Jᵀr of the last call."""
@@ -84,28 +89,30 @@ class GaussNewtonQPSolver(Solver):
         self.evaluate = evaluate
         self._last_step: dict[str, np.ndarray] = {}
         self.box_qp = BoxQP(qp_solver)
-        self._compiled: dict[str, Any] = {}  # symbolic key → NormalEquations
+        self._compiled: dict[str, Any] = {}  # symbolic key → GaussNewtonStep
+        self._active: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # key → the last step's active set
         self._eye: dict[int, np.ndarray] = {}
         self.compiled: bool | None = None  # whether the last solve evaluated through compiled code
 
     def reset(self) -> None:
         self._last_step.clear()
+        self._active.clear()
         self.box_qp.reset()
 
-    def _normal(self, problem: LeastSquaresProblem) -> Any:
+    def _evaluator(self, problem: LeastSquaresProblem) -> Any:
         """The evaluator of (‖r‖², JᵀJ, Jᵀr) for this problem: compiled or numpy (``evaluate``)."""
         if self.evaluate != "numpy" and problem.symbolic is not None:
-            ev = self._compiled_normal(problem)
+            ev = self._compiled_step(problem)
             if ev is not None:
                 return ev
         if self.evaluate == "compiled":
             raise SolverError("gn_qp evaluate='compiled' needs CasADi and a problem with a symbolic form")
         if problem.residual_jacobian is None:
             raise SolverError("gn_qp needs a problem with residual_jacobian")
-        return _NumpyNormal(problem.residual_jacobian)
+        return _NumpyStep(problem.residual_jacobian)
 
-    def _compiled_normal(self, problem: LeastSquaresProblem) -> Any:
-        """The compiled evaluator of this problem's structure with its parameters set, or None
+    def _compiled_step(self, problem: LeastSquaresProblem) -> Any:
+        """The compiled step of this problem's structure with its parameters and bounds set, or None
         without CasADi."""
         if codegen.ca is None:
             if self.evaluate == "compiled":
@@ -114,41 +121,59 @@ class GaussNewtonQPSolver(Solver):
         sym = problem.symbolic() if callable(problem.symbolic) else problem.symbolic
         ev = self._compiled.get(sym.key)
         if ev is None:
-            _, _, fn, compiled = codegen.compiled_pieces(sym, "auto", ("-O1",), codegen.default_cache_dir())
-            ev = self._compiled[sym.key] = codegen.NormalEquations(fn, sym.n_x, len(sym.params), compiled)
+            fun, compiled = codegen.compiled_step(sym, "auto", ("-O1",), codegen.default_cache_dir())
+            ev = self._compiled[sym.key] = codegen.GaussNewtonStep(fun, sym.n_x, len(sym.params), compiled)
         ev.p[:] = sym.params
+        ev.lo[:] = problem.lower
+        ev.hi[:] = problem.upper
+        ev.sm[:] = problem.step_max
+        last = self._active.get(problem.key)
+        if last is not None and len(last[0]) == sym.n_x:
+            ev.m_lo[:], ev.m_hi[:] = last
+        else:
+            ev.m_lo[:] = ev.m_hi[:] = 0.0
         return ev
 
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:
         x = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
-        normal = self._normal(problem)
-        cost = normal(x)
-        if normal.compiled and not math.isfinite(cost):  # the numpy form defines the residual there
-            normal = _NumpyNormal(problem.residual_jacobian)
-            cost = normal(x)
-        self.compiled = normal.compiled
-        JtJ, Jtr = normal.take()
+        ev = self._evaluator(problem)
+        lam = self.damping
+        cost, ok = ev(x, lam)
+        if ev.compiled and not math.isfinite(cost):  # the numpy form defines the residual there
+            ev = _NumpyStep(problem.residual_jacobian)
+            cost, ok = ev(x, lam)
+        self.compiled = ev.compiled
+        JtJ, Jtr = ev.take()
+        step = self._proposal(ev) if ok else None
         step_max = problem.step_max  # a scalar broadcasts; an array must be (n,)
         step_max = float(step_max) if np.ndim(step_max) == 0 else np.asarray(step_max, dtype=float)
-        lam = self.damping
         n = len(x)
         eye = self._eye.get(n)
         if eye is None:
             eye = self._eye[n] = np.eye(n)
+        key = problem.key
+        masks = None
         it = 0
         status = SolveStatus.MAX_ITER
         for it in range(1, self.max_iter + 1):  # noqa: B007
-            lb = np.maximum(problem.lower - x, -step_max)
-            ub = np.minimum(problem.upper - x, step_max)
             accepted = tiny = False
             for _ in range(4):
-                P = JtJ + lam * eye
-                d = self.box_qp.solve(P, Jtr, lb, ub, self._last_step.get(problem.key), problem.key)
-                if d is None:
-                    lam = max(10.0 * lam, 1e-4)
-                    continue
+                if step is None:  # the box QP in Python: guesses, then qpsolvers
+                    lb = np.maximum(problem.lower - x, -step_max)
+                    ub = np.minimum(problem.upper - x, step_max)
+                    d = self.box_qp.solve(JtJ + lam * eye, Jtr, lb, ub, self._last_step.get(key), key)
+                    if d is None:
+                        lam = max(10.0 * lam, 1e-4)
+                        continue
+                    if ev.proposes:  # its active set: the compiled step's next guess
+                        masks = (d <= lb + 1e-9).astype(float), (d >= ub - 1e-9).astype(float)
+                else:  # the compiled step's verified solution
+                    d, masks = step
+                if ev.proposes:
+                    ev.m_lo[:], ev.m_hi[:] = masks
                 x_new = x + d
-                c_new = normal(x_new)
+                lam_next = max(lam * 0.3, self.damping)  # λ if this step is accepted
+                c_new, ok = ev(x_new, lam_next)
                 if math.isfinite(c_new) and c_new <= cost:
                     accepted = True
                     break
@@ -156,15 +181,27 @@ class GaussNewtonQPSolver(Solver):
                     tiny = True
                     break
                 lam = max(10.0 * lam, 1e-4)
+                step = None
+                if ev.proposes:  # the step at x for the larger λ (and x's JᵀJ, Jᵀr back)
+                    _, ok = ev(x, lam)
+                    JtJ, Jtr = ev.take()
+                    step = self._proposal(ev) if ok else None
             if not accepted:
                 status = SolveStatus.CONVERGED if tiny else SolveStatus.STALLED
                 break
             decrease = cost - c_new
-            x, cost = x_new, c_new
-            JtJ, Jtr = normal.take()
-            self._last_step[problem.key] = d
-            lam = max(lam * 0.3, self.damping)
+            x, cost, lam = x_new, c_new, lam_next
+            JtJ, Jtr = ev.take()
+            step = self._proposal(ev) if ok else None
+            self._last_step[key] = d
+            if ev.proposes:
+                self._active[key] = masks
             if abs(d).max() < self.tol or decrease <= self.tol * max(cost, 1e-12):
                 status = SolveStatus.CONVERGED
                 break
         return SolveResult(x=x, cost=cost, iterations=it, status=status, info={"compiled": self.compiled})
+
+    @staticmethod
+    def _proposal(ev: Any) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The compiled step's verified d and its active set (copies)."""
+        return ev.d.copy(), (ev.at_lo.copy(), ev.at_hi.copy())

@@ -133,3 +133,37 @@ def test_kkt_solution_refuses_a_wrong_active_set():
     flipped = ActiveSet.of(d >= ub - 1e-9, d <= lb + 1e-9)  # every active bound on the wrong side
     if flipped.lower or flipped.upper:
         assert kkt_solution(P, q, lb, ub, flipped) is None
+
+
+def test_compiled_step_is_the_box_qp_solution_when_it_says_so(allegro):
+    """gn_qp's compiled step (one call: ‖r‖², JᵀJ, Jᵀr and the box QP for active-set guesses) against
+    the numpy normal equations and the QP solver: the right guess verifies, and whatever verifies is
+    the QP's solution (also for wrong guesses)."""
+    pytest.importorskip("casadi")
+    from dextwist.solvers import casadi_codegen as cg
+
+    rng = np.random.default_rng(5)
+    prob = _vector_problem(allegro, rng)
+    sym = prob.symbolic()
+    fun, _ = cg.compiled_step(sym, "auto", ("-O1",), cg.default_cache_dir())
+    st = cg.GaussNewtonStep(fun, sym.n_x, len(sym.params), True)
+    st.p[:], st.lo[:], st.hi[:], st.sm[:] = sym.params, prob.lower, prob.upper, prob.step_max
+    for trial in range(12):
+        x = np.clip(prob.x0 + rng.normal(0.0, 0.05, prob.x0.shape), prob.lower, prob.upper)
+        lam = 1e-6 if trial % 2 else 1e-2
+        r, J = prob.residual_jacobian(x)
+        lb = np.maximum(prob.lower - x, -prob.step_max)
+        ub = np.minimum(prob.upper - x, prob.step_max)
+        d_ref = BoxQP("daqp")._qpsolvers(J.T @ J + lam * np.eye(sym.n_x), J.T @ r, lb, ub, None, "")
+        right = (d_ref <= lb + 1e-9, d_ref >= ub - 1e-9)
+        wrong = (rng.random(sym.n_x) < 0.3, rng.random(sym.n_x) < 0.3)
+        for guess in (right, wrong):
+            st.m_lo[:], st.m_hi[:] = guess
+            cost, ok = st(x, lam)
+            assert cost == pytest.approx(float(r @ r), rel=1e-10)
+            np.testing.assert_allclose(st.JtJ, J.T @ J, atol=1e-9)
+            np.testing.assert_allclose(st.Jtr, J.T @ r, atol=1e-9)
+            assert ok or guess is wrong
+            if ok:
+                np.testing.assert_allclose(st.d, d_ref, atol=1e-7)
+                np.testing.assert_array_equal(st.at_lo, st.d <= lb + 1e-9)
