@@ -118,7 +118,12 @@ class GaussNewtonQPSolver(Solver):
             if self.evaluate == "compiled":
                 raise SolverError("gn_qp evaluate='compiled' needs CasADi: pip install 'dextwist[casadi]'")
             return None
-        sym = problem.symbolic() if callable(problem.symbolic) else problem.symbolic
+        try:
+            sym = problem.symbolic() if callable(problem.symbolic) else problem.symbolic
+        except TypeError:  # an objective without a symbolic form (not a stack of terms)
+            if self.evaluate == "compiled":
+                raise
+            return None
         ev = self._compiled.get(sym.key)
         if ev is None:
             fun, compiled = codegen.compiled_step(sym, "auto", ("-O1",), codegen.default_cache_dir())

@@ -9,7 +9,7 @@ from _helpers import grip_q, random_q
 
 from dextwist.errors import SolverError
 from dextwist.objectives import TwistObjective, VectorObjective
-from dextwist.objectives.base import build_problem
+from dextwist.objectives.base import Objective, build_problem
 from dextwist.solvers import LeastSquaresProblem, make_solver
 from dextwist.solvers.box_qp import ActiveSet, BoxQP, kkt_solution
 
@@ -62,6 +62,20 @@ def test_auto_uses_the_compiled_form_when_there_is_one(allegro):
         make_solver("gn_qp", evaluate="compiled").solve(bare)
     with pytest.raises(SolverError, match="evaluate"):
         make_solver("gn_qp", evaluate="fast")
+
+    class Plain(Objective):  # an objective that is not a stack of terms: no symbolic form
+        n_var = 2
+
+        def residual(self, x):
+            return x - 1.0
+
+        def residual_jacobian(self, x):
+            return x - 1.0, np.eye(2)
+
+    plain = build_problem(Plain(), np.zeros(2), -np.ones(2) * 5, np.ones(2) * 5, 1.0, "plain")
+    res = make_solver("gn_qp").solve(plain)
+    assert res.info["compiled"] is False
+    np.testing.assert_allclose(res.x, 1.0, atol=1e-9)
 
 
 def test_a_start_the_compiled_form_cannot_evaluate_is_solved_with_numpy():
