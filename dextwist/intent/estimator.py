@@ -45,6 +45,8 @@ class IntentConfig:
             measured by the same filter, not on the activation frame alone; every later frame of the
             grip refines the anchor too (fixed-point smoothing, :class:`TwistKalman`).
         rate_sigma0: σ (rad/s) of the twist rate at the reference frame.
+        settle_noise: the gate's settling test (``v_settle``) never asks for a closure rate below
+            this many times the rate the tips' tracking noise alone gives (0: the fixed threshold).
         open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
             settled value is opening or closing, not turning: such frames are not measured (0
             disables). While the tripod closes further the settled value follows it; while it holds
@@ -66,6 +68,7 @@ class IntentConfig:
     angle_sigma0: float = 0.05
     anchor_window: float = 0.2
     rate_sigma0: float = 0.3
+    settle_noise: float = 1.5
     filter: bool = True
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
@@ -231,11 +234,12 @@ class IntentEstimator:
         e_f = tri.closure
         rate_f = self._closure_rate(self._hist_f, t, (e_f[0] + e_f[1] + e_f[2]) / 3.0)
         rate = self._closure_rate(self._hist_r, t, e_mean_raw)
-        ev = self.gate.update(
-            tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
-        )
+        # the closure rate tracking noise alone gives over the rate's window (filtered tips)
+        floor = c.settle_noise * self._noise / max(self.gate.config.t_on, 0.1)
+        dmin = tri.min_distance if not tri.degenerate else 0.0
+        ev = self.gate.update(tri.max_distance, dmin, dt_frame, palm_scale, rate_f, settle_floor=floor)
         if not ev.active or ev.activated:
-            self._remember_settled(tri, rate_f, palm_scale, t, gap)
+            self._remember_settled(tri, rate_f, palm_scale, t, gap, floor)
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -302,13 +306,13 @@ class IntentEstimator:
         self._measured_last = False
         return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
 
-    def _remember_settled(self, tri, rate_f: float, scale: float, t: float, gap: bool) -> None:
+    def _remember_settled(self, tri, rate_f: float, scale: float, t: float, gap: bool, floor: float) -> None:
         """Keep the raw tips of the recent frames (``anchor_window`` s) in which the tripod was closed
         and settled, as the gate wants it before it activates (for the grip's anchor)."""
         g = self.gate.config
         k = scale if g.relative else 1.0
         ok = not tri.degenerate and tri.max_distance < g.d_on * k
-        ok = ok and (g.v_settle <= 0 or abs(rate_f) <= g.v_settle * k)
+        ok = ok and (g.v_settle <= 0 or abs(rate_f) <= max(g.v_settle * k, floor))
         if not ok or gap:
             self._pre = []
             if not ok:

@@ -96,11 +96,13 @@ class TripodGate:
         dt: float,
         scale: float = 1.0,
         closure_rate: float = 0.0,
+        settle_floor: float = 0.0,
     ) -> GateEvent:
         """Advance by one frame of ``dt`` s. ``None`` distances mean a missing frame (no change).
 
         ``scale`` is the palm length (m) when thresholds are relative; ``closure_rate`` the rate of
-        change (m/s) of the tripod's mean tip distance.
+        change (m/s) of the tripod's mean tip distance; ``settle_floor`` (m/s) the least settling
+        threshold (the rate that tracking noise alone gives), so noise does not delay activation.
         """
         c = self.config
         if d_max is None or d_min is None:
@@ -108,7 +110,7 @@ class TripodGate:
         k = scale if c.relative else 1.0
         if not self.active:
             ok = d_max < c.d_on * k and d_min > c.d_min * k
-            if c.v_settle > 0 and abs(closure_rate) > c.v_settle * k:
+            if c.v_settle > 0 and abs(closure_rate) > max(c.v_settle * k, settle_floor):
                 ok = False
             if self._peak is not None:  # after a relative release: re-armed once it closed again
                 self._peak = max(self._peak, d_max)
