@@ -1,14 +1,18 @@
 """Regression tests of issue 14's failure classes, each on short recordings of dextwist.synth's
 scenario families: merged re-grasps at 75–85 mm openings, real-like low confidences, glitch frames,
-jitter over the joint velocity limit."""
+jitter over the joint velocity limit, and the intent's error against the true twist at 3.5 mm of
+tracking noise."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from dextwist.evaluation.metrics import grip_counts, velocity_over
 from dextwist.evaluation.runner import run_recording
+from dextwist.intent import IntentEstimator
 from dextwist.pipeline.config import load_config
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.synth.families import tuning_seeds
@@ -95,3 +99,57 @@ def test_jitter_never_drives_a_joint_over_its_velocity_limit(rt, rate):
     assert np.allclose(res["v_limit"], rt.hand.v_max)
     a = res["active"] & res["truth_active"]
     assert a.sum() > 0.3 * res["truth_active"].sum()
+
+
+def _intent_truth_rmse_deg(rt: Retargeter, rec) -> float:
+    """θ_task of the intent estimator alone (the pipeline's human stage, its config) against the true
+    twist over each true grip, both from the grip's first frame (as Table I's truth RMSE)."""
+    inp = rt.prepare(rec)
+    est = IntentEstimator(rt.config.intent)
+    th = np.array(
+        [
+            est.update(
+                inp.tips_in_palm[k] if inp.usable[k] else None, t, float(inp.palm_length[k])
+            ).theta_task
+            for k, t in enumerate(rec.timestamps)
+        ]
+    )
+    gid, tr = rec.truth["truth_grip"], rec.truth["truth_theta"]
+    err = [
+        (th[s] - th[s[0]]) - (tr[s] - tr[s[0]])
+        for s in (np.flatnonzero(gid == g) for g in range(gid.max() + 1))
+    ]
+    return float(np.degrees(np.sqrt(np.mean(np.concatenate(err) ** 2))))
+
+
+def test_tracking_noise_of_3_5_mm_keeps_the_intent_near_the_true_twist(rt):
+    """Issue 14 (the noise case of Table I): at 3-4 mm of noise the estimator re-anchored its key frame
+    every 20 deg (a random walk of one frame's angle noise each time) and held activation back: RMSE
+    7.3 deg on these recordings (90 Hz, tuning seeds 100-103). Now one reference per grip, a Kalman
+    filter of the angle and a noise-aware settling test: 4.7 deg."""
+    errs = [
+        _intent_truth_rmse_deg(rt, make_world_twist_recording(s, rate=90.0, n_grips=3, noise=NoiseModel(3.5)))
+        for s in tuning_seeds(4, start=100)
+    ]
+    assert np.sqrt(np.mean(np.square(errs))) < 5.5
+    assert max(errs) < 8.0
+
+
+def test_a_finger_moving_fast_is_not_a_glitch_but_a_tip_jumping_alone_is(rt):
+    """Issue 14, 2-3 on real recordings: in the EgoDex samples, 25 of the 26 frames the glitch guard held
+    were a whole finger moving 20-65 mm in one frame (its tip and last joint alike, and it stayed
+    there). The guard watches the distal bones: a finger that jumps whole is followed, a tip that jumps
+    alone is held; another finger's tip that is not seen (confidence 0) holds nothing."""
+    rec = make_world_twist_recording(7, n_grips=2, noise=NoiseModel(1.0))
+    L = rec.layout
+    k = len(rec) // 2
+    finger = list(L.chains["middle"][-3:])  # the middle finger's last joints and tip
+    moved = rec.keypoints.copy()
+    moved[k:, finger] += np.array([0.0, 0.04, 0.0])  # the whole finger, from frame k on
+    assert not run_recording(rt, replace(rec, keypoints=moved))["held"][k - 2 : k + 3].any()
+    tip_only = rec.keypoints.copy()
+    tip_only[k, L.tips["middle"]] += np.array([0.0, 0.04, 0.0])  # the tip alone, one frame
+    assert run_recording(rt, replace(rec, keypoints=tip_only))["held"][k]
+    conf = rec.confidence.copy()
+    conf[k : k + 5, L.tips["ring"]] = 0.0  # the ring tip (vector stage only) not seen
+    assert not run_recording(rt, replace(rec, confidence=conf))["held"][k : k + 5].any()
