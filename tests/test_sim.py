@@ -720,3 +720,42 @@ def test_world_fixed_cap_is_not_moved_between_grips():
     # 30 N is not met there; later grips stay under 30 N)
     assert m.peak_force_n < 50.0, m.peak_force_n
     assert m.rmse_deg < 8.0 and m.truth_rmse_deg < 10.0, (m.rmse_deg, m.truth_rmse_deg)
+
+
+def test_a_lowered_cap_is_sized_for_its_edge():
+    """A cap whose face is below the tip-sphere centres (``top_margin`` < 0) meets the spheres at its
+    edge: the radius is sized so that each sphere still reaches ``interference`` into that edge."""
+    from dextwist.sim.objects import place_at_tripod
+
+    a = np.array([0.0, 0.0, 1.0])
+    ang = np.array([0.0, 2.1, 4.2])
+    S = np.c_[0.03 * np.cos(ang), 0.03 * np.sin(ang), np.zeros(3)]
+    rs = np.full(3, 0.012)
+    for margin in (0.0, -0.002, -0.004):
+        cfg = ObjectConfig(top_margin=margin)
+        pl = place_at_tripod(cfg, a, S, S, rs)
+        np.testing.assert_allclose(pl.tip_gaps, -cfg.interference, atol=1e-9)
+        edge_depth = -margin
+        d_edge = np.hypot(0.03 - pl.radius, edge_depth)  # sphere centre to the face's edge circle
+        np.testing.assert_allclose(d_edge, 0.012 - cfg.interference, atol=1e-9)
+
+
+def test_link_clearance_lowers_the_cap_off_the_distal_boxes():
+    """``object.link_clearance``: a cap placed where a tripod finger's distal box (wider than its tip
+    sphere on the Allegro) comes within the clearance is lowered until it clears."""
+    from dextwist.sim.objects import link_clearance, place_clear_of_links
+
+    cfg = sim_config("cap", object={"link_clearance": 0.001, "top_margin": 0.004})
+    with SimScene("allegro_right", cfg) as scene:
+        q = pinch_pose(scene.hand, side=0.04)
+        scene.reset(q, np.eye(4))
+        scene.step(24, q)
+        obj = add_object(scene, cfg.object)  # the face 4 mm above the spheres: the boxes reach into it
+        before, _ = link_clearance(scene, obj)
+        obj = place_clear_of_links(scene, cfg.object, obj, obj.placement.T_world_object[:3, 2])
+        after, _ = link_clearance(scene, obj)
+        assert before < 0.001 <= after + 1e-4, (before, after)
+        assert len(scene.objects) == 1
+        np.testing.assert_allclose(obj.placement.tip_gaps, -cfg.object.interference, atol=2e-4)
+    with pytest.raises(ConfigError, match="link_clearance"):
+        ObjectConfig(link_clearance=0.05)

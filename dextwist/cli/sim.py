@@ -39,6 +39,12 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--interference", type=float, default=None, help="rim inside the tip spheres at placement (m)"
     )
     g.add_argument(
+        "--link-clearance",
+        type=float,
+        default=None,
+        help="lower a cap/knob until the fingers' non-sphere geometry clears it by this much (m; 0: off)",
+    )
+    g.add_argument(
         "--collision",
         choices=COLLISIONS,
         default=None,
@@ -104,6 +110,8 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         obj["centre"] = args.centre
     if args.interference is not None:
         obj["interference"] = args.interference
+    if args.link_clearance is not None:
+        obj["link_clearance"] = args.link_clearance
     if args.friction_torque is not None:
         obj["friction_torque"] = args.friction_torque
     if args.collision:

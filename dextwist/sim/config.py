@@ -256,6 +256,15 @@ class ObjectConfig:
             the tripod; with the vector stage's wide-open robot triangle at activation — thumb 80–100 mm
             from index and middle — no round rim centred there touches all three tips: measured, the
             thumb stays 20–30 mm off while index and middle are pushed 15–18 mm into the rim).
+        link_clearance: a cap or knob is lowered (its palm-side face moved away from the palm, the
+            radius kept so that every tip sphere still reaches ``interference`` into its rim's edge) until
+            the tripod fingers' other collision geometry (the distal links' boxes, wider than the tip
+            spheres on the Allegro) clears it by this much (m; 0: off, the default); else a box corner
+            may rest on the face's edge and hold the cap instead of the sphere (measured: 25 N on a
+            middle-finger box, 0 N on its sphere, the cap kicked by 5–6° at every release and
+            re-grasp). Off by default: on 24 tuning recordings 1 mm halved the recordings over 30 N
+            and over 3° of idle motion, but the releases of 3 dragged the lowered cap 25–108°
+            (docs/simulation.md).
         height: object length along the axis (m); ``top_margin``: how far (m) its palm-side face is above
             the tip-sphere centres (toward the palm); negative: below them, so the rim meets the lower
             half of the tip spheres and the distal links' boxes (wider than the spheres on the Allegro
@@ -288,6 +297,7 @@ class ObjectConfig:
     height: float = 0.025
     top_margin: float = 0.0
     top_from: str = "highest"
+    link_clearance: float = 0.0
     mass: float = 0.05
     friction_torque: float = 0.02
     damping: float = 1e-4
@@ -319,6 +329,8 @@ class ObjectConfig:
                 raise ConfigError(f"object.radius must be a number or 'auto', got {self.radius!r}")
         elif not self.radius > 0:
             raise ConfigError(f"object.radius must be positive, got {self.radius}")
+        if not 0.0 <= self.link_clearance <= 0.01:
+            raise ConfigError(f"object.link_clearance must be in [0, 0.01] m, got {self.link_clearance}")
         if self.friction_torque < 0 or self.damping < 0 or self.mass <= 0 or self.height <= 0:
             raise ConfigError("object: need friction_torque ≥ 0, damping ≥ 0, mass > 0, height > 0")
 

@@ -52,7 +52,7 @@ from dextwist.pipeline.retargeter import Retargeter, RetargetResult
 from dextwist.recording import Recording
 from dextwist.sim.config import SimConfig
 from dextwist.sim.contacts import ContactAccumulator, sample_contacts
-from dextwist.sim.objects import SimObject, add_object
+from dextwist.sim.objects import SimObject, add_object, place_clear_of_links
 from dextwist.sim.scene import SimScene
 
 
@@ -162,7 +162,10 @@ def run_sim(
             # turns the tripod about; circumcentre: computed from the actual tip spheres
             origin = T_wp[:3, :3] @ ref.c_ref + T_wp[:3, 3] if cfg.object.centre == "centroid" else None
             q_place = q_cmd if cfg.object.place_from == "commanded" else None
-            obj = state["obj"] = add_object(scene, cfg.object, axis=a_world, origin=origin, q=q_place)
+            obj = add_object(scene, cfg.object, axis=a_world, origin=origin, q=q_place)
+            obj = state["obj"] = place_clear_of_links(
+                scene, cfg.object, obj, a_world, origin=origin, q=q_place
+            )
             state["frame"] = t
         dt = ts[t] - ts[t - 1] if t > 0 else dt0
         n_sub = max(1, round(dt / cfg.time_step))

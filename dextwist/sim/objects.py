@@ -128,11 +128,17 @@ def place_at_tripod(
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
-            gap = np.min(d - rs) if cfg.radius_rule == "min" else np.mean(d - rs)
-            radius = float(np.clip(gap + cfg.interference, lo, hi))
+            # each sphere's reach toward the axis (m): at its own height, or at the face's edge for a
+            # sphere centre above the face (toward the palm, by δ): the rim whose edge is
+            # ``interference`` inside that sphere
+            above = np.clip(s_top - s_ax, 0.0, None)
+            r_in = np.maximum(rs - cfg.interference, 0.0)
+            reach = d - np.sqrt(np.clip(r_in**2 - above**2, 0.0, None))
+            rim = np.min(reach) if cfg.radius_rule == "min" else np.mean(reach)
+            radius = float(np.clip(rim, lo, hi))
         else:
             radius = float(cfg.radius)
-        tip_gaps = d - rs - radius
+        tip_gaps = np.sqrt((d - radius) ** 2 + np.clip(s_top - s_ax, 0.0, None) ** 2) - rs
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, np.cross(a, x), a, o
     return Placement(T, radius, cfg.height, width, tip_gaps, s_ax - s_top)
@@ -329,3 +335,49 @@ def add_object(
         else:
             placement = place_at_tripod(cfg, axis, tips, C, R)
     return SimObject(scene, cfg, placement)
+
+
+def link_clearance(scene: SimScene, obj: SimObject, within: float = 0.01) -> tuple[float, np.ndarray]:
+    """The smallest gap (m; negative: inside) between ``obj`` and the tripod fingers' collision
+    geometry other than their tip spheres, and the object-side contact normal there ((3,) in {W}, from
+    the hand into the object); ``within`` (m) if nothing is that close."""
+    from dextwist.geometry.tripod import TRIPOD_ROLES
+
+    C, R = scene.tip_spheres_world(TRIPOD_ROLES)
+    sphere = {scene.tip_sphere[role].link: (C[i], R[i]) for i, role in enumerate(TRIPOD_ROLES)}
+    best, normal = within, np.zeros(3)
+    for link, role in scene.link_role.items():
+        if role not in TRIPOD_ROLES:
+            continue
+        for c in scene.bc.getClosestPoints(scene.body, obj.body, within, linkIndexA=link, linkIndexB=0):
+            if link in sphere:  # a point of the tip sphere itself is the grip, not an obstruction
+                centre, r = sphere[link]
+                if abs(float(np.linalg.norm(np.asarray(c[5]) - centre)) - r) < 5e-4:
+                    continue
+            if c[8] < best:
+                best, normal = float(c[8]), -np.asarray(c[7], dtype=float)
+    return best, normal
+
+
+def place_clear_of_links(
+    scene: SimScene, cfg: ObjectConfig, obj: SimObject, axis: np.ndarray, **kw
+) -> SimObject:
+    """``obj`` (a cap or knob just added by :func:`add_object` with ``axis`` and ``kw``), lowered along
+    its axis until the tripod's non-sphere geometry clears it by ``cfg.link_clearance``
+    (:func:`link_clearance`; at most 4 tries, 15 mm in all); the radius is re-sized each time."""
+    import dataclasses
+
+    if cfg.kind == "key" or cfg.link_clearance <= 0.0:
+        return obj
+    lowered = 0.0
+    for _ in range(4):
+        gap, _ = link_clearance(scene, obj, cfg.link_clearance + 0.005)
+        if gap >= cfg.link_clearance or lowered >= 0.015:
+            break
+        lowered = min(0.015, lowered + cfg.link_clearance - gap)
+        scene.bc.removeBody(obj.body)
+        scene.objects.remove(obj)
+        obj = add_object(
+            scene, dataclasses.replace(cfg, top_margin=cfg.top_margin - lowered), axis=axis, **kw
+        )
+    return obj
