@@ -43,9 +43,10 @@ class HumanInputs(NamedTuple):
     """Per-frame inputs of the sequential pipeline, for T frames (rows of unusable frames are NaN).
 
     Attributes:
-        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`,
-            confident) and proper palm frames.
+        usable: (T,) the frame has every keypoint it needs (finite, within :data:`MAX_COORD_M`; the
+            palm's and the tripod tips' seen: confidence ≥ ``min_confidence``) and proper palm frames.
         tips_in_palm: (T, 3, 3) thumb, index, middle tips in the human palm frame {P} (m).
+        bones_in_palm: (T, 3, 3) their distal bones (tip − the finger's last joint) in {P} (m).
         tip_distances: (T, 3) their pairwise distances th–ind, th–mid, ind–mid (m).
         n_tripod_in_robot: (T, 3) the unit normal of the tripod tips in robot palm axes, on the side of
             the robot's palm normal (for the grip's pre-rotation of the pinch targets).
@@ -63,6 +64,14 @@ class HumanInputs(NamedTuple):
     pinch_target: np.ndarray
     T_palm_to_world: np.ndarray
     palm_length: np.ndarray
+    bones_in_palm: np.ndarray
+
+    def watched(self, k: int) -> np.ndarray:
+        """(4, 3) what a glitch guard watches in frame ``k`` (m): the tripod's distal bones in {P} (a tip
+        jumping alone changes its bone, a fast finger moves it little) and the palm origin in the world."""
+        T, B = self.T_palm_to_world[k], self.bones_in_palm[k]
+        o = T[None, :3, 3] if np.isfinite(T[0, 3]) else np.zeros((1, 3))  # (no world pose: zeros)
+        return np.concatenate([np.where(np.abs(B) <= MAX_COORD_M, B, np.nan), o])
 
 
 class HumanStage:
@@ -102,14 +111,15 @@ class HumanStage:
         self._pairs = list(zip(self._pi.tolist(), self._pj.tolist()))
         self._need: dict[tuple[int, ...], np.ndarray] = {}
 
-    def _needed(self, L: Layout) -> np.ndarray:
-        """The keypoint rows a frame must have (once per layout)."""
-        key = (L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle)
-        key += tuple(L.tips[r] for r in TRIPOD_ROLES + self.vector_fingers)
-        rows = self._need.get(key)
-        if rows is None:
-            rows = self._need[key] = np.unique(key)
-        return rows
+    def _needed(self, L: Layout) -> tuple[np.ndarray, np.ndarray]:
+        """The keypoint rows a frame must have finite, and those it must have seen (the palm's and the
+        tripod tips: another finger's tip that is not seen keeps the tracker's last position)."""
+        seen = (L.wrist, L.index_knuckle, L.middle_knuckle, L.little_knuckle)
+        seen += tuple(L.tips[r] for r in TRIPOD_ROLES)
+        key = seen + tuple(L.tips[r] for r in self.vector_fingers)
+        if key not in self._need:
+            self._need[key] = (np.unique(key), np.unique(seen))
+        return self._need[key]
 
     def convert(
         self,
@@ -141,16 +151,17 @@ class HumanStage:
             )
 
     def _convert(self, kp, layout, hand, frame, T_wrist_to_world, confidence) -> HumanInputs:
-        need = self._needed(layout)
+        need, seen = self._needed(layout)
         ok = (np.abs(kp[:, need]) <= MAX_COORD_M).all(axis=(1, 2))  # NaN compares False
         if confidence is not None:
-            ok &= (np.asarray(confidence, float)[:, need] >= self.min_confidence).all(axis=1)
+            ok &= (np.asarray(confidence, float)[:, seen] >= self.min_confidence).all(axis=1)
         T_P = palm_frames(kp, layout, hand)
         T_O = operator_frames(kp, layout, hand)
         ok &= np.isfinite(T_P).all(axis=(1, 2)) & np.isfinite(T_O).all(axis=(1, 2))
         R_P, p_P = T_P[:, :3, :3], T_P[:, :3, 3]
         tips = kp[:, [layout.tips[r] for r in TRIPOD_ROLES]]
         tips_in_palm = matmul(tips - p_P[:, None, :], R_P)
+        bones = matmul(tips - kp[:, [layout.chains[r][-2] for r in TRIPOD_ROLES]], R_P)
         R_o2p = matmul(T_O[:, :3, :3], self._M)  # input frame → robot palm axes
         P_vec = kp[:, [layout.tips[r] for r in self.vector_fingers]]
         v_target = self.vector_scaling * matmul(P_vec - kp[:, layout.wrist, None, :], R_o2p)
@@ -177,6 +188,7 @@ class HumanStage:
             pinch_target=pinch_target,
             T_palm_to_world=T_world,
             palm_length=palm_lengths(kp, layout),
+            bones_in_palm=bones,
         )
 
     def convert_one(
@@ -197,34 +209,23 @@ class HumanStage:
         the same commands.
         """
         kp = np.asarray(keypoints, float)
-        need = self._needed(layout)
+        need, seen = self._needed(layout)
         ok = bool((np.abs(kp[need]) <= MAX_COORD_M).all())  # NaN compares False
         if confidence is not None:
-            ok = ok and bool((np.asarray(confidence, float)[need] >= self.min_confidence).all())
+            ok = ok and bool((np.asarray(confidence, float)[seen] >= self.min_confidence).all())
         K = kp.tolist()
         p_w = K[layout.wrist]
         R_P, R_O, finite = _palm_and_operator_rows(K, layout, hand)
         ok = ok and finite
         tips = [K[layout.tips[r]] for r in TRIPOD_ROLES]
         tips_in_palm = [vecmat_one(sub_one(t, p_w), R_P) for t in tips]
+        bones = [vecmat_one(sub_one(t, K[layout.chains[r][-2]]), R_P) for t, r in zip(tips, TRIPOD_ROLES)]
         R_o2p = [vecmat_one(row, self._M_rows) for row in R_O]
         P_vec = [K[layout.tips[r]] for r in self.vector_fingers]
         s, sp = self.vector_scaling, _size_factor(self.pinch, tips)
         v_target = [scale_one(s, vecmat_one(sub_one(p, K[layout.wrist]), R_o2p)) for p in P_vec]
         pinch = [scale_one(sp, vecmat_one(sub_one(P_vec[j], P_vec[i]), R_o2p)) for i, j in self._pairs]
-        t_rob = [vecmat_one(t, R_o2p) for t in tips]
-        n = cross_one(sub_one(t_rob[1], t_rob[0]), sub_one(t_rob[2], t_rob[0]))
-        nn = math.sqrt(dot_one(n, n))
-        if not nn > 1e-9:
-            nn = math.nan
-        f = (1.0 if dot_one(n, self._normal) >= 0 else -1.0) / nn
-        T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
-        if frame == "world":
-            T_world = T_P
-        elif T_wrist_to_world is not None:
-            T_world = np.array(matmul_one(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
-        else:
-            T_world = np.full((4, 4), np.nan)
+        n_tripod = _tripod_normal_one([vecmat_one(t, R_o2p) for t in tips], self._normal)
         d = sub_one(K[layout.middle_knuckle], K[layout.wrist])
         P = tips_in_palm
         dists = [
@@ -234,12 +235,36 @@ class HumanStage:
             usable=np.array([ok]),
             tips_in_palm=np.array([tips_in_palm]),
             tip_distances=np.array([dists]),
-            n_tripod_in_robot=np.array([[n[0] * f, n[1] * f, n[2] * f]]),
+            n_tripod_in_robot=np.array([n_tripod]),
             v_target=np.array([v_target]).reshape(1, len(P_vec), 3),
             pinch_target=np.array([pinch]).reshape(1, len(pinch), 3),
-            T_palm_to_world=T_world[None],
+            T_palm_to_world=_world_pose_one(R_P, p_w, frame, T_wrist_to_world)[None],
             palm_length=np.array([math.sqrt(dot_one(d, d))]),
+            bones_in_palm=np.array([bones]),
         )
+
+
+def _tripod_normal_one(t_rob: list, palm_normal: list) -> list:
+    """The unit normal of the tripod tips ``t_rob`` (rows of floats, robot palm axes) on the side of
+    ``palm_normal``: the operations of :meth:`HumanStage.convert` (NaN for a degenerate tripod)."""
+    n = cross_one(sub_one(t_rob[1], t_rob[0]), sub_one(t_rob[2], t_rob[0]))
+    nn = math.sqrt(dot_one(n, n))
+    if not nn > 1e-9:
+        nn = math.nan
+    f = (1.0 if dot_one(n, palm_normal) >= 0 else -1.0) / nn
+    return [n[0] * f, n[1] * f, n[2] * f]
+
+
+def _world_pose_one(R_P: list, p_w: list, frame: str, T_wrist_to_world: np.ndarray | None) -> np.ndarray:
+    """(4, 4) the palm pose in the world of one frame: its palm axes ``R_P`` (rows) at the wrist
+    ``p_w`` in the input ``frame`` (``world``, or ``wrist`` with the wrist pose when there is one;
+    NaN without)."""
+    T_P = np.array([[*R_P[0], p_w[0]], [*R_P[1], p_w[1]], [*R_P[2], p_w[2]], [0.0, 0.0, 0.0, 1.0]])
+    if frame == "world":
+        return T_P
+    if T_wrist_to_world is not None:
+        return np.array(matmul_one(np.asarray(T_wrist_to_world, float).tolist(), T_P.tolist()))
+    return np.full((4, 4), np.nan)
 
 
 def _size_factor(pinch: PinchConfig, tips) -> float:
