@@ -762,3 +762,21 @@ def test_link_clearance_lowers_the_cap_off_the_distal_boxes():
         np.testing.assert_allclose(obj.placement.tip_gaps, -cfg.object.interference, atol=2e-4)
     with pytest.raises(ConfigError, match="link_clearance"):
         ObjectConfig(link_clearance=0.05)
+
+
+def test_a_noisy_recording_does_not_move_the_cap_between_grips():
+    """tracking_noise, tuning seed 0 (244 frames: 1–4 mm keypoint noise, NaN bursts, glitches) in
+    PyBullet with the ratchet: no grip is lost and the cap moves less than 3° in all while no grip is
+    on. (Before the ratchet waited ``UNDOCK_TIME`` for the operator to leave the dock, one noisy frame
+    let the first grip go: the arm followed the noisy wrist, the cap turned 150° in that pause and
+    the next two grips missed it.)"""
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth.families import FAMILIES
+
+    r = run_sim(_ratchet(), FAMILIES["tracking_noise"].make(0), SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) >= 3 and not any(g.lost for g in gs)
+    m = sim_metrics([r])
+    assert m.idle_max_deg < 3.0, m.idle_max_deg
+    assert m.rmse_deg < 8.0, m.rmse_deg
