@@ -181,6 +181,10 @@ class KeyConfig:
         lift: the hand lifts this far along −axis, off the bow, before it follows the operator.
         pad_radius: the radius of the fingertip pads (the role tips are their centres; the Allegro's
             and the LEAP hand's tip spheres: 12 mm).
+        relief: the held pinch eases this far off each face over ``grip.retreat_time`` after it
+            closed, and a re-grasp closes only to it: a position-servoed pinch a fraction of a
+            millimetre off the key's own axis squeezes it at the hand's stiffness (measured: 80–200 N
+            on the Allegro's thumb in a re-grasp).
     """
 
     pinch_gap: float = 0.001
@@ -192,9 +196,11 @@ class KeyConfig:
     dock: float = 0.03
     lift: float = 0.012
     pad_radius: float = 0.012
+    relief: float = 0.0004
 
     def __post_init__(self) -> None:
         check_range("key", "pad_radius", self.pad_radius, 0.0, 0.05)
+        check_range("key", "relief", self.relief, 0.0, 0.005)
         check_range("key", "pinch_gap", self.pinch_gap, 0.0, 0.02)
         check_range("key", "spread", self.spread, 0.0, 0.06)
         check_range("key", "open", self.open, 0.0, 0.05)
