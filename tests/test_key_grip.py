@@ -37,12 +37,17 @@ def test_the_robot_pinches_the_bow_on_its_faces_and_the_arm_turns_it(unlock_lock
     for k in np.unique(ep[a]):
         sel = np.flatnonzero(a & (ep == k))
         q = res["q"][sel][:, tri]
-        assert np.abs(q - q[0]).max() < 1e-9  # the tripod joints hold the face pinch
-        P = rt.hand.tips_in_palm(res["q"][sel[0]], TRIPOD_ROLES)
+        # the tripod joints hold the face pinch: eased off the faces by the relief over the grip's
+        # first retreat_time, then still
+        t = res["timestamps"][sel] - res["timestamps"][sel[0]]
+        still = t > rt.config.twist.grip.retreat_time + 0.02
+        assert np.abs(q[still] - q[still][0]).max() < 1e-9
+        assert np.abs(q - q[0]).max() < 0.03
+        P = rt.hand.tips_in_palm(res["q"][sel[still][0]], TRIPOD_ROLES)
         fp = face_pinch(P, np.cross(P[1] - P[0], P[2] - P[0]))
         assert fp.faces
-        # the thumb's pad and the fingers' 1 mm apart (less than 1 mm off): a key's thickness
-        assert fp.gap - 2 * 0.012 == pytest.approx(0.001, abs=1e-3)
+        # the pads 1 mm apart, eased by 0.4 mm each (the thumb IK stops within 0.5 mm): a key
+        assert fp.gap - 2 * 0.012 == pytest.approx(0.001 + 2 * 0.0004, abs=1e-3)
         assert fp.spread == pytest.approx(0.025, abs=1e-3)
     # the arm turns the key: θ_robot follows θ_task (rate-limited), and ends back at the lock
     err = np.degrees(np.abs(res["theta_robot"][a] - res["theta_task"][a]))

@@ -9,14 +9,16 @@ bow on its faces and turn the wrist. So:
   the turning axis the tripod's normal) and the tips are placed by IK (:func:`~dextwist.robot.tip_ik.
   solve_tips`) on its two faces: the thumb's sphere ``pinch_gap`` / 2 beyond one face, index and
   middle side by side ``spread`` apart beyond the other;
-- **grip**: the tripod joints hold that pose, the arm turns the whole hand about the key's axis (the
-  line through the plate's centre, fixed in the robot base frame) by the operator's twist since the
-  key was first gripped, θ_task, clipped to ±``turn_range`` (the lock's range: the hand never leans on
-  the stop) and followed at up to ``turn_rate`` after ``close_time``;
+- **grip**: the tripod joints hold that pose, eased off the faces by ``relief``; the arm turns the
+  whole hand about the key's axis (the line through the plate's centre, fixed in the robot base frame)
+  by the operator's twist since the key was first gripped, θ_task, clipped to ±``turn_range`` (the
+  lock's range: the hand never leans on the stop) and followed at up to ``turn_rate`` after
+  ``close_time``;
 - **release**: the tips open across the bow by ``open`` (palm frame: the hand turned with the key, so
   its faces are where they were in the palm), the arm stays where the grip left it;
-- **re-grasp**: while the operator pinches again the tips close back onto the faces (over the pinch
-  ramp) and the next grip latches that pose, the arm turning on from where it is;
+- **re-grasp**: while the operator pinches again the tips close back onto the faces over the pinch
+  ramp, index and middle first, then the thumb, and the next grip latches that pose, the arm turning
+  on from where it is;
 - **leave**: once the operator's hand is ``dock`` away from where it let go (or ``memory_time``
   after the grip), the hand lifts off the bow by ``lift`` and blends back into the operator's command
   about the key's centre, the fingers into the vector stage's pose; the key is forgotten.
@@ -47,13 +49,15 @@ class KeyHold:
 
     Attributes:
         pinch: the plate's frame in the palm frame.
-        q_closed: (k,) tripod joints of the face pinch (rad); q_open: (k,) the same opened.
+        q_closed: (k,) tripod joints of the face pinch (rad); q_held: (k,) the same eased off the faces
+            by the relief; q_open: (k,) opened.
         axis, point: (3,) the key's axis and centre in the robot base frame.
         turned: the arm's turn of the key over the grips that ended (rad).
     """
 
     pinch: FacePinch
     q_closed: np.ndarray
+    q_held: np.ndarray
     q_open: np.ndarray
     axis: np.ndarray
     point: np.ndarray
@@ -88,6 +92,7 @@ class KeyStrategy:
     ) -> None:
         self.hand, self.idx, self.g, self.k, self.t_ramp = hand, tripod_idx, grip, key, t_ramp
         self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)
+        self._thumb_cols = np.isin(tripod_idx, hand.finger_joints(("thumb",)))  # (k,) thumb's columns
         self._T_mount_palm = T_mount_palm
         self.reset()
 
@@ -102,14 +107,15 @@ class KeyStrategy:
         self.T_live_end: np.ndarray | None = None  # the operator's command then
         self.q_from: np.ndarray | None = None  # tripod joints when the phase began
         self.q_free: np.ndarray | None = None
+        self.q_grip: np.ndarray | None = None  # (k,) the pose the grip under way latched
         self.last_arm: np.ndarray | None = None
 
     # ---- the face pinch ------------------------------------------------------------------------
     def form_pinch(
         self, q0: np.ndarray, axis_in_palm: np.ndarray
-    ) -> tuple[FacePinch, np.ndarray, np.ndarray]:
+    ) -> tuple[FacePinch, np.ndarray, np.ndarray, np.ndarray]:
         """The plate's frame from the tripod of ``q0`` (n,) about ``axis_in_palm`` and the joints (n,)
-        of the face pinch closed on it and opened by ``open``."""
+        of the face pinch closed on it, eased off it by ``relief`` and opened by ``open``."""
         tips = self.hand.tips_in_palm(q0, TRIPOD_ROLES)
         fp = face_pinch(tips, axis_in_palm)
         half = 0.5 * self.k.pinch_gap + self.k.pad_radius
@@ -125,11 +131,20 @@ class KeyStrategy:
                 break
             fp = fp._replace(centre=fp.centre + short * fp.normal)
         fp = face_pinch(self.hand.tips_in_palm(q_closed, TRIPOD_ROLES), axis_in_palm)
-        goal_open = face_pinch_goals(fp, half + self.k.open, self.k.spread)
-        q_open = solve_tips(
-            self.hand, q_closed, goal_open, TRIPOD_ROLES, self.idx, 30, adaptive=True, tol=5e-4
-        )
-        return fp, q_closed, q_open
+        q_held = q_closed
+        if self.k.relief > 0:
+            goal = self._eased(fp, q_closed, self.k.relief)
+            q_held = solve_tips(
+                self.hand, q_closed, goal, TRIPOD_ROLES, self.idx, 20, adaptive=True, tol=5e-5
+            )
+        goal = self._eased(fp, q_closed, self.k.open)
+        q_open = solve_tips(self.hand, q_closed, goal, TRIPOD_ROLES, self.idx, 30, adaptive=True, tol=5e-4)
+        return fp, q_closed, q_held, q_open
+
+    def _eased(self, fp: FacePinch, q_closed: np.ndarray, by: float) -> np.ndarray:
+        """(3, 3) the closed pinch's tips (palm frame) moved ``by`` (m) off their faces, across the plate."""
+        P = self.hand.tips_in_palm(q_closed, TRIPOD_ROLES)
+        return P + by * np.array([fp.normal, -fp.normal, -fp.normal])
 
     # ---- the GripStrategy protocol -----------------------------------------------------------
     @property
@@ -145,26 +160,31 @@ class KeyStrategy:
             pn = np.asarray(self.hand.desc.palm_normal, dtype=float)
             axis = n if n @ pn >= 0 else -n
             try:
-                fp, q_closed, q_open = self.form_pinch(q, axis)
+                self._formed = self.form_pinch(q, axis)
             except DegenerateTripodError:
                 return q
-            self._formed = (fp, q_closed, q_open)
-            q[self.idx] = q_closed[self.idx]
+            q[self.idx] = self._formed[1][self.idx]
             return q
-        q[self.idx] = self.key.q_closed
+        q[self.idx] = self.key.q_held  # (a re-grasp closes to the eased pinch)
         return q
 
     def begin(self, f: StrategyFrame, grip: LatchedGrip) -> None:
         if self.key is None:
-            fp, q_closed, q_open = self._formed
+            fp, q_closed, q_held, q_open = self._formed
             R, p = f.T_base_palm[:3, :3], f.T_base_palm[:3, 3]
-            self.key = KeyHold(fp, q_closed[self.idx], q_open[self.idx], R @ fp.axis, R @ fp.centre + p)
+            i = self.idx
+            self.key = KeyHold(fp, q_closed[i], q_held[i], q_open[i], R @ fp.axis, R @ fp.centre + p)
+            self.q_grip = self.key.q_closed
+        else:
+            self.q_grip = self.key.q_held
         self.phase, self.t, self.theta_arm = "grip", 0.0, 0.0
         self.T_start = np.array(f.T_sent, dtype=float)
 
     def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
         q = f.q_vector.copy()
-        q[self.idx] = self.key.q_closed
+        T = self.g.retreat_time
+        s = min(1.0, (self.t + f.dt) / T) if T > 0 else 1.0  # eased off the faces by the relief
+        q[self.idx] = self.q_grip + s * (self.key.q_held - self.q_grip)
         return JointCommand(self._keep_clear(q, f.dt))
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
@@ -217,7 +237,14 @@ class KeyStrategy:
             self.closing = max(0.0, self.closing - (f.dt / self.t_ramp if self.t_ramp > 0 else 1.0))
         q_open = self.q_from + s * (key.q_open - self.q_from)
         q = f.q_vector.copy()
-        q[self.idx] = q_open + self.closing * (key.q_closed - q_open)
+        # index and middle close over the first half of the ramp, onto the face they left (pressing
+        # it on either side of the axis alike), the thumb over the second: a thumb arriving first
+        # pushes the plate alone, turns it by 2-3° and the fingers then close on a turned plate
+        # (measured: the thumb squeezing 80 N through the next grip)
+        c = np.where(
+            self._thumb_cols, np.clip(2.0 * self.closing - 1.0, 0.0, 1.0), min(1.0, 2.0 * self.closing)
+        )
+        q[self.idx] = q_open + c * (key.q_held - q_open)
         away = float(np.linalg.norm(f.T_live[:3, 3] - self.T_live_end[:3, 3]))
         if not f.pinch_engaged and (away > self.k.dock or self.t > g.memory_time):
             self.phase, self.t = "leave", 0.0
