@@ -148,6 +148,11 @@ class KeyStrategy:
 
     # ---- the GripStrategy protocol -----------------------------------------------------------
     @property
+    def engaged(self) -> bool:
+        """A key is held, or the hand is between its grips (``phase``: ``open`` or ``leave``)."""
+        return self.key is not None
+
+    @property
     def ready(self) -> bool:
         """A grip may be latched: no key held, or the re-grasp has closed on it."""
         return self.key is None or (self.phase == "open" and self.closing >= 1.0)
