@@ -34,7 +34,7 @@ def test_plate_frame_of_a_face_pinch(seed):
     np.testing.assert_allclose(rel[:, 0], [0.0125, -0.0125, -0.0125], atol=1e-12)
     assert abs(rel[1, 1] - rel[2, 1]) == pytest.approx(0.025)
     # each finger keeps its side along the width
-    assert np.sign(rel[1, 1]) == np.sign(((P[1] - fp.centre) @ fp.width))
+    assert np.sign(rel[1, 1]) == np.sign((P[1] - fp.centre) @ fp.width)
 
 
 def test_a_pinch_with_a_finger_on_the_thumbs_side_is_not_a_face_pinch():

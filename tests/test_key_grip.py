@@ -69,9 +69,9 @@ def test_the_turn_stays_inside_the_locks_range(unlock_lock):
 
 
 def test_key_config_is_checked():
-    with pytest.raises(ConfigError, match="key.turn_range"):
+    with pytest.raises(ConfigError, match=r"key\.turn_range"):
         load_config("default").replace(twist={"key": {"turn_range": 0.0}})
-    with pytest.raises(ConfigError, match="grip.strategy"):
+    with pytest.raises(ConfigError, match=r"grip\.strategy"):
         load_config("default").replace(twist={"grip": {"strategy": "lockpick"}})
 
 
