@@ -171,6 +171,7 @@ def twist_session(
     open_span_m: tuple[float, float] | None = None,
     open_time_s: tuple[float, float] | None = None,
     cap_motion: Callable[[np.ndarray], np.ndarray] | None = None,
+    hold_s: tuple[float, float] = (0.1, 0.3),
 ) -> TwistMotion:
     """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad).
 
@@ -180,7 +181,8 @@ def twist_session(
     default 0.25–0.35 s of release, then a return at up to 150°/s and a 0.05–0.25 s pause).
     ``cap_motion(phase)`` → (T, 4, 4): for a cap fixed in the world while the wrist moves, the pose
     of the reference wrist frame (where the cap is placed) in the wrist frame of each frame; the
-    tips' targets follow it (``TwistMotion.cap_pose``).
+    tips' targets follow it (``TwistMotion.cap_pose``). ``hold_s``: the range (s) of the hold after
+    each twist, before the release (a key held open).
     """
     if skeleton.hand != "right":
         raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
@@ -229,7 +231,7 @@ def twist_session(
         n = n_frames(max(0.35, abs(g) / (rng.uniform(*twist_speed_dps) * DEG)), rate)
         add(n, phi + ramp(0.0, g, n), 0.0, alpha, theta + ramp(0.0, g, n), PHASE_TWIST)
         phi, theta = phi + g, theta + g
-        add(dur(0.1, 0.3), phi, 0.0, alpha, theta, PHASE_HOLD)
+        add(dur(*hold_s), phi, 0.0, alpha, theta, PHASE_HOLD)
         rel[0] = k  # the release, its return and the next close: this opening
         t_open = rng.uniform(*open_time_s) if open_time_s is not None else None
         n = dur(0.25, 0.35) if t_open is None else n_frames(0.45 * t_open, rate)

@@ -81,6 +81,7 @@ def make_world_twist_recording(
     layout: str = "avp25",
     grips: np.ndarray | None = None,
     cap: Cap | None = None,
+    hold_s: tuple[float, float] = (0.1, 0.3),
 ) -> Recording:
     """A twist session on a world-fixed cap (see the module docstring), with its truth.
 
@@ -90,7 +91,8 @@ def make_world_twist_recording(
     ``noise``: the tracking imperfections (glitch frames are placed in the grips); ``grips``: the
     signed grip angles (rad, right-hand sense) instead of drawing ``n_grips`` of them; ``cap``: the
     held object (anything with :class:`~dextwist.synth.scripts.Cap`'s interface, e.g. a key's bow,
-    :mod:`dextwist.synth.key`) instead of a cap of ``cap_radius`` tilted by ``axis_tilt_deg``.
+    :mod:`dextwist.synth.key`) instead of a cap of ``cap_radius`` tilted by ``axis_tilt_deg``;
+    ``hold_s``: the range (s) of the hold after each twist.
     """
     if hand not in ("right", "left"):
         raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
@@ -140,6 +142,7 @@ def make_world_twist_recording(
         open_span_m=open_span_m,
         open_time_s=open_time_s,
         cap_motion=cap_motion,
+        hold_s=hold_s,
     )
     worst = float(m.tip_error[m.active].max(initial=0.0))
     if worst > RIM_TOLERANCE_M:
