@@ -68,3 +68,13 @@ def test_key_recording_rejects_bad_arguments():
         make_key_recording(0, script="jiggle")
     with pytest.raises(InputError, match="sign"):
         make_key_recording(0, sign=0.5)
+
+
+def test_a_held_key_stays_open_in_the_pinch():
+    short = make_key_recording(2, script="unlock", noise=NoiseModel())
+    held = make_key_recording(2, script="unlock", noise=NoiseModel(), hold_s=(1.0, 1.0))
+    for rec, lo, hi in ((short, 0.1, 0.3), (held, 0.97, 1.03)):
+        world, on = rec.truth["truth_theta_world"], rec.truth["truth_active"]
+        still = on & (np.abs(world - world[on][-1]) < 1e-9)  # held at the final angle, tips on
+        assert lo - 0.04 <= still.sum() / rec.rate <= hi + 0.04
+    assert abs(held.truth["truth_theta_world"][-1]) >= OPEN_DEG * DEG

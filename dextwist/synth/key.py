@@ -7,7 +7,10 @@ The key is fixed in the world (its lock is), the wrist approaches and drifts as 
 - ``unlock``: one grip turns the key by 60–90°;
 - ``unlock_lock``: one grip unlocks (60–90°), the hand lets go, re-grasps and turns it back to 0;
 - ``regrasp``: the unlock in two grips, the first of 35–50° (past a lock's detent), the second the rest;
-- ``regrasp_lock``: the unlock in two grips, then a third turns it back.
+- ``regrasp_lock``: the unlock in two grips, then a third turns it back;
+
+and in half the seeds the operator holds the key 0.8–1.5 s after each turn before letting go
+(otherwise 0.1–0.3 s).
 
 The bow is pinched on its two faces: the thumb's tip on one face, the index's and middle's side by side
 on the other (the tripod with contacts on the plate's two faces, docs/simulation.md "Key"). The tip
@@ -41,6 +44,8 @@ SCRIPTS = ("unlock", "unlock_lock", "regrasp", "regrasp_lock")
 OPEN_DEG = 60.0
 UNLOCK_DEG = (60.0, 90.0)
 FIRST_REGRASP_DEG = (35.0, 50.0)
+#: s: the hold of a session that holds the key after each turn (half the family's seeds)
+HOLD_S = (0.8, 1.5)
 
 
 @dataclass(frozen=True)
@@ -102,8 +107,10 @@ def make_key_recording(
     approach_m: tuple[float, float] = (0.10, 0.15),
     drift_mm: float = 6.0,
     drift_deg: float = 2.5,
+    hold_s: tuple[float, float] = (0.1, 0.3),
 ) -> Recording:
-    """A key-unlock session on a world-fixed key (module docstring), with its truth."""
+    """A key-unlock session on a world-fixed key (module docstring), with its truth; ``hold_s``: the
+    range (s) of the hold after each turn, before the hand lets go."""
     if sign not in (1.0, -1.0):
         raise InputError(f"sign must be +1 or -1, got {sign!r}")
     r = np.random.default_rng(np.random.SeedSequence([int(seed), 16, 1]))
@@ -122,6 +129,7 @@ def make_key_recording(
         drift_deg=drift_deg,
         noise=noise or NoiseModel(1.0),
         layout=layout,
+        hold_s=hold_s,
     )
     world = rec.truth["truth_theta_world"]
     rec.truth["truth_key_open"] = np.abs(world) >= (OPEN_DEG - 0.5) * DEG
@@ -130,11 +138,12 @@ def make_key_recording(
 
 
 def key_family_params(seed: int, r: np.random.Generator) -> dict:
-    """The script, direction and geometry a ``key_unlock`` seed draws (the hand, size, rate and layout
-    come from the family's common cycle)."""
+    """The script, direction, hold and geometry a ``key_unlock`` seed draws (the hand, size, rate and
+    layout come from the family's common cycle)."""
     return {
         "script": SCRIPTS[(seed + seed // 4) % len(SCRIPTS)],
         "sign": (1.0, -1.0)[(seed // 3) % 2],
         "face_mm": float(r.uniform(8.0, 12.0)),
         "tilt_deg": float(r.uniform(0.0, 10.0)),
+        "hold_s": HOLD_S if (seed // 6) % 2 else (0.1, 0.3),
     }
