@@ -62,9 +62,12 @@ def run(args: argparse.Namespace) -> int:
             args.config,
             peer=not args.no_peer,
         )
-        print(f"\nVector stage alone on {args.real} ({len(rec)} frames), same frames and target vectors")
+        print(
+            f"\nOn {args.real} ({len(rec)} frames), same frames and target vectors: each backend's vector "
+            "stage alone (mode vector) and its full pipeline (the config's mode), and the peer's vector stage"
+        )
         head = (
-            f"{'method':<22} {'ms med':>8} {'ms p95':>8} {'vector loss':>12} {'peer/ours time':>15} "
+            f"{'method':<28} {'ms med':>8} {'ms p95':>8} {'vector loss':>12} {'peer/ours time':>15} "
             f"{'loss - peer':>12}"
         )
         print(head)
@@ -72,10 +75,10 @@ def run(args: argparse.Namespace) -> int:
         for r in vrows:
             ratio = peer["ms_median"] / r.ms_median if peer else float("nan")
             dl = r.loss - peer["loss"] if peer else float("nan")
-            print(f"{r.label:<22} {r.ms_median:8.3f} {r.ms_p95:8.3f} {r.loss:12.6f} {ratio:15.1f} {dl:12.6f}")
+            print(f"{r.label:<28} {r.ms_median:8.3f} {r.ms_p95:8.3f} {r.loss:12.6f} {ratio:15.1f} {dl:12.6f}")
         if peer:
             print(
-                f"{'dex-retargeting 0.5':<22} {peer['ms_median']:8.3f} {peer['ms_p95']:8.3f} "
+                f"{'dex-retargeting 0.5':<28} {peer['ms_median']:8.3f} {peer['ms_p95']:8.3f} "
                 f"{peer['loss']:12.6f}"
             )
         else:

@@ -114,13 +114,22 @@ class VectorRow:
 
 
 def bench_vector(
-    backends: Sequence[Backend], rec: Recording, config: str = "default", peer: bool = True
+    backends: Sequence[Backend],
+    rec: Recording,
+    config: str = "default",
+    peer: bool = True,
+    full: bool = True,
 ) -> tuple[list[VectorRow], dict[str, float]]:
     """The vector stage alone (mode ``vector``) on every frame of ``rec``, and the peer on the same
-    target vectors, frame by frame in the same loop. Loss: dex-retargeting's vector loss (mean
-    smooth-L1 over the vectors) of each method's q on the same targets."""
-    base = apply_changes(load_config(config), {"mode": "vector", "vector": {"pinch": {"enabled": False}}})
+    target vectors, frame by frame in the same loop; with ``full``, also each backend's full pipeline
+    (the config's own mode: pinch, gate, grip strategy, safety; rows labelled "... full pipeline") on
+    the same frames. Loss: dex-retargeting's vector loss (mean smooth-L1 over the vectors) of each
+    method's q (the vector stage's, for the full pipeline) on the same targets."""
+    cfg = load_config(config)
+    base = apply_changes(cfg, {"mode": "vector", "vector": {"pinch": {"enabled": False}}})
     rts = {b.label: Retargeter(apply_changes(b.config(base), {"mode": "vector"})) for b in backends}
+    if full:
+        rts.update({f"{b.label} full pipeline": Retargeter(b.config(cfg)) for b in backends})
     any_rt = next(iter(rts.values()))
     loss_obj = VectorObjective(any_rt.hand, any_rt.desc.vector_fingers, any_rt.config.vector.huber_delta)
     peer_rt = None
