@@ -42,8 +42,8 @@ class IntentConfig:
             (estimated online from the measurements' second differences, kept across grips).
         anchor_window: the grip's start is anchored on the frames of up to this long (s) before
             activation in which the tripod was already closed and settled (the gate's condition),
-            measured by the same filter, not on the activation frame alone; every later frame of the
-            grip refines the anchor too (fixed-point smoothing, :class:`TwistKalman`).
+            measured by the same filter, not on the activation frame alone; the frames of the next
+            ``anchor_window`` s refine the anchor too (fixed-point smoothing, :class:`TwistKalman`).
         rate_sigma0: σ (rad/s) of the twist rate at the reference frame.
         settle_noise: the gate's settling test (``v_settle``) never asks for a closure rate below
             this many times the rate the tips' tracking noise alone gives (0: the fixed threshold).
@@ -140,6 +140,7 @@ class IntentEstimator:
         self._angle_noise = NoiseLevel(c.angle_sigma0)  # per-frame angle noise of the stream (rad)
         self._theta_base = 0.0  # the grip's twist (rad) at its reference (0, or at a re-latch)
         self._pre: list[tuple[float, list[list[float]]]] = []  # settled closed frames before activation
+        self._t_anchor: float | None = None  # time of the anchor while later frames still refine it
         self._t_kf: float | None = None  # time of the filter's state
         self._measured_last = False  # the previous valid frame was measured (for the noise level)
         self._t_last: float | None = None  # time of the last valid frame
@@ -289,6 +290,9 @@ class IntentEstimator:
         # this frame's twist since the reference: the least-squares in-plane rotation of the raw tips
         # (the filter smooths it; filtering the tips first would only add lag)
         self._measure(_centred(self._P_last_raw), t)
+        if self._t_anchor is not None and t - self._t_anchor > c.anchor_window:
+            self._kf.freeze_anchor()  # the anchor is refined over the frames around activation only
+            self._t_anchor = None
         lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
         target = self._theta_at_activation + self._theta_base + self._kf.twist
         dtheta = min(max(target - self.theta_task, -lim), lim)
@@ -334,7 +338,7 @@ class IntentEstimator:
         for t, P_c in frames[1:]:
             self._measure(P_c, t)
         self._kf.anchor()
-        self._t_ref = frames[-1][0]
+        self._t_ref = self._t_anchor = frames[-1][0]
 
     def _measure(self, P_c: list[list[float]], t: float) -> None:
         """Measure the centred raw tips ``P_c`` at ``t`` s against the reference and filter the angle."""

@@ -68,8 +68,9 @@ class NoiseLevel:
 
 class TwistKalman:
     """State (y, ω, y_a): the tripod's angle against the grip's reference (rad), its rate (rad/s), and
-    the angle it had at the anchor (activation), kept as a constant state so that every later frame
-    refines it too (fixed-point smoothing): the grip's twist so far is ``y − y_a`` (:attr:`twist`).
+    the angle it had at the anchor (activation), kept as a constant state so that the next frames refine
+    it too (fixed-point smoothing, until :meth:`freeze_anchor`): the grip's twist so far is ``y − y_a``
+    (:attr:`twist`).
 
     Args:
         q: spectral density of the white angular acceleration (rad²/s³): larger follows faster
@@ -100,6 +101,11 @@ class TwistKalman:
         """The grip's twist counts from now: y_a = y (fully correlated with it)."""
         self.ya = self.y
         self.p02, self.p12, self.p22 = self.p00, self.p01, self.p00
+
+    def freeze_anchor(self) -> None:
+        """Later frames no longer refine y_a: once the grip turns, a lag of the model (at the start of
+        a twist the measurements run ahead of a constant rate) would push the anchor along with it."""
+        self.p02 = self.p12 = 0.0
 
     @property
     def twist(self) -> float:
