@@ -172,6 +172,7 @@ def twist_session(
     open_time_s: tuple[float, float] | None = None,
     cap_motion: Callable[[np.ndarray], np.ndarray] | None = None,
     hold_s: tuple[float, float] = (0.1, 0.3),
+    advance_per_rad: float = 0.0,
 ) -> TwistMotion:
     """Script a twist session (see the module docstring) for the signed grip angles ``grips`` (rad).
 
@@ -182,7 +183,8 @@ def twist_session(
     ``cap_motion(phase)`` → (T, 4, 4): for a cap fixed in the world while the wrist moves, the pose
     of the reference wrist frame (where the cap is placed) in the wrist frame of each frame; the
     tips' targets follow it (``TwistMotion.cap_pose``). ``hold_s``: the range (s) of the hold after
-    each twist, before the release (a key held open).
+    each twist, before the release (a key held open). ``advance_per_rad`` (m/rad): the cap
+    moves along its axis by this times its angle (a bolt's head on its thread, :mod:`dextwist.synth.bolt`).
     """
     if skeleton.hand != "right":
         raise InputError("twist_session works in right-hand coordinates; mirror the result for a left hand")
@@ -265,6 +267,8 @@ def twist_session(
     ang = phi_t[cart, None] + alpha_t[cart]  # (Tc, 3)
     offsets = np.array(offsets_k)[rel_t[cart]]  # (Tc, 3, 3)
     targets[cart] = cap.rim(ang) + b_t[cart, None, None] * offsets
+    if advance_per_rad:  # a head advancing on its thread: the rim moves along the axis with the angle
+        targets[cart] += (advance_per_rad * theta_t[cart])[:, None, None] * cap.axis
     on_rim = cart & (b_t == 0.0)
     cap_pose = np.tile(np.eye(4), (T, 1, 1)) if cap_motion is None else np.asarray(cap_motion(phase_t))
     if cap_motion is not None:  # the cap stays in the world: its targets move with the wrist

@@ -82,6 +82,7 @@ def make_world_twist_recording(
     grips: np.ndarray | None = None,
     cap: Cap | None = None,
     hold_s: tuple[float, float] = (0.1, 0.3),
+    lead: float = 0.0,
 ) -> Recording:
     """A twist session on a world-fixed cap (see the module docstring), with its truth.
 
@@ -92,7 +93,9 @@ def make_world_twist_recording(
     signed grip angles (rad, right-hand sense) instead of drawing ``n_grips`` of them; ``cap``: the
     held object (anything with :class:`~dextwist.synth.scripts.Cap`'s interface, e.g. a key's bow,
     :mod:`dextwist.synth.key`) instead of a cap of ``cap_radius`` tilted by ``axis_tilt_deg``;
-    ``hold_s``: the range (s) of the hold after each twist.
+    ``hold_s``: the range (s) of the hold after each twist; ``lead`` (m/rad): the cap moves
+    along its axis (away from the palm for a positive ``lead``) by ``lead`` × its angle
+    ``truth_theta_world`` (a bolt's head, :mod:`dextwist.synth.bolt`).
     """
     if hand not in ("right", "left"):
         raise InputError(f"hand must be 'right' or 'left', got {hand!r}")
@@ -101,6 +104,7 @@ def make_world_twist_recording(
     rng = _rng(seed, 1)
     drawn = grip_angles(rng, n_grips, grip_deg, direction)
     grips = drawn if grips is None else np.asarray(grips, dtype=float)
+    n_grips = len(grips)
     if alternate:
         grips = np.abs(grips) * np.where(np.arange(n_grips) % 2 == 0, 1.0, -1.0) * rng.choice([-1.0, 1.0])
     placed = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
@@ -143,6 +147,7 @@ def make_world_twist_recording(
         open_time_s=open_time_s,
         cap_motion=cap_motion,
         hold_s=hold_s,
+        advance_per_rad=lead if hand == "right" else -lead,
     )
     worst = float(m.tip_error[m.active].max(initial=0.0))
     if worst > RIM_TOLERANCE_M:

@@ -3,6 +3,7 @@
 - ``fingers`` (:mod:`.fingers`): the twist refinement turns the tripod joints, the arm the rest;
 - ``ratchet`` (:mod:`.ratchet`): the fingers hold, the arm turns the grip, the hand re-grasps;
 - ``key`` (:mod:`.key_grip`): a face pinch on a key's bow, the arm turns it within the lock's range;
+- ``bolt`` (:mod:`.bolt_grip`): the ratchet, its grip following a bolt's head along the axis;
 - ``vector`` (:mod:`.vector_only`, ``mode = "vector"``): the null strategy.
 
 :func:`make_strategy` builds the one a config names; a new strategy is a module with a class that
@@ -56,6 +57,22 @@ def _key(rt: Any) -> GripStrategy:
     )
 
 
+def _bolt(rt: Any) -> GripStrategy:
+    from dextwist.pipeline.strategies.bolt_grip import BoltStrategy
+
+    cfg = rt.config
+    return BoltStrategy(
+        rt.hand,
+        rt.tripod_idx,
+        cfg.twist.grip,
+        cfg.twist.ratchet,
+        cfg.vector.pinch.t_ramp,
+        rt.T_mount_palm,
+        rt.levers,
+        bolt=cfg.twist.bolt,
+    )
+
+
 def _vector(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.vector_only import VectorOnlyStrategy
 
@@ -68,6 +85,7 @@ BUILDERS: dict[str, Callable[[Any], GripStrategy]] = {
     "fingers": _fingers,
     "ratchet": _ratchet,
     "key": _key,
+    "bolt": _bolt,
     "vector": _vector,
 }
 

@@ -37,7 +37,8 @@ from dextwist.errors import DegenerateTripodError
 from dextwist.geometry.se3 import T_rotation_about_line, blend_about_point
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.intent.face_pinch import FacePinch, face_pinch, face_pinch_goals
-from dextwist.pipeline.grip import GripConfig, KeyConfig
+from dextwist.pipeline.grip import GripConfig
+from dextwist.pipeline.grip_tasks import KeyConfig
 from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
 from dextwist.robot.model import RobotHand
 from dextwist.robot.tip_ik import solve_tips
