@@ -5,27 +5,62 @@ min(upper − x, step_max); it is accepted when it lowers ‖r‖², otherwise �
 retried. Stops after ``max_iter`` iterations or when the step or the relative cost decrease falls
 under ``tol``. The QP solver (``qp_solver``) is any name qpsolvers knows: daqp (default), osqp,
 proxqp, quadprog, clarabel, ...
+
+Where r and J come from (``evaluate``): with ``"auto"`` (default), through the problem's compiled
+CasADi form when CasADi is installed and the problem has a symbolic form (``problem.symbolic``: the
+objective's terms' CasADi forms), else the problem's numpy ``residual_jacobian``; ``"compiled"``
+insists on the compiled form (a SolverError without CasADi or a symbolic form), ``"numpy"`` never uses
+it. The compiled form is one C function of (x, p, λ, bounds, a guessed active set) → (‖r‖², JᵀJ,
+Jᵀr, and the step's box QP solved for the guess, none, and the bounds the unconstrained minimiser
+crosses, each verified by its KKT conditions), built once per problem structure (the problem's
+symbolic key) and cached in the process and on disk (:mod:`dextwist.solvers.casadi_graphs`,
+:mod:`~dextwist.solvers.casadi_codegen`); a frame only sets its parameters p. So one call per trial
+evaluates the new point and proposes its next step. When no guess verifies, the QP is solved in
+Python (:class:`dextwist.solvers.box_qp.BoxQP`: the same guesses, then qpsolvers); the numpy form
+always takes that path. The QP is strictly convex, so both give its solution (to rounding). A start
+where the compiled residual is not finite (a degenerate tripod, say) is solved with the numpy form,
+which defines the residual there.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import numpy as np
 import qpsolvers
-import scipy.sparse
 
 from dextwist.errors import SolverError
+from dextwist.solvers import casadi_codegen as codegen  # (imports CasADi only when it is installed)
 from dextwist.solvers.base import LeastSquaresProblem, Solver, SolveResult, SolveStatus, clip_box
+from dextwist.solvers.box_qp import BoxQP
 
-# QP solvers whose qpsolvers interface accepts an initial guess
-_WARM = {"daqp", "osqp", "proxqp", "qpalm", "highs", "piqp", "scs"}
-# QP solvers that want the Hessian as a sparse matrix
-_SPARSE = {"osqp", "clarabel", "scs", "highs", "qpalm", "piqp"}
+EVALUATE = ("auto", "compiled", "numpy")
+
+
+class _NumpyStep:
+    """(‖r(x)‖², JᵀJ, Jᵀr) at x from a problem's numpy ``residual_jacobian``; it proposes no step (the
+    interface of :class:`dextwist.solvers.casadi_codegen.GaussNewtonStep`)."""
+
+    compiled = proposes = False
+
+    def __init__(self, residual_jacobian) -> None:
+        self._rj = residual_jacobian
+        self.JtJ = self.Jtr = None
+
+    def __call__(self, x: np.ndarray, lam: float) -> tuple[float, bool]:
+        r, J = self._rj(x)
+        self.JtJ, self.Jtr = J.T @ J, J.T @ r
+        return float(r @ r), False
+
+    def take(self) -> tuple[np.ndarray, np.ndarray]:
+        """JᵀJ and Jᵀr of the last call."""
+        return self.JtJ, self.Jtr
 
 
 class GaussNewtonQPSolver(Solver):
-    """Options: max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp")."""
+    """Options: max_iter (3), tol (1e-6), damping λ (1e-6), qp_solver ("daqp"), evaluate ("auto":
+    see the module docstring)."""
 
     name: ClassVar[str] = "gn_qp"
     needs_jacobian: ClassVar[bool] = True
@@ -37,9 +72,12 @@ class GaussNewtonQPSolver(Solver):
         tol: float = 1e-6,
         damping: float = 1e-6,
         qp_solver: str = "daqp",
+        evaluate: str = "auto",
         **options: Any,
     ) -> None:
         super().__init__(**options)
+        if evaluate not in EVALUATE:
+            raise SolverError(f"gn_qp option evaluate must be one of {list(EVALUATE)}, not {evaluate!r}")
         if qp_solver not in qpsolvers.available_solvers:
             raise SolverError(
                 f"QP solver {qp_solver!r} is not installed; available: {sorted(qpsolvers.available_solvers)}"
@@ -48,116 +86,127 @@ class GaussNewtonQPSolver(Solver):
         self.tol = float(tol)
         self.damping = float(damping)
         self.qp_solver = qp_solver
+        self.evaluate = evaluate
         self._last_step: dict[str, np.ndarray] = {}
-        self._last_active: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.box_qp = BoxQP(qp_solver)
+        self._compiled: dict[str, Any] = {}  # symbolic key → GaussNewtonStep
+        self._active: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # key → the last step's active set
+        self._eye: dict[int, np.ndarray] = {}
+        self.compiled: bool | None = None  # whether the last solve evaluated through compiled code
 
     def reset(self) -> None:
         self._last_step.clear()
-        self._last_active.clear()
+        self._active.clear()
+        self.box_qp.reset()
 
-    @staticmethod
-    def _kkt_guess(
-        P: np.ndarray, q: np.ndarray, lb: np.ndarray, ub: np.ndarray, at_lo: np.ndarray, at_hi: np.ndarray
-    ) -> np.ndarray | None:
-        """The box QP's solution if the guessed active set (at_lo, at_hi masks) is the right one.
-
-        With the active coordinates fixed at their bounds, the free ones solve P_FF d_F = −(q + P d)_F;
-        the guess is right exactly when d_F lies inside its bounds and the multipliers g = P d + q have
-        the KKT signs (g ≥ 0 at a lower bound, g ≤ 0 at an upper one). Otherwise None.
-        """
-        fixed = at_lo | at_hi
-        try:
-            if not fixed.any():  # no active bound: the unconstrained minimiser
-                d = np.linalg.solve(P, -q)
-                return d if (d >= lb - 1e-12).all() and (d <= ub + 1e-12).all() else None
-            d = lb * at_lo + ub * at_hi
-            F = np.flatnonzero(~fixed)
-            if len(F):
-                d[F] = np.linalg.solve(P[F][:, F], -(q[F] + P[F] @ d))
-        except np.linalg.LinAlgError:
-            return None
-        if (d < lb - 1e-12).any() or (d > ub + 1e-12).any():
-            return None
-        g = P @ d + q
-        if (g[at_lo] < -1e-9).any() or (g[at_hi] > 1e-9).any():
-            return None
-        return d
-
-    def _qp(
-        self,
-        JtJ: np.ndarray,
-        Jtr: np.ndarray,
-        lb: np.ndarray,
-        ub: np.ndarray,
-        lam: float,
-        init: np.ndarray | None,
-        key: str = "",
-    ) -> np.ndarray | None:
-        P = JtJ + lam * np.eye(len(Jtr))
-        # The box QP's solution can be verified cheaply for a guessed active set (KKT): first the
-        # active set of this problem stream's last step, then none. The QP solver runs only when both
-        # guesses fail, and its active set becomes the next guess.
-        none = np.zeros(len(Jtr), dtype=bool)
-        guesses = [(none, none)]
-        if key in self._last_active and len(self._last_active[key][0]) == len(Jtr):
-            guesses.insert(0, self._last_active[key])
-        for at_lo, at_hi in guesses:
-            d = self._kkt_guess(P, Jtr, lb, ub, at_lo, at_hi)
-            if d is not None:
-                self._last_active[key] = (at_lo, at_hi)
-                return d
-        kw: dict[str, Any] = {}
-        if init is not None and self.qp_solver in _WARM:
-            kw["initvals"] = init
-        if self.qp_solver in _SPARSE:  # these take sparse matrices (a dense one is converted)
-            P = scipy.sparse.csc_matrix(P)
-        prob = qpsolvers.Problem(P, Jtr, lb=lb, ub=ub)
-        sol = qpsolvers.solve_problem(prob, solver=self.qp_solver, **kw)
-        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
-            return None
-        d = clip_box(np.asarray(sol.x), lb, ub)
-        self._last_active[key] = (d <= lb + 1e-9, d >= ub - 1e-9)
-        return d
-
-    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
+    def _evaluator(self, problem: LeastSquaresProblem) -> Any:
+        """The evaluator of (‖r‖², JᵀJ, Jᵀr) for this problem: compiled or numpy (``evaluate``)."""
+        if self.evaluate != "numpy" and problem.symbolic is not None:
+            ev = self._compiled_step(problem)
+            if ev is not None:
+                return ev
+        if self.evaluate == "compiled":
+            raise SolverError("gn_qp evaluate='compiled' needs CasADi and a problem with a symbolic form")
         if problem.residual_jacobian is None:
             raise SolverError("gn_qp needs a problem with residual_jacobian")
+        return _NumpyStep(problem.residual_jacobian)
+
+    def _compiled_step(self, problem: LeastSquaresProblem) -> Any:
+        """The compiled step of this problem's structure with its parameters and bounds set, or None
+        without CasADi."""
+        if codegen.ca is None:
+            if self.evaluate == "compiled":
+                raise SolverError("gn_qp evaluate='compiled' needs CasADi: pip install 'dextwist[casadi]'")
+            return None
+        try:
+            sym = problem.symbolic() if callable(problem.symbolic) else problem.symbolic
+        except TypeError:  # an objective without a symbolic form (not a stack of terms)
+            if self.evaluate == "compiled":
+                raise
+            return None
+        ev = self._compiled.get(sym.key)
+        if ev is None:
+            fun, compiled = codegen.compiled_step(sym, "auto", ("-O1",), codegen.default_cache_dir())
+            ev = self._compiled[sym.key] = codegen.GaussNewtonStep(fun, sym.n_x, len(sym.params), compiled)
+        ev.p[:] = sym.params
+        ev.lo[:] = problem.lower
+        ev.hi[:] = problem.upper
+        ev.sm[:] = problem.step_max
+        last = self._active.get(problem.key)
+        if last is not None and len(last[0]) == sym.n_x:
+            ev.m_lo[:], ev.m_hi[:] = last
+        else:
+            ev.m_lo[:] = ev.m_hi[:] = 0.0
+        return ev
+
+    def solve(self, problem: LeastSquaresProblem) -> SolveResult:
         x = clip_box(np.asarray(problem.x0, dtype=float).copy(), problem.lower, problem.upper)
-        step_max = np.broadcast_to(np.asarray(problem.step_max, dtype=float), x.shape)
-        r, J = problem.residual_jacobian(x)
-        cost = float(r @ r)
+        ev = self._evaluator(problem)
         lam = self.damping
+        cost, ok = ev(x, lam)
+        if ev.compiled and not math.isfinite(cost):  # the numpy form defines the residual there
+            ev = _NumpyStep(problem.residual_jacobian)
+            cost, ok = ev(x, lam)
+        self.compiled = ev.compiled
+        JtJ, Jtr = ev.take()
+        step = self._proposal(ev) if ok else None
+        step_max = problem.step_max  # a scalar broadcasts; an array must be (n,)
+        step_max = float(step_max) if np.ndim(step_max) == 0 else np.asarray(step_max, dtype=float)
+        n = len(x)
+        eye = self._eye.get(n)
+        if eye is None:
+            eye = self._eye[n] = np.eye(n)
+        key = problem.key
+        masks = None
         it = 0
         status = SolveStatus.MAX_ITER
         for it in range(1, self.max_iter + 1):  # noqa: B007
-            lb = np.maximum(problem.lower - x, -step_max)
-            ub = np.minimum(problem.upper - x, step_max)
-            JtJ = J.T @ J
-            Jtr = J.T @ r
             accepted = tiny = False
             for _ in range(4):
-                d = self._qp(JtJ, Jtr, lb, ub, lam, self._last_step.get(problem.key), problem.key)
-                if d is None:
-                    lam = max(10.0 * lam, 1e-4)
-                    continue
+                if step is None:  # the box QP in Python: guesses, then qpsolvers
+                    lb = np.maximum(problem.lower - x, -step_max)
+                    ub = np.minimum(problem.upper - x, step_max)
+                    d = self.box_qp.solve(JtJ + lam * eye, Jtr, lb, ub, self._last_step.get(key), key)
+                    if d is None:
+                        lam = max(10.0 * lam, 1e-4)
+                        continue
+                    if ev.proposes:  # its active set: the compiled step's next guess
+                        masks = (d <= lb + 1e-9).astype(float), (d >= ub - 1e-9).astype(float)
+                else:  # the compiled step's verified solution
+                    d, masks = step
+                if ev.proposes:
+                    ev.m_lo[:], ev.m_hi[:] = masks
                 x_new = x + d
-                r_new, J_new = problem.residual_jacobian(x_new)
-                c_new = float(r_new @ r_new)
-                if np.isfinite(c_new) and c_new <= cost:
+                lam_next = max(lam * 0.3, self.damping)  # λ if this step is accepted
+                c_new, ok = ev(x_new, lam_next)
+                if math.isfinite(c_new) and c_new <= cost:
                     accepted = True
                     break
-                if np.max(np.abs(d)) < self.tol:  # a step this small and no decrease: at the minimum
+                if abs(d).max() < self.tol:  # a step this small and no decrease: at the minimum
                     tiny = True
                     break
                 lam = max(10.0 * lam, 1e-4)
+                step = None
+                if ev.proposes:  # the step at x for the larger λ (and x's JᵀJ, Jᵀr back)
+                    _, ok = ev(x, lam)
+                    JtJ, Jtr = ev.take()
+                    step = self._proposal(ev) if ok else None
             if not accepted:
                 status = SolveStatus.CONVERGED if tiny else SolveStatus.STALLED
                 break
             decrease = cost - c_new
-            x, r, J, cost = x_new, r_new, J_new, c_new
-            self._last_step[problem.key] = d
-            lam = max(lam * 0.3, self.damping)
-            if np.max(np.abs(d)) < self.tol or decrease <= self.tol * max(cost, 1e-12):
+            x, cost, lam = x_new, c_new, lam_next
+            JtJ, Jtr = ev.take()
+            step = self._proposal(ev) if ok else None
+            self._last_step[key] = d
+            if ev.proposes:
+                self._active[key] = masks
+            if abs(d).max() < self.tol or decrease <= self.tol * max(cost, 1e-12):
                 status = SolveStatus.CONVERGED
                 break
-        return SolveResult(x=x, cost=cost, iterations=it, status=status)
+        return SolveResult(x=x, cost=cost, iterations=it, status=status, info={"compiled": self.compiled})
+
+    @staticmethod
+    def _proposal(ev: Any) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The compiled step's verified d and its active set (copies)."""
+        return ev.d.copy(), (ev.at_lo.copy(), ev.at_hi.copy())

@@ -10,7 +10,7 @@ from dextwist.errors import ConfigError
 from dextwist.evaluation.runner import run_recording
 from dextwist.geometry.se3 import T_rotation_about_line
 from dextwist.pipeline.config import load_config
-from dextwist.pipeline.grip import BoltConfig
+from dextwist.pipeline.grip_tasks import BoltConfig
 from dextwist.pipeline.retargeter import Retargeter
 from dextwist.pipeline.sections import replace
 from dextwist.pipeline.strategies.bolt_grip import ScrewGrip

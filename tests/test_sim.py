@@ -129,8 +129,11 @@ def test_key_and_knob_are_placed_at_the_tripod(kind, servo):
         scene.step(48, q)
         assert np.isfinite(obj.angle()) and abs(obj.angle()) < 10 * DEG
         if kind == "key":
+            from dextwist.sim.key import HARD_MARGIN
+
             info = scene.bc.getJointInfo(obj.body, 0)
-            lim = cfg.object.key_limit
+            # the lock's stop is at key_limit (sim.key: a stiff spring), the URDF's hard limits beyond
+            lim = cfg.object.key_limit + HARD_MARGIN
             assert info[8] == pytest.approx(-lim) and info[9] == pytest.approx(lim)
         # the tips are at the object's surface, give or take the interference
         assert np.all(np.abs(obj.placement.tip_gaps) < 0.01)
@@ -720,3 +723,60 @@ def test_world_fixed_cap_is_not_moved_between_grips():
     # 30 N is not met there; later grips stay under 30 N)
     assert m.peak_force_n < 50.0, m.peak_force_n
     assert m.rmse_deg < 8.0 and m.truth_rmse_deg < 10.0, (m.rmse_deg, m.truth_rmse_deg)
+
+
+def test_a_lowered_cap_is_sized_for_its_edge():
+    """A cap whose face is below the tip-sphere centres (``top_margin`` < 0) meets the spheres at its
+    edge: the radius is sized so that each sphere still reaches ``interference`` into that edge."""
+    from dextwist.sim.objects import place_at_tripod
+
+    a = np.array([0.0, 0.0, 1.0])
+    ang = np.array([0.0, 2.1, 4.2])
+    S = np.c_[0.03 * np.cos(ang), 0.03 * np.sin(ang), np.zeros(3)]
+    rs = np.full(3, 0.012)
+    for margin in (0.0, -0.002, -0.004):
+        cfg = ObjectConfig(top_margin=margin)
+        pl = place_at_tripod(cfg, a, S, S, rs)
+        np.testing.assert_allclose(pl.tip_gaps, -cfg.interference, atol=1e-9)
+        edge_depth = -margin
+        d_edge = np.hypot(0.03 - pl.radius, edge_depth)  # sphere centre to the face's edge circle
+        np.testing.assert_allclose(d_edge, 0.012 - cfg.interference, atol=1e-9)
+
+
+def test_link_clearance_lowers_the_cap_off_the_distal_boxes():
+    """``object.link_clearance``: a cap placed where a tripod finger's distal box (wider than its tip
+    sphere on the Allegro) comes within the clearance is lowered until it clears."""
+    from dextwist.sim.objects import link_clearance, place_clear_of_links
+
+    cfg = sim_config("cap", object={"link_clearance": 0.001, "top_margin": 0.004})
+    with SimScene("allegro_right", cfg) as scene:
+        q = pinch_pose(scene.hand, side=0.04)
+        scene.reset(q, np.eye(4))
+        scene.step(24, q)
+        obj = add_object(scene, cfg.object)  # the face 4 mm above the spheres: the boxes reach into it
+        before, _ = link_clearance(scene, obj)
+        obj = place_clear_of_links(scene, cfg.object, obj, obj.placement.T_world_object[:3, 2])
+        after, _ = link_clearance(scene, obj)
+        assert before < 0.001 <= after + 1e-4, (before, after)
+        assert len(scene.objects) == 1
+        np.testing.assert_allclose(obj.placement.tip_gaps, -cfg.object.interference, atol=2e-4)
+    with pytest.raises(ConfigError, match="link_clearance"):
+        ObjectConfig(link_clearance=0.05)
+
+
+def test_a_noisy_recording_does_not_move_the_cap_between_grips():
+    """tracking_noise, tuning seed 0 (244 frames: 1–4 mm keypoint noise, NaN bursts, glitches) in
+    PyBullet with the ratchet: no grip is lost and the cap moves less than 3° in all while no grip is
+    on. (Before the ratchet waited ``UNDOCK_TIME`` for the operator to leave the dock, one noisy frame
+    let the first grip go: the arm followed the noisy wrist, the cap turned 150° in that pause and
+    the next two grips missed it.)"""
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth.families import FAMILIES
+
+    r = run_sim(_ratchet(), FAMILIES["tracking_noise"].make(0), SimConfig(), progress=False)
+    gs = grips(r)
+    assert len(gs) >= 3 and not any(g.lost for g in gs)
+    m = sim_metrics([r])
+    assert m.idle_max_deg < 3.0, m.idle_max_deg
+    assert m.rmse_deg < 8.0, m.rmse_deg

@@ -39,6 +39,12 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--interference", type=float, default=None, help="rim inside the tip spheres at placement (m)"
     )
     g.add_argument(
+        "--link-clearance",
+        type=float,
+        default=None,
+        help="lower a cap/knob until the fingers' non-sphere geometry clears it by this much (m; 0: off)",
+    )
+    g.add_argument(
         "--collision",
         choices=COLLISIONS,
         default=None,
@@ -65,7 +71,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--pad",
         choices=PAD_KINDS,
         default=None,
-        help="fingertip pad: soft (default: Hertz patch, docs/simulation.md) or rigid (rounds 1–3)",
+        help="fingertip pad: soft (default: Hertz patch, docs/simulation.md) or rigid (Bullet's contact)",
     )
     g.add_argument("--pad-modulus", type=float, default=None, help="soft pad: Young's modulus (Pa)")
     g.add_argument("--pad-force", type=float, default=None, help="soft pad: reference normal force (N)")
@@ -104,6 +110,8 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         obj["centre"] = args.centre
     if args.interference is not None:
         obj["interference"] = args.interference
+    if args.link_clearance is not None:
+        obj["link_clearance"] = args.link_clearance
     if args.friction_torque is not None:
         obj["friction_torque"] = args.friction_torque
     if args.collision:

@@ -28,7 +28,7 @@ from dextwist.geometry.se3 import (  # noqa: F401 - re-exported: the rigid motio
 from dextwist.pipeline.sections import check_choice, check_range
 
 CLOSURE_REFS = ("robot", "human")
-STRATEGIES = ("fingers", "ratchet", "bolt")
+STRATEGIES = ("fingers", "ratchet", "key", "bolt")
 DIRECTIONS = ("previous", "none")
 
 
@@ -41,7 +41,8 @@ class GripConfig:
             takes what they cannot reach; settings in ``[twist.fingers]``) or ``ratchet``
             (:mod:`dextwist.pipeline.strategies.ratchet`: the tripod joints hold, the arm turns the
             whole grip about its screw axis, and the robot re-grasps where its last grip was;
-            settings in ``[twist.ratchet]``).
+            settings in ``[twist.ratchet]``) or ``key`` (:mod:`dextwist.pipeline.strategies.key_grip`:
+            a face pinch on a plate, turned by the arm within the lock's range; ``[twist.key]``).
         closure_ref: ``robot`` (the robot tripod's closure at activation, the paper) or ``human``
             (the operator's tripod at activation, times ``vector.pinch.scaling``: a pinch sized for
             the object).
@@ -155,48 +156,6 @@ class RatchetConfig:
         check_range("ratchet", "lift", self.lift, 0.0, 0.05)
         check_range("ratchet", "dock", self.dock, 0.0, 0.2)
         check_range("ratchet", "relief", self.relief, 0.0, 0.005)
-
-
-@dataclass(frozen=True)
-class BoltConfig:
-    """The ``bolt`` strategy's own settings (``[twist.bolt]``): the ratchet whose grip follows a
-    bolt's head along its axis as it turns (:mod:`dextwist.pipeline.strategies.bolt_grip`).
-
-    Attributes:
-        pitch: the thread's pitch (m per turn; M8 coarse 1.25 mm).
-        thread: ``right`` (a turn counter-clockwise about the grip's screw axis, which points away
-            from the palm, drives the head away from the palm) or ``left``.
-        hold_axis: a docked re-grasp keeps the last grip's screw axis, centre and contact points
-            (moved by its advance) instead of re-latching them from the re-grasp's own tips: a bolt's
-            axis does not move, and re-latching adds each re-grasp's IK error to the memory.
-        arm_rate: the arm's turn of a grip follows the intent at most this fast (rad/s; 0: off), the
-            rest carried to the next frames: above the operators' 70–140°/s, below the frame-to-frame
-            jitter of θ_task (up to 11° in a 30 Hz frame at 1 mm of tracking noise), whose jerks
-            slipped the grip by 1–1.5° each (measured on ``bolt_drive`` tuning seeds 0–3: carried
-            RMSE 10.6 / 16.0 / 3.3 / 7.0° without, 4.8 / 14.0 / 3.3 / 4.2° with 3 rad/s).
-        relief: the held grip's relief (m) on a bolt, in place of ``[twist.ratchet] relief`` (None:
-            that one).
-    """
-
-    pitch: float = 0.00125
-    thread: str = "right"
-    hold_axis: bool = True
-    arm_rate: float = 3.0
-    relief: float | None = None
-
-    def __post_init__(self) -> None:
-        check_range("bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
-        check_choice("bolt", "thread", self.thread, ("right", "left"))
-        check_range("bolt", "arm_rate", self.arm_rate, 0.0)
-        if self.relief is not None:
-            check_range("bolt", "relief", self.relief, 0.0, 0.005)
-        if not isinstance(self.hold_axis, bool):
-            raise ConfigError(f"bolt.hold_axis must be true or false, got {self.hold_axis!r}")
-
-    @property
-    def lead(self) -> float:
-        """Signed advance (m) along the screw axis per radian turned about it."""
-        return (1.0 if self.thread == "right" else -1.0) * self.pitch / (2.0 * np.pi)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:

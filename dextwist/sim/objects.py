@@ -1,5 +1,5 @@
-"""Objects the tripod turns — bottle cap, key in a lock, knob, bolt (:mod:`dextwist.sim.bolt`) — and
-their placement at the robot tripod.
+"""Objects the tripod turns — bottle cap, key in a lock (:mod:`dextwist.sim.key`), knob, bolt
+(:mod:`dextwist.sim.bolt`) — and their placement at the robot tripod.
 
 Each object is a static base (fixed in the world) with one turning link on a revolute joint about the
 object's own z axis. The object frame {Ob}: origin on the turning axis at the middle of the turning part,
@@ -106,34 +106,24 @@ def place_at_tripod(
     x = _unit(x - (x @ a) * a)
     width = 0.0
     if cfg.kind == "key":
-        # a plate across the thumb–fingers line: its thin dimension along x (toward the thumb)
-        u = x
-        f = 0.5 * (radial[1] + radial[2])  # fingers' mean, in-plane, relative to o
-        t = radial[0]
-        gap = float((t - f) @ u) - rs[0] - 0.5 * (rs[1] + rs[2])
-        mid = 0.5 * float((t + f) @ u)
-        o = o + u * mid
-        if isinstance(cfg.key_thickness, str):
-            thick = float(np.clip(gap + 2 * cfg.interference, 0.002, 0.03))
-        else:
-            thick = float(cfg.key_thickness)
-        radius = 0.5 * thick
-        width = cfg.key_width
-        tip_gaps = np.array(
-            [
-                (t @ u - mid) - radius - rs[0],
-                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
-                (mid - f @ u) - radius - 0.5 * (rs[1] + rs[2]),
-            ]
-        )
+        from dextwist.sim.key import place_key
+
+        key = place_key(cfg, o, x, radial, rs)
+        o, radius, width, tip_gaps, x = key.origin, key.radius, key.width, key.tip_gaps, key.across
     else:
         if isinstance(cfg.radius, str):
             lo, hi = cfg.radius_range
-            gap = np.min(d - rs) if cfg.radius_rule == "min" else np.mean(d - rs)
-            radius = float(np.clip(gap + cfg.interference, lo, hi))
+            # each sphere's reach toward the axis (m): at its own height, or at the face's edge for a
+            # sphere centre above the face (toward the palm, by δ): the rim whose edge is
+            # ``interference`` inside that sphere
+            above = np.clip(s_top - s_ax, 0.0, None)
+            r_in = np.maximum(rs - cfg.interference, 0.0)
+            reach = d - np.sqrt(np.clip(r_in**2 - above**2, 0.0, None))
+            rim = np.min(reach) if cfg.radius_rule == "min" else np.mean(reach)
+            radius = float(np.clip(rim, lo, hi))
         else:
             radius = float(cfg.radius)
-        tip_gaps = d - rs - radius
+        tip_gaps = np.sqrt((d - radius) ** 2 + np.clip(s_top - s_ax, 0.0, None) ** 2) - rs
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2], T[:3, 3] = x, np.cross(a, x), a, o
     return Placement(T, radius, cfg.height, width, tip_gaps, s_ax - s_top)
@@ -151,20 +141,17 @@ def _inertia_box(m: float, sx: float, sy: float, sz: float) -> tuple[float, floa
 def object_urdf(cfg: ObjectConfig, pl: Placement) -> str:
     """URDF text of the object (static base + turning link about z), in its own frame {Ob}."""
     if cfg.kind == "key":
-        size = (2 * pl.radius, pl.width, pl.height)
-        geom = f'<box size="{size[0]:.6f} {size[1]:.6f} {size[2]:.6f}"/>'
-        I = _inertia_box(cfg.mass, *size)
-        limit = (
-            f'<limit lower="{-cfg.key_limit:.6f}" upper="{cfg.key_limit:.6f}" effort="100" velocity="20"/>'
+        from dextwist.sim.key import key_urdf_parts
+
+        k = key_urdf_parts(cfg, pl)
+        geom, I, limit, jtype, base_vis, colour = (
+            k["geom"],
+            k["inertia"],
+            k["limit"],
+            k["jtype"],
+            k["base_vis"],
+            k["colour"],
         )
-        jtype = "revolute"
-        # the lock: a short cylinder behind the key (visual only)
-        base_vis = (
-            f'<visual><origin xyz="0 0 {0.5 * pl.height + 0.004:.6f}"/><geometry><cylinder '
-            f'radius="{max(pl.width, 0.02):.6f}" length="0.008"/></geometry>'
-            f'<material name="lock"><color rgba="0.6 0.5 0.2 1"/></material></visual>'
-        )
-        colour = "0.8 0.7 0.3 1"
     else:
         geom = f'<cylinder radius="{pl.radius:.6f}" length="{pl.height:.6f}"/>'
         I = _inertia_cylinder(cfg.mass, pl.radius, pl.height)
@@ -280,9 +267,9 @@ class SimObject:
         d = np.hypot(rel[:, 0], rel[:, 1])
         ang = np.arctan2(rel[:, 1], rel[:, 0])
         if self.kind == "key":
-            a = self.angle()
-            u = rel[:, 0] * np.cos(a) + rel[:, 1] * np.sin(a)  # across the plate's thickness
-            gap = np.abs(u) - self.placement.radius - np.asarray(radii)
+            from dextwist.sim.key import key_face_gaps
+
+            gap = key_face_gaps(rel, self.angle(), self.placement.radius, radii)
         else:
             gap = d - self.placement.radius - np.asarray(radii)
         return gap, ang
@@ -337,8 +324,58 @@ def add_object(
             placement = place_at_tripod(cfg_c, axis, tips - tips.mean(axis=0) + o, C, R)
         else:
             placement = place_at_tripod(cfg, axis, tips, C, R)
+    if cfg.kind == "key":
+        from dextwist.sim.key import KeyObject
+
+        return KeyObject(scene, cfg, placement)
     if cfg.kind == "bolt":
         from dextwist.sim.bolt import BoltObject
 
         return BoltObject(scene, cfg, placement)
     return SimObject(scene, cfg, placement)
+
+
+def link_clearance(scene: SimScene, obj: SimObject, within: float = 0.01) -> tuple[float, np.ndarray]:
+    """The smallest gap (m; negative: inside) between ``obj`` and the tripod fingers' collision
+    geometry other than their tip spheres, and the object-side contact normal there ((3,) in {W}, from
+    the hand into the object); ``within`` (m) if nothing is that close."""
+    from dextwist.geometry.tripod import TRIPOD_ROLES
+
+    C, R = scene.tip_spheres_world(TRIPOD_ROLES)
+    sphere = {scene.tip_sphere[role].link: (C[i], R[i]) for i, role in enumerate(TRIPOD_ROLES)}
+    best, normal = within, np.zeros(3)
+    for link, role in scene.link_role.items():
+        if role not in TRIPOD_ROLES:
+            continue
+        for c in scene.bc.getClosestPoints(scene.body, obj.body, within, linkIndexA=link, linkIndexB=0):
+            if link in sphere:  # a point of the tip sphere itself is the grip, not an obstruction
+                centre, r = sphere[link]
+                if abs(float(np.linalg.norm(np.asarray(c[5]) - centre)) - r) < 5e-4:
+                    continue
+            if c[8] < best:
+                best, normal = float(c[8]), -np.asarray(c[7], dtype=float)
+    return best, normal
+
+
+def place_clear_of_links(
+    scene: SimScene, cfg: ObjectConfig, obj: SimObject, axis: np.ndarray, **kw
+) -> SimObject:
+    """``obj`` (a cap or knob just added by :func:`add_object` with ``axis`` and ``kw``), lowered along
+    its axis until the tripod's non-sphere geometry clears it by ``cfg.link_clearance``
+    (:func:`link_clearance`; at most 4 tries, 15 mm in all); the radius is re-sized each time."""
+    import dataclasses
+
+    if cfg.kind == "key" or cfg.link_clearance <= 0.0:
+        return obj
+    lowered = 0.0
+    for _ in range(4):
+        gap, _ = link_clearance(scene, obj, cfg.link_clearance + 0.005)
+        if gap >= cfg.link_clearance or lowered >= 0.015:
+            break
+        lowered = min(0.015, lowered + cfg.link_clearance - gap)
+        scene.bc.removeBody(obj.body)
+        scene.objects.remove(obj)
+        obj = add_object(
+            scene, dataclasses.replace(cfg, top_margin=cfg.top_margin - lowered), axis=axis, **kw
+        )
+    return obj

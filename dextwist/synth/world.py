@@ -29,7 +29,7 @@ from dextwist.human.palm import palm_frame
 from dextwist.recording import Recording
 from dextwist.synth.motion import DEG, min_jerk, palm_down_base, to_world, wrist_poses
 from dextwist.synth.noise import NoiseModel, apply_noise
-from dextwist.synth.scripts import PHASE_APPROACH, PHASE_OPEN, grip_angles, place_cap, twist_session
+from dextwist.synth.scripts import PHASE_APPROACH, PHASE_OPEN, Cap, grip_angles, place_cap, twist_session
 from dextwist.synth.skeleton import MIRROR, HandSkeleton, to_layout
 
 RIM_TOLERANCE_M = 0.5e-3
@@ -80,6 +80,8 @@ def make_world_twist_recording(
     noise: NoiseModel | None = None,
     layout: str = "avp25",
     grips: np.ndarray | None = None,
+    cap: Cap | None = None,
+    hold_s: tuple[float, float] = (0.1, 0.3),
     lead: float = 0.0,
 ) -> Recording:
     """A twist session on a world-fixed cap (see the module docstring), with its truth.
@@ -88,7 +90,10 @@ def make_world_twist_recording(
     (m) the wrist comes from; ``drift_mm``, ``drift_deg``: about the largest drift of the wrist in the
     session; ``open_span_m``, ``open_time_s``: as in :func:`dextwist.synth.scripts.twist_session`;
     ``noise``: the tracking imperfections (glitch frames are placed in the grips); ``grips``: the
-    signed grip angles (rad) instead of drawing ``n_grips`` of them; ``lead`` (m/rad): the cap moves
+    signed grip angles (rad, right-hand sense) instead of drawing ``n_grips`` of them; ``cap``: the
+    held object (anything with :class:`~dextwist.synth.scripts.Cap`'s interface, e.g. a key's bow,
+    :mod:`dextwist.synth.key`) instead of a cap of ``cap_radius`` tilted by ``axis_tilt_deg``;
+    ``hold_s``: the range (s) of the hold after each twist; ``lead`` (m/rad): the cap moves
     along its axis (away from the palm for a positive ``lead``) by ``lead`` × its angle
     ``truth_theta_world`` (a bolt's head, :mod:`dextwist.synth.bolt`).
     """
@@ -97,11 +102,13 @@ def make_world_twist_recording(
     get_layout(layout)
     noise = noise or NoiseModel()
     rng = _rng(seed, 1)
-    grips = grip_angles(rng, n_grips, grip_deg, direction) if grips is None else np.asarray(grips, float)
+    drawn = grip_angles(rng, n_grips, grip_deg, direction)
+    grips = drawn if grips is None else np.asarray(grips, dtype=float)
     n_grips = len(grips)
     if alternate:
         grips = np.abs(grips) * np.where(np.arange(n_grips) % 2 == 0, 1.0, -1.0) * rng.choice([-1.0, 1.0])
-    cap = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
+    placed = place_cap(hand_scale, cap_radius, axis_tilt_deg, rng.uniform(0.0, 2.0 * np.pi))
+    cap = placed if cap is None else cap
     sk = HandSkeleton(hand_scale, "right")
     r_w = _rng(seed, 2)  # the wrist's own stream
     R_base = palm_down_base(r_w)
@@ -139,6 +146,7 @@ def make_world_twist_recording(
         open_span_m=open_span_m,
         open_time_s=open_time_s,
         cap_motion=cap_motion,
+        hold_s=hold_s,
         advance_per_rad=lead if hand == "right" else -lead,
     )
     worst = float(m.tip_error[m.active].max(initial=0.0))

@@ -2,6 +2,7 @@
 
 - ``fingers`` (:mod:`.fingers`): the twist refinement turns the tripod joints, the arm the rest;
 - ``ratchet`` (:mod:`.ratchet`): the fingers hold, the arm turns the grip, the hand re-grasps;
+- ``key`` (:mod:`.key_grip`): a face pinch on a key's bow, the arm turns it within the lock's range;
 - ``bolt`` (:mod:`.bolt_grip`): the ratchet, its grip following a bolt's head along the axis;
 - ``vector`` (:mod:`.vector_only`, ``mode = "vector"``): the null strategy.
 
@@ -47,6 +48,15 @@ def _ratchet(rt: Any) -> GripStrategy:
     )
 
 
+def _key(rt: Any) -> GripStrategy:
+    from dextwist.pipeline.strategies.key_grip import KeyStrategy
+
+    cfg = rt.config
+    return KeyStrategy(
+        rt.hand, rt.tripod_idx, cfg.twist.grip, cfg.twist.key, cfg.vector.pinch.t_ramp, rt.T_mount_palm
+    )
+
+
 def _bolt(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.bolt_grip import BoltStrategy
 
@@ -74,6 +84,7 @@ def _vector(rt: Any) -> GripStrategy:
 BUILDERS: dict[str, Callable[[Any], GripStrategy]] = {
     "fingers": _fingers,
     "ratchet": _ratchet,
+    "key": _key,
     "bolt": _bolt,
     "vector": _vector,
 }

@@ -34,7 +34,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from dextwist.pipeline.grip import BoltConfig, GripConfig, RatchetConfig
+from dextwist.pipeline.grip import GripConfig, RatchetConfig
+from dextwist.pipeline.grip_tasks import BoltConfig
 from dextwist.pipeline.regrasp import RegraspLevers
 from dextwist.pipeline.strategies.base import ArmTurn, LatchedGrip, StrategyFrame
 from dextwist.pipeline.strategies.ratchet import RatchetStrategy
