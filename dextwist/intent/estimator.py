@@ -42,9 +42,11 @@ class IntentConfig:
             (estimated online from the measurements' second differences, kept across grips).
         anchor_window: the grip's start is anchored on the frames of up to this long (s) before
             activation in which the tripod was already closed and settled (the gate's condition),
-            measured by the same filter, not on the activation frame alone; every later frame of the
-            grip refines the anchor too (fixed-point smoothing, :class:`TwistKalman`).
+            measured by the same filter, not on the activation frame alone; the frames of the next
+            ``anchor_window`` s refine the anchor too (fixed-point smoothing, :class:`TwistKalman`).
         rate_sigma0: σ (rad/s) of the twist rate at the reference frame.
+        settle_noise: the gate's settling test (``v_settle``) never asks for a closure rate below
+            this many times the rate the tips' tracking noise alone gives (0: the fixed threshold).
         open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
             settled value is opening or closing, not turning: such frames are not measured (0
             disables). While the tripod closes further the settled value follows it; while it holds
@@ -66,6 +68,7 @@ class IntentConfig:
     angle_sigma0: float = 0.05
     anchor_window: float = 0.2
     rate_sigma0: float = 0.3
+    settle_noise: float = 1.5
     filter: bool = True
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
@@ -137,6 +140,7 @@ class IntentEstimator:
         self._angle_noise = NoiseLevel(c.angle_sigma0)  # per-frame angle noise of the stream (rad)
         self._theta_base = 0.0  # the grip's twist (rad) at its reference (0, or at a re-latch)
         self._pre: list[tuple[float, list[list[float]]]] = []  # settled closed frames before activation
+        self._t_anchor: float | None = None  # time of the anchor while later frames still refine it
         self._t_kf: float | None = None  # time of the filter's state
         self._measured_last = False  # the previous valid frame was measured (for the noise level)
         self._t_last: float | None = None  # time of the last valid frame
@@ -231,11 +235,12 @@ class IntentEstimator:
         e_f = tri.closure
         rate_f = self._closure_rate(self._hist_f, t, (e_f[0] + e_f[1] + e_f[2]) / 3.0)
         rate = self._closure_rate(self._hist_r, t, e_mean_raw)
-        ev = self.gate.update(
-            tri.max_distance, tri.min_distance if not tri.degenerate else 0.0, dt_frame, palm_scale, rate_f
-        )
+        # the closure rate tracking noise alone gives over the rate's window (filtered tips)
+        floor = c.settle_noise * self._noise / max(self.gate.config.t_on, 0.1)
+        dmin = tri.min_distance if not tri.degenerate else 0.0
+        ev = self.gate.update(tri.max_distance, dmin, dt_frame, palm_scale, rate_f, settle_floor=floor)
         if not ev.active or ev.activated:
-            self._remember_settled(tri, rate_f, palm_scale, t, gap)
+            self._remember_settled(tri, rate_f, palm_scale, t, gap, floor)
         if ev.activated:
             if tri.degenerate:  # the gate refuses degenerate tripods, but be explicit
                 return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
@@ -285,6 +290,9 @@ class IntentEstimator:
         # this frame's twist since the reference: the least-squares in-plane rotation of the raw tips
         # (the filter smooths it; filtering the tips first would only add lag)
         self._measure(_centred(self._P_last_raw), t)
+        if self._t_anchor is not None and t - self._t_anchor > c.anchor_window:
+            self._kf.freeze_anchor()  # the anchor is refined over the frames around activation only
+            self._t_anchor = None
         lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
         target = self._theta_at_activation + self._theta_base + self._kf.twist
         dtheta = min(max(target - self.theta_task, -lim), lim)
@@ -302,13 +310,13 @@ class IntentEstimator:
         self._measured_last = False
         return self._state(False, False, 0.0, valid=True, relatched=False, P=P)
 
-    def _remember_settled(self, tri, rate_f: float, scale: float, t: float, gap: bool) -> None:
+    def _remember_settled(self, tri, rate_f: float, scale: float, t: float, gap: bool, floor: float) -> None:
         """Keep the raw tips of the recent frames (``anchor_window`` s) in which the tripod was closed
         and settled, as the gate wants it before it activates (for the grip's anchor)."""
         g = self.gate.config
         k = scale if g.relative else 1.0
         ok = not tri.degenerate and tri.max_distance < g.d_on * k
-        ok = ok and (g.v_settle <= 0 or abs(rate_f) <= g.v_settle * k)
+        ok = ok and (g.v_settle <= 0 or abs(rate_f) <= max(g.v_settle * k, floor))
         if not ok or gap:
             self._pre = []
             if not ok:
@@ -330,7 +338,7 @@ class IntentEstimator:
         for t, P_c in frames[1:]:
             self._measure(P_c, t)
         self._kf.anchor()
-        self._t_ref = frames[-1][0]
+        self._t_ref = self._t_anchor = frames[-1][0]
 
     def _measure(self, P_c: list[list[float]], t: float) -> None:
         """Measure the centred raw tips ``P_c`` at ``t`` s against the reference and filter the angle."""

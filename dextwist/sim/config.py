@@ -15,13 +15,14 @@ import numpy as np
 
 from dextwist.errors import ConfigError
 
-OBJECT_KINDS = ("cap", "key", "knob")
+OBJECT_KINDS = ("cap", "key", "knob", "bolt")
+THREADS = ("right", "left")
 COLLISIONS = ("exact", "hull")
 HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
 PAD_KINDS = ("rigid", "soft")
 PAD_ROLLING = ("patch", "hysteresis")
-#: ``pad = "rigid"``: the fingertip coefficients of rounds 1–3 (per body; Bullet adds the object's)
+#: ``pad = "rigid"``: the rigid fingertip's coefficients (per body; Bullet adds the object's)
 RIGID_SPINNING = 0.003
 RIGID_ROLLING = 0.0001
 
@@ -60,8 +61,8 @@ class HandSimConfig:
             over the physics steps of one frame (what a hand controller at a higher rate does), instead of
             jumping.
         interpolate_base: ramp the hand's base (the arm) the same way, from its last target to the new
-            arm command over the physics steps of a frame (rounds 1–5 moved the constraint's target once
-            per frame: a 30 Hz arm command reached the hand as a step, every frame).
+            arm command over the physics steps of a frame (off: the constraint's target moves once per
+            frame, so a 30 Hz arm command reaches the hand as a step, every frame).
         base_lead_steps: the ramped target runs this many physics steps ahead: Bullet's fixed
             constraint removes a quarter of its error per step, so it follows a moving target 4 steps
             behind (measured, independent of the hand's mass and of ``erp``: 2.5 mm at 0.3 m/s, 5.8 mm
@@ -75,7 +76,7 @@ class HandSimConfig:
         contact_stiffness, contact_damping: soft-contact parameters of the fingertips (N/m, N·s/m); None
             keeps Bullet's rigid contact (or, with ``pad_stiffness``, the pad's Hertz stiffness).
         pad: fingertip pad model. ``"rigid"``: spinning 0.003 m and rolling 0.0001 m per body (Bullet
-            adds the object's own 0.003 / 0.0001: pair values 0.006 / 0.0002 m), the values of rounds 1–3.
+            adds the object's own 0.003 / 0.0001: pair values 0.006 / 0.0002 m).
             ``"soft"``: an elastomer hemisphere, Hertz patch radius a = (3 N R*/(4 E*))^(1/3) at
             ``pad_force`` (:func:`pad_contact`); the pair's torsional length (3π/16) μ a and rolling length
             a (``pad_rolling = "patch"``: the pressure centre at the patch edge) or (3/16) α a
@@ -225,7 +226,8 @@ def pad_contact(c: HandSimConfig, sphere_radius: float = 0.012) -> PadContact:
 
 @dataclass(frozen=True)
 class ObjectConfig:
-    """The object the tripod turns: ``cap``, ``key`` or ``knob`` (see :mod:`dextwist.sim.objects`).
+    """The object the tripod turns: ``cap``, ``key``, ``knob`` (see :mod:`dextwist.sim.objects`) or
+    ``bolt`` (:mod:`dextwist.sim.bolt`).
 
     Placement happens when the first grip activates: the object's revolute axis is the robot tripod's
     latched screw axis a_ref (robot palm frame → world through the hand's actual pose), through the
@@ -248,8 +250,8 @@ class ObjectConfig:
         interference: how far (m) the rim reaches into the tip spheres at placement, so that the position
             servos press the object (a human presses the cap; the vector stage does not know it is there).
             0.8 mm: the default soft pad's Hertz indentation a²/R_eq at about 15 N (0.6 mm at 10 N,
-            0.9 mm at 20 N, on a 20 mm cap); before the soft pad it was 1.5 mm, which the pad's contact
-            stiffness turns into 35–60 N on a thumb pressing along its own length.
+            0.9 mm at 20 N, on a 20 mm cap); 1.5 mm suits the rigid pad, and the soft pad's contact
+            stiffness turns it into 35–60 N on a thumb pressing along its own length.
         centre: ``"circumcentre"`` (default: the axis through the centre of the circle through the
             three tip-sphere centres, projected on the plane ⊥ a_ref, so that all three touch a round rim)
             or ``"centroid"`` (through the tip frames' centroid, about which the kinematic objective turns
@@ -284,11 +286,17 @@ class ObjectConfig:
             inertia about the axis (kg·m²), added to the plate's.
         settle, settle_time: the first grip places the object once every tip sphere is within
             ``settle`` (m) of its commanded position, or ``settle_time`` (s) after the gate opened
-            (``settle_time`` 0: at the activation frame, as in rounds 1–5).
+            (``settle_time`` 0: at the activation frame).
+        pitch: the bolt's thread pitch (m per turn; M8 coarse: 1.25 mm), ``thread`` its hand (``right``:
+            a turn counter-clockwise about the object's axis, which points away from the palm into the
+            hole, drives the head into it; see :mod:`dextwist.sim.bolt`).
+        seat_friction_torque, seat_advance: the bolt's friction torque grows linearly from
+            ``friction_torque`` at placement to ``seat_friction_torque`` (N·m) once the head has advanced
+            ``seat_advance`` (m) into the hole (and back down as it is backed out).
         collision: ``"exact"`` (Bullet's implicit cylinder: contacts where the geometry is) or ``"hull"``
             (Bullet's default for a URDF cylinder, a convex mesh hull whose contacts begin 0.9–1.0 mm
-            outside the geometry, measured: the collision of rounds 1–5, whose real interference was
-            therefore ``interference`` + ~1 mm).
+            outside the geometry, measured, so that its real interference is ``interference`` + ~1
+            mm).
     """
 
     kind: str = "cap"
@@ -318,6 +326,10 @@ class ObjectConfig:
     collision: str = "exact"
     settle: float = 0.002
     settle_time: float = 0.3
+    pitch: float = 0.00125
+    thread: str = "right"
+    seat_friction_torque: float = 0.06
+    seat_advance: float = 0.0025
 
     def __post_init__(self) -> None:
         if self.collision not in COLLISIONS:
@@ -348,6 +360,15 @@ class ObjectConfig:
             raise ConfigError(f"object.key_inertia must be ≥ 0, got {self.key_inertia}")
         if self.friction_torque < 0 or self.damping < 0 or self.mass <= 0 or self.height <= 0:
             raise ConfigError("object: need friction_torque ≥ 0, damping ≥ 0, mass > 0, height > 0")
+        if self.thread not in THREADS:
+            raise ConfigError(f"object.thread must be one of {THREADS}, got {self.thread!r}")
+        if not 0 < self.pitch <= 0.01:
+            raise ConfigError(f"object.pitch must be in (0, 0.01] m per turn, got {self.pitch!r}")
+        if self.seat_friction_torque < 0 or not self.seat_advance > 0:
+            raise ConfigError(
+                f"object: need seat_friction_torque ≥ 0 and seat_advance > 0, got "
+                f"{self.seat_friction_torque!r}, {self.seat_advance!r}"
+            )
 
 
 def object_defaults(kind: str) -> ObjectConfig:
@@ -357,6 +378,14 @@ def object_defaults(kind: str) -> ObjectConfig:
     if kind == "key":
         return ObjectConfig(
             kind="key", height=0.025, mass=0.02, friction_torque=0.01, damping=5e-3, top_margin=0.003
+        )
+    if kind == "bolt":  # a knurled head on an M8 shaft (dextwist.sim.bolt)
+        # the head's palm-side face 2 mm below the highest tip-sphere centre: the rim meets the spheres
+        # below their equator, clear of the distal links (measured on bolt_drive tuning seeds 0-3 with
+        # the bolt strategy: carried RMSE 4.8 / 14.0 / 3.3 / 4.2° at 0 mm, 4.0 / 4.4 / 3.4 / 2.9° at
+        # -2 mm; at -4 mm the spheres slip over the edge, 180-290°; +2 mm: 10.8 / 20.1 / 3.3 / 9.5°)
+        return ObjectConfig(
+            kind="bolt", height=0.015, mass=0.03, friction_torque=0.02, damping=1e-4, top_margin=-0.002
         )
     return ObjectConfig(kind=kind)
 
