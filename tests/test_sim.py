@@ -272,6 +272,22 @@ def test_cli_sim_writes_result_and_plot(tmp_path):
     assert str(res["mode"]) == "vector" and str(res["object_kind"]) == "cap"
     assert res["object_angle"].shape == (len(rec),) and res["q_actual"].shape == res["q"].shape
     assert png.stat().st_size > 10_000
+    # the viewer draws the simulated object where it is: fixed in the world, at the robot's tips
+    from dextwist.viz.scene import HandScene
+    from dextwist.viz.states import FrameBuilder
+
+    t0 = int(res["object_frame"])
+    assert t0 >= 0
+    hand = dextwist.RobotHand.load("allegro_right")
+    frames = list(FrameBuilder(HandScene(hand, None)).from_result(res, rec))
+    assert all(f.object_pose is None for f in frames[:t0])
+    pose = frames[t0].object_pose
+    tips = hand.tips_in_palm(res["q_actual"][t0], TRIPOD_ROLES)  # (3, 3) sphere centres, palm frame
+    axis, origin = pose[:3, 2], pose[:3, 3]
+    d = tips - origin
+    radial = np.linalg.norm(d - np.outer(d @ axis, axis), axis=1)
+    assert np.all(np.abs(radial - float(res["object_radius"]) - 0.012) < 0.004)
+    assert main(["view", str(out), "--recording", str(src), "--html", str(tmp_path / "v.html")]) == 0
 
 
 @pytest.mark.parametrize("servo", SERVOS)

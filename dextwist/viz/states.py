@@ -75,6 +75,25 @@ class FrameBuilder:
             return 1.0
         return 1.0 if tri.normal @ self.desc.palm_normal >= 0 else -1.0
 
+    def _object_poses(self, res, T: int) -> np.ndarray | None:
+        """The stored object's pose in the robot palm frame per frame ((T, 4, 4)), or None. A
+        simulation result stores one world-fixed pose (4, 4) and the mount's actual pose per frame
+        (``mount_actual`` (T, 4, 4)); a (T, 4, 4) ``object_pose`` is already in the palm frame."""
+        if "object_pose" not in res:
+            return None
+        pose = np.asarray(res["object_pose"], float)
+        if pose.shape == (T, 4, 4):
+            return pose
+        if pose.shape != (4, 4) or "mount_actual" not in res:
+            raise InputError(
+                f"object_pose has shape {pose.shape}: expected (T, 4, 4) in the palm frame, or (4, 4) in "
+                "the world with mount_actual (T, 4, 4)"
+            )
+        T_world_mount = np.asarray(res["mount_actual"], float)
+        T_palm_mount = self.hand.T_frame_to_palm(self.hand.neutral(), self.desc.mount_frame)
+        T_world_palm = T_world_mount @ np.linalg.inv(T_palm_mount)
+        return np.linalg.inv(T_world_palm) @ pose
+
     def _object(self, f: VizFrame, ref: TwistReference | None, theta_episode: float) -> None:
         if self.object_mode == "virtual" and f.active and ref is not None:
             f.object_pose, f.object_radius = virtual_object(ref)
@@ -133,7 +152,7 @@ class FrameBuilder:
             else np.cumsum(np.diff(np.concatenate([[False], active]).astype(int)) > 0)
         )
         held = np.asarray(res["held"], bool) if "held" in res else np.zeros(T, bool)
-        obj_pose = np.asarray(res["object_pose"], float) if "object_pose" in res else None
+        obj_pose = self._object_poses(res, T)
         obj_angle = np.asarray(res["object_angle"], float) if "object_angle" in res else None
         th_ep = np.asarray(res["theta_episode"], float) if "theta_episode" in res else None
         th_task = np.asarray(res["theta_task"], float)
@@ -175,8 +194,10 @@ class FrameBuilder:
                     a = Tp[:3, :3].T @ tri.normal
                     f.human_axis = R_P @ (a if a[2] >= 0 else -a)
             if obj_pose is not None and self.object_mode == "auto":
-                f.object_pose = obj_pose[t]
-                f.object_angle = float(obj_angle[t]) if obj_angle is not None else 0.0
+                angle = float(obj_angle[t]) if obj_angle is not None else 0.0
+                placed = np.isfinite(angle)  # (a simulated object exists from its placement on)
+                f.object_pose = obj_pose[t] if placed else None
+                f.object_angle = angle if placed else 0.0
                 if "object_radius" in res:
                     f.object_radius = float(np.asarray(res["object_radius"]).reshape(-1)[0])
             else:
