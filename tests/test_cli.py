@@ -40,6 +40,7 @@ def test_retarget_writes_the_result_contract(rec_path, tmp_path, mode, capsys):
     T = len(res["active"])
     assert res["q"].shape == (T, 16) and res["arm_cmd"].shape == (T, 4, 4)
     assert str(res["mode"]) == mode and str(res["solver"]) == "fd"
+    assert str(res["strategy"]) == ("fingers" if mode == "dextwist" else "vector")
     assert np.all(np.isnan(res["axis_dev"][~res["active"]]))
     assert "grips" in capsys.readouterr().out
 
@@ -116,3 +117,19 @@ def test_retarget_with_the_ratchet_strategy_turns_the_arm(rec_path, tmp_path):
     assert a.any()
     np.testing.assert_allclose(r["theta_arm"][a], r["theta_robot"][a], atol=0.01)  # (the relief)
     assert np.abs(outs["fingers"]["theta_arm"][a]).max() < np.abs(r["theta_arm"][a]).max()
+
+
+def test_a_simulation_runs_the_config_strategy_or_the_object_own():
+    from dextwist.cli.common import sim_strategy
+
+    assert sim_strategy("fingers", "cap") == "ratchet"  # a hand on an arm: the ratchet
+    assert sim_strategy("fingers", "knob") == "ratchet"
+    assert sim_strategy("fingers", "key") == "key" and sim_strategy("fingers", "bolt") == "bolt"
+    assert sim_strategy("key", "key") == "key" and sim_strategy("ratchet", "bolt") == "ratchet"
+
+
+@pytest.mark.parametrize("argv", [["eval", "-n", "0"], ["sim-eval", "-n", "-1"], ["eval", "--workers", "0"]])
+def test_counts_below_one_are_refused(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2 and "must be ≥ 1" in capsys.readouterr().err

@@ -65,3 +65,27 @@ def test_command_filter_follows_a_smooth_command_closely():
 def test_command_config_is_checked():
     with pytest.raises(ConfigError):
         CommandConfig(rate_limit=-1.0)
+
+
+@pytest.mark.parametrize("what", ["whole hand", "thumb tip"])
+def test_a_stream_starting_unusable_ramps_from_the_held_pose(what):
+    """A stream whose first frames are held (NaN keypoints) sends the neutral pose for them; its
+    first usable frame is rate-limited from there (it jumped 0.9 rad in one 33 ms frame, 27 rad/s
+    against 7 rad/s)."""
+    from dextwist.evaluation.metrics import velocity_over
+    from dextwist.evaluation.runner import run_recording
+    from dextwist.pipeline.config import load_config
+    from dextwist.pipeline.retargeter import Retargeter
+    from dextwist.recording import recording_from_arrays
+    from dextwist.synth.world import make_world_twist_recording
+
+    data = make_world_twist_recording(3, n_grips=1).to_arrays()
+    kp = data["keypoints"].copy()
+    tip = ... if what == "whole hand" else 4  # avp25 and mano21 both put the thumb tip at 4
+    kp[:3, tip] = np.nan
+    rec = recording_from_arrays({**data, "keypoints": kp})
+    rt = Retargeter(load_config("default"))
+    res = run_recording(rt, rec)
+    assert res["held"][:3].all() and not res["held"][3:10].all()
+    assert np.allclose(res["q"][:3], rt.hand.neutral())
+    assert not velocity_over(res).any()

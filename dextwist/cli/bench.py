@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from dextwist.cli.common import positive_int
 from dextwist.evaluation.bench import bench_pipeline, bench_vector, default_backends
 from dextwist.recording import load_recording
 from dextwist.solvers import available
@@ -16,7 +17,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default="",
         help="extra gn_qp rows with these QP solvers, e.g. osqp,proxqp,quadprog,clarabel",
     )
-    p.add_argument("-n", "--recordings", type=int, default=4, help="generated twist recordings")
+    p.add_argument("-n", "--recordings", type=positive_int, default=4, help="generated twist recordings")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--config", default="default")
     p.add_argument(

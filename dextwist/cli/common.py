@@ -41,8 +41,10 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
         "--strategy",
         choices=STRATEGIES,
         default=None,
-        help="who turns a grip: the tripod joints (fingers, the default) or the arm while the fingers "
-        "hold (ratchet; twist.grip.strategy)",
+        help="who turns a grip (twist.grip.strategy): the tripod joints (fingers), the arm while the "
+        "fingers hold (ratchet), a face pinch on a key's bow turned by the arm (key), the ratchet "
+        "following a bolt's head along its axis (bolt). Default: the config's (fingers in the bundled "
+        "ones); for sim, the rule of sim_strategy",
     )
     p.add_argument(
         "--mirror",
@@ -82,10 +84,42 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     return apply_changes(cfg, changes)
 
 
+OBJECT_STRATEGIES = {"key": "key", "bolt": "bolt"}
+
+
+def positive_int(text: str) -> int:
+    """An argparse type: an integer ≥ 1 (a count of recordings, workers, frames)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer ≥ 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be ≥ 1, got {n}")
+    return n
+
+
+def sim_strategy(configured: str, object_kind: str) -> str:
+    """The grip strategy a simulation runs when the command line names none: the config's when it
+    names one other than the bundled default ``fingers``; otherwise the object's own (``key`` for a
+    key, ``bolt`` for a bolt) and ``ratchet`` for a cap or knob, because the simulated hand is on an
+    arm (its base follows the arm command) and the ratchet is the strategy that turns a held object
+    there (docs/simulation.md, "Which strategy: the rule")."""
+    if configured != "fingers":
+        return configured
+    return OBJECT_STRATEGIES.get(object_kind, "ratchet")
+
+
 def method_config_name(args: argparse.Namespace) -> str:
     from dextwist.pipeline.config import bundled_configs
 
     return args.config or (args.robot if args.robot in bundled_configs() else "default")
 
 
-__all__ = ["Method", "add_pipeline_arguments", "config_from_args", "method_config_name"]
+__all__ = [
+    "Method",
+    "add_pipeline_arguments",
+    "config_from_args",
+    "method_config_name",
+    "positive_int",
+    "sim_strategy",
+]

@@ -11,7 +11,7 @@ import argparse
 import sys
 import time
 
-from dextwist.cli.common import method_config_name
+from dextwist.cli.common import method_config_name, positive_int
 from dextwist.evaluation import ablation_methods, default_workers, evaluate, standard_methods
 from dextwist.evaluation.metrics import format_table
 
@@ -26,7 +26,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--refine", default="warm", help="comma-separated refine modes: restart,warm")
     p.add_argument(
-        "-n", "--recordings", type=int, default=None, help="recordings per family (default 6; standard: 20)"
+        "-n",
+        "--recordings",
+        type=positive_int,
+        default=None,
+        help="recordings per family (default 6; standard: 20)",
     )
     p.add_argument("--suite", default="families", choices=("families", "standard"))
     p.add_argument(
@@ -42,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="first seed (offset into the report/tuning seeds)")
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the standard suite (mm)")
-    p.add_argument("--workers", type=int, default=default_workers())
+    p.add_argument("--workers", type=positive_int, default=default_workers())
     p.add_argument("--no-progress", action="store_true", help="no progress bar (shown on a terminal)")
     p.add_argument(
         "--ablation",

@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.cli.common import add_pipeline_arguments, config_from_args, sim_strategy
 from dextwist.sim.config import (
     COLLISIONS,
     HOLD_BASE,
@@ -173,12 +173,11 @@ def run(args: argparse.Namespace) -> int:
 
     rec = load_recording(args.recording)
     cfg = apply_changes(config_from_args(args), squeeze_changes(args))
-    if cfg.mode == "dextwist" and not getattr(args, "strategy", None):
-        # the simulated hand is on an arm (its base follows the arm command): the strategy rule of
-        # docs/simulation.md gives the wrist ratchet (--strategy fingers for the other)
-        cfg = apply_changes(cfg, {"twist": {"grip": {"strategy": "ratchet"}}})
-    rt = Retargeter(cfg)
     scfg = sim_config_from_args(args)
+    if cfg.mode == "dextwist" and not getattr(args, "strategy", None):
+        strategy = sim_strategy(cfg.twist.grip.strategy, scfg.object.kind)
+        cfg = apply_changes(cfg, {"twist": {"grip": {"strategy": strategy}}})
+    rt = Retargeter(cfg)
     res = run_sim(rt, rec, scfg, progress=False if args.no_progress else None)
     save_result(args.output, res)
     m = sim_metrics([res])

@@ -8,7 +8,7 @@ import os
 import time
 from pathlib import Path
 
-from dextwist.cli.common import method_config_name
+from dextwist.cli.common import OBJECT_STRATEGIES, method_config_name, positive_int
 from dextwist.cli.sim import add_sim_arguments, sim_config_from_args, squeeze_changes
 
 LEGEND = """
@@ -39,7 +39,7 @@ def with_strategies(methods: list, strategies: list[str]) -> list:
 
     bad = [s for s in strategies if s not in STRATEGIES]
     if bad or not strategies:
-        raise ConfigError(f"--strategies: each must be one of {STRATEGIES}, got {','.join(strategies)!r}")
+        raise ConfigError(f"--strategies: each must be one of {STRATEGIES}, got {','.join(bad)!r}")
     out = []
     for m in methods:
         if m.changes.get("mode") != "dextwist":
@@ -66,12 +66,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="comma-separated grip strategies of the DexTwist rows: fingers (the tripod joints turn the "
         "grip), ratchet (the arm turns it while the fingers hold), key (a face pinch on a key's bow, "
-        "turned by the arm; docs/simulation.md); default fingers,ratchet, with --object key: key",
+        "turned by the arm), bolt (the ratchet following a bolt's head along its axis; docs/simulation.md); "
+        "default fingers,ratchet, with --object key: key, with --object bolt: bolt",
     )
     p.add_argument(
         "-n",
         "--recordings",
-        type=int,
+        type=positive_int,
         default=None,
         help="number of twist recordings of the standard suite (default 9: every direction), or per "
         "family with --family (default 4)",
@@ -93,7 +94,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-vector", action="store_true", help="leave out the vector baseline's row")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
-    p.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    p.add_argument("--workers", type=positive_int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--plot-dir", default=None, help="write one figure per method and recording here")
     p.add_argument("--save-dir", default=None, help="write every simulated result .npz here")
     p.add_argument("--no-progress", action="store_true")
@@ -109,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.sim.evaluation import format_sim_table, run_sim_methods, sim_metrics
 
     cfg_name = method_config_name(args)
-    key = getattr(args, "object", None) == "key"
-    if args.strategies is None:
-        args.strategies = "key" if key else "fingers,ratchet"
+    kind = getattr(args, "object", None)
+    key = kind == "key"
+    if args.strategies is None:  # the object's own strategy, or both general ones for a cap or knob
+        args.strategies = OBJECT_STRATEGIES.get(kind, "fingers,ratchet")
     if key and not args.family:
         args.family = "key_unlock"  # (the standard suite's 100-250° twists cannot respect a lock's range)
     methods = with_strategies(

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 
+from dextwist.cli.common import positive_int
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out-dir", required=True, help="folder to write the .npz recordings into")
     p.add_argument("--kind", choices=["twist", "gesture"], default="twist")
-    p.add_argument("-n", "--recordings", type=int, default=20)
+    p.add_argument("-n", "--recordings", type=positive_int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--hands", default="right", help="comma-separated: right,left")
     p.add_argument("--rate", type=float, default=30.0, help="frame rate (Hz)")

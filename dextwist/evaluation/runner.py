@@ -98,6 +98,7 @@ def run_recording(
     out["vector_solver"] = np.array(rt.config.vector.solver.name)
     out["mode"] = np.array(rt.config.mode)
     out["refine"] = np.array(rt.config.twist.refine)
+    out["strategy"] = np.array(rt.config.twist.grip.strategy if rt.config.mode == "dextwist" else "vector")
     for k, v in rec.truth.items():
         out[k] = np.asarray(v)
     return out

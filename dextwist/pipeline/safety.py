@@ -35,7 +35,11 @@ class CommandSafety:
         self.rate.reset()  # the first command of a stream is where it starts
 
     def hold(self, t: float) -> None:
-        """A frame at ``t`` (s) sends no new command (held input): the rate limit's clock goes on."""
+        """A frame at ``t`` (s) sends no new command (held input): :attr:`last` is sent again and the
+        rate limit's clock goes on. A stream whose first frames are held has sent :attr:`last` (the
+        neutral pose), so its first real command is rate-limited from there, not a jump."""
+        if self.rate.last is None:
+            self.rate.reset(self.last)
         self.rate.hold(t)
 
     def filter(self, q: np.ndarray, t: float) -> np.ndarray:
