@@ -335,3 +335,16 @@ def test_warm_up_leaves_no_trace(solver):
     warmed = run_recording(rt, rec, reset=False)
     assert np.array_equal(warmed["q"], fresh["q"])
     assert np.array_equal(warmed["theta_robot"], fresh["theta_robot"])
+
+
+def test_step_refuses_what_is_not_a_hand_frame():
+    import numpy as np
+
+    from dextwist.errors import InputError
+    from dextwist.pipeline.config import load_config
+    from dextwist.pipeline.retargeter import Retargeter
+
+    rt = Retargeter(load_config("default"))
+    for bad in (np.zeros((21, 3)), None):
+        with pytest.raises(InputError, match="HandFrame"):
+            rt.step(bad)

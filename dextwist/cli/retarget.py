@@ -30,4 +30,8 @@ def run(args: argparse.Namespace) -> int:
         f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
         f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}"
     )
+    held = int(np.asarray(res["held"], bool).sum())
+    if held:  # frames whose input was unusable (missing, NaN, unseen or glitched keypoints)
+        note = " (every frame: is the hand tracked at all?)" if held == len(rec) else ""
+        print(f"{held} of {len(rec)} frames held the last command: their keypoints were unusable{note}")
     return 0

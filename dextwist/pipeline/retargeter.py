@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from dextwist.errors import DegenerateTripodError
+from dextwist.errors import DegenerateTripodError, InputError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.handedness import check_label, mirror_frame, mirror_recording, needs_mirror
 from dextwist.human.frame import HandFrame
@@ -182,6 +182,8 @@ class Retargeter:
     def step(self, frame: HandFrame) -> RetargetResult:
         """Retarget one frame (in time order)."""
         t0 = time.perf_counter()
+        if not isinstance(frame, HandFrame):
+            raise InputError(f"Retargeter.step takes a dextwist.HandFrame, got {type(frame).__name__}")
         if frame.hand != self.desc.hand and needs_mirror(
             frame.hand, self.desc.hand, self.config.mirror, self.desc.name
         ):
