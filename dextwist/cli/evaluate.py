@@ -14,6 +14,7 @@ import time
 from dextwist.cli.common import method_config_name, positive_int
 from dextwist.evaluation import ablation_methods, default_workers, evaluate, standard_methods
 from dextwist.evaluation.metrics import format_table
+from dextwist.synth.families import family_names
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -36,7 +37,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--families",
         default=None,
-        help="comma-separated scenario families (default: all; see dextwist synth)",
+        help="comma-separated scenario families of dextwist.synth.families (default: all): "
+        + ", ".join(family_names()),
     )
     p.add_argument(
         "--seeds",
