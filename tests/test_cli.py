@@ -133,3 +133,14 @@ def test_counts_below_one_are_refused(argv, capsys):
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code == 2 and "must be ≥ 1" in capsys.readouterr().err
+
+
+def test_synth_writes_a_scenario_family(tmp_path, capsys):
+    from dextwist.recording import load_recording
+
+    assert main(["synth", "-o", str(tmp_path), "--family", "key_unlock", "-n", "2", "--seeds", "tuning"]) == 0
+    files = sorted(tmp_path.glob("key_unlock_*.npz"))
+    assert [f.name.split("_")[2] for f in files] == ["0", "1"]
+    assert "truth_key_open" in load_recording(files[0]).truth
+    assert main(["synth", "-o", str(tmp_path), "--family", "nosuch"]) == 2
+    assert "unknown scenario family 'nosuch'" in capsys.readouterr().err

@@ -1,15 +1,27 @@
-"""``dextwist synth -o DIR``: write generated recordings (design §5 contract, with their truth)."""
+"""``dextwist synth -o DIR``: write generated recordings (design §5 contract, with their truth): the
+standard suite (``--kind``), or a scenario family's recordings (``--family NAME``, its report seeds
+unless ``--seeds tuning``)."""
 
 from __future__ import annotations
 
 import argparse
 
 from dextwist.cli.common import positive_int
+from dextwist.synth.families import family_names
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out-dir", required=True, help="folder to write the .npz recordings into")
     p.add_argument("--kind", choices=["twist", "gesture"], default="twist")
+    p.add_argument(
+        "--family",
+        default=None,
+        help="write -n recordings of this scenario family of dextwist.synth.families instead (their own "
+        "hands, rates and noise; the options below are ignored): " + ", ".join(family_names()),
+    )
+    p.add_argument(
+        "--seeds", choices=["report", "tuning"], default="report", help="--family: which seeds (from --seed)"
+    )
     p.add_argument("-n", "--recordings", type=positive_int, default=20)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--hands", default="right", help="comma-separated: right,left")
@@ -22,6 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from dextwist import synth
 
+    if args.family:
+        return _write_family(args)
     kw = {"rate": args.rate, "noise_mm": args.noise_mm}
     if args.kind == "twist":
         kw.update(dropout=args.dropout, glitch_rate=args.glitch_rate)
@@ -34,4 +48,21 @@ def run(args: argparse.Namespace) -> int:
         **kw,
     )
     print(f"wrote {len(paths)} {args.kind} recordings to {args.out_dir}")
+    return 0
+
+
+def _write_family(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from dextwist.recording import save_recording
+    from dextwist.synth.families import get_family, report_seeds, tuning_seeds
+
+    family = get_family(args.family)  # an unknown name: an InputError listing the families
+    pick = report_seeds if args.seeds == "report" else tuning_seeds
+    out = Path(args.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for seed in pick(args.recordings, args.seed):
+        rec = family.make(seed)
+        save_recording(out / f"{family.name}_{seed}_{rec.hand}.npz", rec)
+    print(f"wrote {args.recordings} {family.name} recordings ({args.seeds} seeds) to {args.out_dir}")
     return 0
