@@ -86,16 +86,16 @@ class GripConfig:
     strategy: str = "fingers"
 
     def __post_init__(self) -> None:
-        check_choice("grip", "strategy", self.strategy, STRATEGIES)
-        check_choice("grip", "closure_ref", self.closure_ref, CLOSURE_REFS)
-        check_choice("grip", "direction", self.direction, DIRECTIONS)
-        check_range("grip", "prerotate", self.prerotate, -np.pi / 2, np.pi / 2)
+        check_choice("twist.grip", "strategy", self.strategy, STRATEGIES)
+        check_choice("twist.grip", "closure_ref", self.closure_ref, CLOSURE_REFS)
+        check_choice("twist.grip", "direction", self.direction, DIRECTIONS)
+        check_range("twist.grip", "prerotate", self.prerotate, -np.pi / 2, np.pi / 2)
         for k in ("arm_return_time", "place_weight", "clear_weight", "memory_time", "retreat_time"):
-            check_range("grip", k, getattr(self, k), 0.0)
+            check_range("twist.grip", k, getattr(self, k), 0.0)
         if not isinstance(self.clear_hold, bool):
-            raise ConfigError(f"grip.clear_hold must be true or false, got {self.clear_hold!r}")
+            raise ConfigError(f"twist.grip.clear_hold must be true or false, got {self.clear_hold!r}")
         for k in ("clear_margin", "retreat", "retreat_lift"):
-            check_range("grip", k, getattr(self, k), 0.0, 0.05)
+            check_range("twist.grip", k, getattr(self, k), 0.0, 0.05)
 
 
 @dataclass(frozen=True)
@@ -125,9 +125,9 @@ class FingersConfig:
     def __post_init__(self) -> None:
         for k in ("arm_assist", "resume_from_retreat"):
             if not isinstance(getattr(self, k), bool):
-                raise ConfigError(f"fingers.{k} must be true or false, got {getattr(self, k)!r}")
-        check_range("fingers", "arm_deadband", self.arm_deadband, 0.0)
-        check_range("fingers", "release_time", self.release_time, 0.0)
+                raise ConfigError(f"twist.fingers.{k} must be true or false, got {getattr(self, k)!r}")
+        check_range("twist.fingers", "arm_deadband", self.arm_deadband, 0.0)
+        check_range("twist.fingers", "release_time", self.release_time, 0.0)
 
 
 @dataclass(frozen=True)
@@ -153,9 +153,9 @@ class RatchetConfig:
     relief: float = 0.0004
 
     def __post_init__(self) -> None:
-        check_range("ratchet", "lift", self.lift, 0.0, 0.05)
-        check_range("ratchet", "dock", self.dock, 0.0, 0.2)
-        check_range("ratchet", "relief", self.relief, 0.0, 0.005)
+        check_range("twist.ratchet", "lift", self.lift, 0.0, 0.05)
+        check_range("twist.ratchet", "dock", self.dock, 0.0, 0.2)
+        check_range("twist.ratchet", "relief", self.relief, 0.0, 0.005)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:

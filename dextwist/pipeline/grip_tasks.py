@@ -53,16 +53,16 @@ class KeyConfig:
     relief: float = 0.0004
 
     def __post_init__(self) -> None:
-        check_range("key", "pad_radius", self.pad_radius, 0.0, 0.05)
-        check_range("key", "relief", self.relief, 0.0, 0.005)
-        check_range("key", "pinch_gap", self.pinch_gap, 0.0, 0.02)
-        check_range("key", "spread", self.spread, 0.0, 0.06)
-        check_range("key", "open", self.open, 0.0, 0.05)
-        check_range("key", "turn_range", self.turn_range, 0.0, np.pi, lo_open=True)
-        check_range("key", "turn_rate", self.turn_rate, 0.0, lo_open=True)
-        check_range("key", "close_time", self.close_time, 0.0, 1.0)
-        check_range("key", "dock", self.dock, 0.0, 0.2)
-        check_range("key", "lift", self.lift, 0.0, 0.05)
+        check_range("twist.key", "pad_radius", self.pad_radius, 0.0, 0.05)
+        check_range("twist.key", "relief", self.relief, 0.0, 0.005)
+        check_range("twist.key", "pinch_gap", self.pinch_gap, 0.0, 0.02)
+        check_range("twist.key", "spread", self.spread, 0.0, 0.06)
+        check_range("twist.key", "open", self.open, 0.0, 0.05)
+        check_range("twist.key", "turn_range", self.turn_range, 0.0, np.pi, lo_open=True)
+        check_range("twist.key", "turn_rate", self.turn_rate, 0.0, lo_open=True)
+        check_range("twist.key", "close_time", self.close_time, 0.0, 1.0)
+        check_range("twist.key", "dock", self.dock, 0.0, 0.2)
+        check_range("twist.key", "lift", self.lift, 0.0, 0.05)
 
 
 @dataclass(frozen=True)
@@ -93,13 +93,13 @@ class BoltConfig:
     relief: float | None = None
 
     def __post_init__(self) -> None:
-        check_range("bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
-        check_choice("bolt", "thread", self.thread, ("right", "left"))
-        check_range("bolt", "arm_rate", self.arm_rate, 0.0)
+        check_range("twist.bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
+        check_choice("twist.bolt", "thread", self.thread, ("right", "left"))
+        check_range("twist.bolt", "arm_rate", self.arm_rate, 0.0)
         if self.relief is not None:
-            check_range("bolt", "relief", self.relief, 0.0, 0.005)
+            check_range("twist.bolt", "relief", self.relief, 0.0, 0.005)
         if not isinstance(self.hold_axis, bool):
-            raise ConfigError(f"bolt.hold_axis must be true or false, got {self.hold_axis!r}")
+            raise ConfigError(f"twist.bolt.hold_axis must be true or false, got {self.hold_axis!r}")
 
     @property
     def lead(self) -> float:
