@@ -33,19 +33,16 @@ def _fingers(rt: Any) -> GripStrategy:
     )
 
 
+def _ratchet_args(rt: Any) -> tuple:
+    """The arguments of :class:`~.ratchet.RatchetStrategy` (and of the strategies built on it)."""
+    cfg = rt.config
+    return (rt.hand, rt.tripod_idx, cfg.twist.grip, cfg.twist.ratchet, cfg.vector.pinch.t_ramp)
+
+
 def _ratchet(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.ratchet import RatchetStrategy
 
-    cfg = rt.config
-    return RatchetStrategy(
-        rt.hand,
-        rt.tripod_idx,
-        cfg.twist.grip,
-        cfg.twist.ratchet,
-        cfg.vector.pinch.t_ramp,
-        rt.T_mount_palm,
-        rt.levers,
-    )
+    return RatchetStrategy(*_ratchet_args(rt), rt.T_mount_palm, rt.levers)
 
 
 def _key(rt: Any) -> GripStrategy:
@@ -60,17 +57,7 @@ def _key(rt: Any) -> GripStrategy:
 def _bolt(rt: Any) -> GripStrategy:
     from dextwist.pipeline.strategies.bolt_grip import BoltStrategy
 
-    cfg = rt.config
-    return BoltStrategy(
-        rt.hand,
-        rt.tripod_idx,
-        cfg.twist.grip,
-        cfg.twist.ratchet,
-        cfg.vector.pinch.t_ramp,
-        rt.T_mount_palm,
-        rt.levers,
-        bolt=cfg.twist.bolt,
-    )
+    return BoltStrategy(*_ratchet_args(rt), rt.T_mount_palm, rt.levers, bolt=rt.config.twist.bolt)
 
 
 def _vector(rt: Any) -> GripStrategy:
