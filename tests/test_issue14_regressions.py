@@ -42,7 +42,9 @@ def test_regrasps_opening_75_to_85_mm_are_never_merged(rt, rate):
         assert (n, merged, missed) == (3, 0, 0)
         between = ~res["truth_active"] & (np.cumsum(res["truth_active"]) > 0) & ~res["active"]
         th = res["theta_task"]
-        moved = np.abs(np.diff(th))[between[1:]]
+        # the frame that ends an episode may set θ back (the release roll-back), not after it
+        after_end = between[1:] & ~res["active"][:-1]
+        moved = np.abs(np.diff(th))[after_end]
         assert moved.max(initial=0.0) < 1e-12  # nothing integrated while released
 
 
@@ -153,3 +155,20 @@ def test_a_finger_moving_fast_is_not_a_glitch_but_a_tip_jumping_alone_is(rt):
     conf = rec.confidence.copy()
     conf[k : k + 5, L.tips["ring"]] = 0.0  # the ring tip (vector stage only) not seen
     assert not run_recording(rt, replace(rec, confidence=conf))["held"][k : k + 5].any()
+
+
+def test_the_twist_carried_over_many_grips_is_not_lost_at_each_release(rt):
+    """Issue 14 (bolt_drive): the first frames of each release were integrated as twist before the
+    gate ended the episode, so θ_task fell 2-7 % short of the true twist over 13 grips. Now the
+    tripod opening beyond the grip holds θ, and a release rolls its first frames back: over 9-grip
+    bolt sessions θ_task's carried error stays within a few degrees on average (it was −11.6°)."""
+    from dextwist.evaluation.metrics import carried_error
+    from dextwist.synth.bolt import make_bolt_recording
+
+    errs = []
+    for seed in tuning_seeds(8, start=60):
+        rec = make_bolt_recording(seed, total_deg=(560.0, 600.0), min_grips=9)
+        errs.append(carried_error(run_recording(rt, rec)) / DEG)
+    errs = np.array(errs)
+    assert abs(errs.mean()) < 5.0, errs
+    assert np.sqrt(np.mean(errs**2)) < 8.0, errs

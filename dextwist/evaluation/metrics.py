@@ -43,6 +43,8 @@ class TrackingMetrics:
     missed_grips: int = 0
     vel_over_pct: float = float("nan")
     held_pct: float = float("nan")
+    carried_deg: float = float("nan")
+    carried_robot_deg: float = float("nan")
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -71,13 +73,16 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
     Against the generator's truth (:func:`truth_error`, :func:`grip_counts`): ``truth_rmse``
     θ_robot vs the true twist over each true grip; ``true/merged/missed_grips``. Limits:
     ``vel_over_pct`` the share of frames whose command moves a joint faster than its limit
-    (:func:`velocity_over`); ``held_pct`` the share of frames held.
+    (:func:`velocity_over`); ``held_pct`` the share of frames held. ``carried``/``carried_robot``: the
+    twist error of θ_task / θ_robot carried to the end of each recording (:func:`carried_error`), RMS
+    over the recordings.
     """
     e, g, ax, cl, dr, lim, it, tm, tr = [], [], [], [], [], [], [], [], []
     grips = [0, 0, 0]  # true grips, merged, missed
     over, frames, held = 0, 0, 0
     arm_abs, rob_abs = 0.0, 0.0
     th_r, th_t = [], []
+    carried, carried_r = [], []
     episodes = 0
     for r in results:
         a = np.asarray(r["active"], bool)
@@ -98,6 +103,8 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         if "truth_theta" in r:
             it.append(_intent_error(r))
             tr.append(truth_error(r))
+            carried.append(carried_error(r))
+            carried_r.append(carried_error(r, "theta_robot"))
             for k, v in enumerate(grip_counts(r)):
                 grips[k] += v
         if "q" in r and "timestamps" in r:
@@ -132,6 +139,8 @@ def tracking_metrics(results: list[dict[str, np.ndarray]]) -> TrackingMetrics:
         missed_grips=grips[2],
         vel_over_pct=100.0 * over / frames if frames else float("nan"),
         held_pct=100.0 * held / frames if frames else float("nan"),
+        carried_deg=float(deg(np.sqrt(np.mean(np.square(carried))))) if carried else float("nan"),
+        carried_robot_deg=float(deg(np.sqrt(np.mean(np.square(carried_r))))) if carried else float("nan"),
     )
 
 
@@ -188,6 +197,17 @@ def truth_error(r: dict[str, np.ndarray]) -> np.ndarray:
         i0 = sel[0]
         out.append((th[sel] - th[i0]) - (tr[sel] - tr[i0]))
     return np.concatenate(out) if out else np.zeros(0)
+
+
+def carried_error(r: dict[str, np.ndarray], key: str = "theta_task") -> float:
+    """The twist lost or gained over the whole recording (rad): the change of ``key`` (θ_task, the
+    operator's accumulated twist, or θ_robot, the robot's accumulated turning) from the first to the
+    last frame minus the true twist's (``truth_theta``). Per-grip errors that are small but of one
+    sign add up here (issue 14: the release's first frames read as twist)."""
+    th, tr = np.asarray(r[key], float), np.asarray(r["truth_theta"], float)
+    if len(th) == 0:
+        return 0.0
+    return float((th[-1] - th[0]) - (tr[-1] - tr[0]))
 
 
 def grip_counts(r: dict[str, np.ndarray]) -> tuple[int, int, int]:
@@ -258,6 +278,8 @@ def format_table(rows: list[tuple[str, TrackingMetrics]], title: str = "", truth
     if truth:
         cols[5:5] = [
             ("truth RMSE°", "truth_rmse_deg", "{:.1f}"),
+            ("carry task°", "carried_deg", "{:.1f}"),
+            ("carry robot°", "carried_robot_deg", "{:.1f}"),
             ("merged", "merged_grips", "{:d}"),
             ("missed", "missed_grips", "{:d}"),
             ("> v lim %", "vel_over_pct", "{:.2f}"),

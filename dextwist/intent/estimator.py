@@ -54,6 +54,18 @@ class IntentConfig:
         filter_min_cutoff, filter_beta: One-Euro filter of the tips for the gate and the axis
             (``filter=False`` disables it; the twist is measured on the raw tips, see ``twist_q``).
         default_rate: frame rate (Hz) assumed for the first frame's interval.
+        freeze_tol, freeze_noise: the release freeze (issue 14): while the mean raw tip distance is
+            above the grip's settled value by more than ``max(freeze_tol, freeze_noise × tracking
+            noise)`` m (well below ``open_tol``), the frame is not measured and θ is held; it resumes
+            when the tripod comes back (the twist is measured against the grip's reference, so a
+            held frame loses nothing). ``freeze_noise = 0`` disables.
+        rollback_tol, rollback_noise, rollback_window: the release roll-back (issue 14, docs/intent.md
+            "Release roll-back"). When an episode ends, the frames just before it in which the tripod
+            was already open wider than the grip (mean raw tip distance above the grip's settled value
+            by more than ``max(rollback_tol, rollback_noise × tracking noise)`` m, in one unbroken run
+            up to the end) were the release beginning, not twist: θ_task is set back to its value at
+            the last frame before that run, looking back at most ``rollback_window`` s
+            (``rollback_window = 0`` disables).
     """
 
     dtheta_max: float = 6.0
@@ -73,11 +85,21 @@ class IntentConfig:
     filter_min_cutoff: float = 1.5
     filter_beta: float = 100.0
     default_rate: float = 30.0
+    freeze_tol: float = 0.0025
+    freeze_noise: float = 1.5
+    rollback_tol: float = 0.001
+    rollback_noise: float = 0.5
+    rollback_window: float = 0.3
     gate: GateConfig = field(default_factory=GateConfig)
 
     def __post_init__(self) -> None:
         if self.dtheta_max <= 0 or not 0 <= self.axis_smoothing <= 1 or not 0 < self.outlier_deg < 90:
             raise ConfigError("intent: need dtheta_max > 0, 0 ≤ axis_smoothing ≤ 1, 0 < outlier_deg < 90")
+        if self.rollback_tol < 0 or self.rollback_noise < 0 or self.rollback_window < 0:
+            raise ConfigError(
+                f"intent: need rollback_tol, rollback_noise, rollback_window ≥ 0, got "
+                f"{self.rollback_tol}, {self.rollback_noise}, {self.rollback_window}"
+            )
 
 
 class IntentState(NamedTuple):
@@ -155,6 +177,8 @@ class IntentEstimator:
         self._t_ref = 0.0  # time of the last update of θ_task
         self._glitches = 0
         self._noise = 0.0  # running estimate of the tips' tracking noise (m)
+        # (t, opening beyond the grip (m), θ_task after the frame) of this episode's recent frames
+        self._ep_hist: list[tuple[float, float, float]] = []
 
     # ------------------------------------------------------------------------------------------
     def _accept(self, P: np.ndarray | None, dt_valid: float) -> np.ndarray | None:
@@ -251,13 +275,18 @@ class IntentEstimator:
             self._theta_at_activation = self.theta_task
             self._latch_reference(self._pre)
             self._pre = []
+            self._ep_hist = []
             self.episode += 1
             return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
+        if ev.deactivated:
+            self._roll_back_release(t, e_mean_raw)
         if ev.deactivated or not ev.active:
             self._a_task = None
             self._measured_last = False
             return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
         # active, continuing
+        if self._e_grip is not None:
+            self._ep_hist.append((t, e_mean_raw - self._e_grip, math.nan))
         skip = self._skip
         if c.open_tol > 0 and self._e_grip is not None and not tri.degenerate:
             dev = e_mean_raw - self._e_grip
@@ -274,6 +303,8 @@ class IntentEstimator:
             if dev > tol or (v > 0 and rate > v):
                 return skip(P)  # opening: not turning, not measured (the filter waits)
             self._e_grip += c.open_follow * dev
+            if c.freeze_noise > 0 and dev > max(c.freeze_tol, c.freeze_noise * self._noise):
+                return skip(P)  # maybe the release beginning: θ held (the grip's size still follows)
         if gap or self._P_ref is None:
             # a long gap: the operator may have re-placed the tips; a new reference, no twist across
             self._latch_reference([(t, _centred(self._P_last_raw))])
@@ -304,6 +335,24 @@ class IntentEstimator:
             mn = math.sqrt(mx * mx + my * my + mz * mz)
             self._a_task = (mx / mn, my / mn, mz / mn)
         return self._state(False, False, dtheta, valid=True, relatched=False, P=P)
+
+    def _roll_back_release(self, t: float, e_mean_raw: float) -> None:
+        """The episode ends at ``t``: undo the twist integrated in the release's first frames (see
+        ``rollback_tol``), i.e. set θ_task back to its value before the unbroken run of frames, up to
+        this one, in which the tripod was open wider than the grip."""
+        c = self.config
+        h, self._ep_hist = self._ep_hist, []
+        if c.rollback_window <= 0 or self._e_grip is None or not h:
+            return
+        tol = max(c.rollback_tol, c.rollback_noise * self._noise)
+        if e_mean_raw - self._e_grip <= tol:
+            return  # not opening (an episode ended otherwise): nothing to undo
+        j = len(h)
+        while j > 0 and h[j - 1][1] > tol and h[j - 1][0] >= t - c.rollback_window - 1e-9:
+            j -= 1
+        if j == 0 or j == len(h):
+            return  # the whole episode was open (no held frame to go back to), or nothing to undo
+        self.theta_task = h[j - 1][2]
 
     def _skip(self, P: np.ndarray) -> IntentState:
         """An active frame that is not measured (opening, closing, degenerate, an outlier normal)."""
@@ -381,6 +430,11 @@ class IntentEstimator:
         P: np.ndarray | None,
     ) -> IntentState:
         active = self.gate.active
+        if active and self._ep_hist and math.isnan(self._ep_hist[-1][2]):
+            tt, dev, _ = self._ep_hist[-1]
+            self._ep_hist[-1] = (tt, dev, self.theta_task)
+            while self._ep_hist[0][0] < tt - 2.0 * self.config.rollback_window - 1e-9:
+                self._ep_hist.pop(0)
         return IntentState(
             active=active,
             activated=activated,
