@@ -157,18 +157,20 @@ def test_a_finger_moving_fast_is_not_a_glitch_but_a_tip_jumping_alone_is(rt):
     assert not run_recording(rt, replace(rec, confidence=conf))["held"][k : k + 5].any()
 
 
-def test_the_twist_carried_over_many_grips_is_not_lost_at_each_release(rt):
+def test_the_twist_carried_over_many_grips_is_not_lost_at_each_release():
     """Issue 14 (bolt_drive): the first frames of each release were integrated as twist before the
-    gate ended the episode, so θ_task fell 2-7 % short of the true twist over 13 grips. Now the
-    tripod opening beyond the grip holds θ, and a release rolls its first frames back: over 9-grip
-    bolt sessions θ_task's carried error stays within a few degrees on average (it was −11.6°)."""
+    gate ended the episode, so θ_task fell 2-7 % short of the true twist over 13 grips. Over 9-grip
+    bolt sessions (8 seeds) θ_task's carried error was −11.6° on average; the release freeze (default)
+    halves it, and with the roll-back on (``rollback_window``) it is within a few degrees."""
     from dextwist.evaluation.metrics import carried_error
     from dextwist.synth.bolt import make_bolt_recording
 
-    errs = []
-    for seed in tuning_seeds(8, start=60):
-        rec = make_bolt_recording(seed, total_deg=(560.0, 600.0), min_grips=9)
-        errs.append(carried_error(run_recording(rt, rec)) / DEG)
-    errs = np.array(errs)
-    assert abs(errs.mean()) < 5.0, errs
-    assert np.sqrt(np.mean(errs**2)) < 8.0, errs
+    cfg = load_config("default")
+    recs = [
+        make_bolt_recording(seed, total_deg=(560.0, 600.0), min_grips=9) for seed in tuning_seeds(8, start=60)
+    ]
+    for rollback, bound in ((cfg.intent.rollback_window, 8.5), (0.3, 4.5)):
+        rt = Retargeter(cfg.replace(intent=replace(cfg.intent, rollback_window=rollback)))
+        errs = np.array([carried_error(run_recording(rt, rec)) / DEG for rec in recs])
+        assert abs(errs.mean()) < bound, (rollback, errs)
+        assert np.sqrt(np.mean(errs**2)) < bound + 4.0, (rollback, errs)

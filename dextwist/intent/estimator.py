@@ -64,8 +64,9 @@ class IntentConfig:
             was already open wider than the grip (mean raw tip distance above the grip's settled value
             by more than ``max(rollback_tol, rollback_noise × tracking noise)`` m, in one unbroken run
             up to the end) were the release beginning, not twist: θ_task is set back to its value at
-            the last frame before that run, looking back at most ``rollback_window`` s
-            (``rollback_window = 0`` disables).
+            the last frame before that run, looking back at most ``rollback_window`` s (0, the
+            default, disables it: the robot then makes up the rolled-back twist in the next grip,
+            which raised the per-grip truth RMSE; 0.3 s is the tuned value when it is on).
     """
 
     dtheta_max: float = 6.0
@@ -89,7 +90,7 @@ class IntentConfig:
     freeze_noise: float = 1.5
     rollback_tol: float = 0.001
     rollback_noise: float = 0.5
-    rollback_window: float = 0.3
+    rollback_window: float = 0.0
     gate: GateConfig = field(default_factory=GateConfig)
 
     def __post_init__(self) -> None:
