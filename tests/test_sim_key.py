@@ -84,9 +84,9 @@ def test_torque_past_the_detent_opens_the_key_and_the_limit_stops_it(sign):
         assert np.abs(ang).max() < c.key_limit + tau / STOP_STIFFNESS + 0.5 * DEG
         assert sign * ang[-1] == pytest.approx(c.key_limit, abs=tau / STOP_STIFFNESS + 0.2 * DEG)
         # and measures the press: the applied torque less the joint's friction, give or take it
-        obj.frame_state()
+        obj.state()
         _apply(scene, obj, sign * tau, 0.2)
-        press = obj.frame_state()["key_limit_press"]
+        press = obj.state()["key_limit_press"]
         assert tau - 2 * c.friction_torque <= press <= tau + 0.005
         # past the detent nothing pulls it back: let go, it stays open
         rest = _apply(scene, obj, 0.0, 0.5)

@@ -31,6 +31,8 @@ contract) plus:
   ``cmd_orbit`` (T, 3) rad: the commanded sphere centre's angle about the object's axis (in the object's
   placement frame, unwrapped; a rigid turn of the tripod about the object's axis moves all three alike);
   ``tip_gap``, ``tip_orbit``: the same for the measured spheres (NaN before placement);
+- ``object_key_limit_press`` (T,) N·m: the largest torque a key was pressed against its stop with in the
+  frame (:meth:`dextwist.sim.key.KeyObject.state`);
 - ``object_advance`` (T,) m, ``object_axial_force`` (T,) N: a bolt's advance along its axis (positive
   into the hole) and its thread's axial force (:meth:`dextwist.sim.bolt.BoltObject.state`);
 - ``object_kind``, ``object_frame`` (frame index of the placement, −1 if no grip ever activated),
@@ -189,10 +191,7 @@ def run_sim(
             out["contact_slip"][t] = c["slip"]
             out["contact_frac"][t] = c["frac"]
             out["contact_other"][t] = c["other"]
-            if hasattr(obj, "frame_state"):  # an object's own figures (the key's limit press)
-                for key, v in obj.frame_state().items():
-                    out.setdefault(key, np.full(T, nan))[t] = v
-            for name, v in obj.state().items():  # (the bolt's advance)
+            for name, v in obj.state().items():  # its own figures: a key's press, a bolt's advance
                 out.setdefault(f"object_{name}", np.full(T, nan))[t] = v
             _, C_cmd, radii = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
             C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)

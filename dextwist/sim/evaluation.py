@@ -280,7 +280,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         return float(deg(np.sqrt(np.mean(x**2)))) if len(x) else float("nan")
 
     key = {}
-    if results and all("key_limit_press" in r for r in results):
+    if results and all("object_key_limit_press" in r for r in results):
         from dextwist.sim.key import key_metrics
 
         k = key_metrics(list(results))

@@ -152,7 +152,7 @@ def key_face_gaps(rel: np.ndarray, angle: float, half: float, radii: np.ndarray)
 
 class KeyObject(SimObject):
     """A key in its lock (module docstring): the detent applied before every physics step, the hand's
-    torque and the limit press measured after it; :meth:`frame_state` gives a frame's figures."""
+    torque and the limit press measured after it; :meth:`state` gives a frame's figures."""
 
     def __init__(self, scene: SimScene, cfg: ObjectConfig, placement: Placement) -> None:
         super().__init__(scene, cfg, placement)
@@ -176,9 +176,10 @@ class KeyObject(SimObject):
                 self.body, 0, (self.axis * tau).tolist(), self.scene.p.WORLD_FRAME
             )
 
-    def frame_state(self) -> dict[str, float]:
-        """The figures of the physics steps since the last call: ``key_limit_press`` (N·m), the largest
-        torque the key was pressed against its stop with (0 if it was not)."""
+    def state(self) -> dict[str, float]:
+        """The figures of the physics steps since the last call, recorded by the episode as
+        ``object_<name>``: ``key_limit_press`` (N·m), the largest torque the key was pressed against its
+        stop with (0 if it was not)."""
         out = {"key_limit_press": self._press}
         self._reset_frame()
         return out
@@ -220,7 +221,7 @@ def key_session(r: dict[str, np.ndarray]) -> KeySession:
     open_frame = int(open_at[0]) if len(open_at) else -1
     ts = np.asarray(r["timestamps"]) if "timestamps" in r else None
     open_time = float(ts[open_frame] - ts[0]) if open_frame >= 0 and ts is not None else float("nan")
-    press = np.asarray(r.get("key_limit_press", np.zeros(len(ang))), float)
+    press = np.asarray(r.get("object_key_limit_press", np.zeros(len(ang))), float)
     ref = r.get("truth_theta_world", r["theta_task"])
     unlock = bool(np.nanmax(np.abs(np.asarray(ref, float))) >= cfg["key_open"])
     return KeySession(
