@@ -23,6 +23,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from dextwist.objectives.twist import TwistReference
+from dextwist.robot.model import RobotHand
 
 
 class StrategyFrame(NamedTuple):
@@ -73,6 +74,36 @@ class LatchedGrip:
     tips: np.ndarray
     q: np.ndarray
     T_base_palm: np.ndarray
+
+
+class FreeFingers:
+    """The joints that do not grip (the ring finger): while a strategy turns the whole hand with the
+    arm, they are moved toward the hand's neutral (open, straight) pose at ``rate`` (rad/s), so they do
+    not sweep the object (a ring finger left where the vector stage put it lies on a large cap's rim:
+    6–9 N on a 23 mm cap, dragging it 44° in one pause); otherwise they are the vector stage's."""
+
+    def __init__(self, hand: RobotHand, tripod_idx: np.ndarray, rate: float) -> None:
+        self.hand, self.rate = hand, rate
+        self.idx = np.setdiff1d(np.arange(hand.n), tripod_idx)
+        self.q: np.ndarray | None = None  # (m,) their last command while clearing (rad)
+
+    def reset(self) -> None:
+        self.q = None
+
+    def __call__(self, q: np.ndarray, dt: float, clearing: bool) -> np.ndarray:
+        """``q`` (n,) with the free joints moved by ``dt`` (s) toward neutral when ``clearing``."""
+        idx = self.idx
+        if not len(idx):
+            return q
+        if not clearing:
+            self.q = None
+            return q
+        q = q.copy()
+        start = q[idx] if self.q is None else self.q
+        step = self.rate * dt
+        self.q = start + np.clip(self.hand.neutral()[idx] - start, -step, step)
+        q[idx] = self.q
+        return self.hand.clip(q)
 
 
 class JointCommand(NamedTuple):

@@ -39,7 +39,14 @@ from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.intent.face_pinch import FacePinch, face_pinch, face_pinch_goals
 from dextwist.pipeline.grip import GripConfig
 from dextwist.pipeline.grip_tasks import KeyConfig
-from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
+from dextwist.pipeline.strategies.base import (
+    ArmTurn,
+    EpisodeEnd,
+    FreeFingers,
+    JointCommand,
+    LatchedGrip,
+    StrategyFrame,
+)
 from dextwist.robot.model import RobotHand
 from dextwist.robot.tip_ik import solve_tips
 
@@ -92,7 +99,7 @@ class KeyStrategy:
         T_mount_palm: np.ndarray,
     ) -> None:
         self.hand, self.idx, self.g, self.k, self.t_ramp = hand, tripod_idx, grip, key, t_ramp
-        self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)
+        self.free = FreeFingers(hand, tripod_idx, self.CLEAR_RATE)  # out of the lock's way
         self._thumb_cols = np.isin(tripod_idx, hand.finger_joints(("thumb",)))  # (k,) thumb's columns
         self._T_mount_palm = T_mount_palm
         self.reset()
@@ -107,7 +114,7 @@ class KeyStrategy:
         self.T_end: np.ndarray | None = None  # arm command when the last grip ended
         self.T_live_end: np.ndarray | None = None  # the operator's command then
         self.q_from: np.ndarray | None = None  # tripod joints when the phase began
-        self.q_free: np.ndarray | None = None
+        self.free.reset()
         self.q_grip: np.ndarray | None = None  # (k,) the pose the grip under way latched
         self.last_arm: np.ndarray | None = None
 
@@ -191,7 +198,7 @@ class KeyStrategy:
         T = self.g.retreat_time
         s = min(1.0, (self.t + f.dt) / T) if T > 0 else 1.0  # eased off the faces by the relief
         q[self.idx] = self.q_grip + s * (self.key.q_held - self.q_grip)
-        return JointCommand(self._keep_clear(q, f.dt))
+        return JointCommand(self.free(q, f.dt, self.key is not None))
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
         key, k = self.key, self.k
@@ -218,14 +225,14 @@ class KeyStrategy:
     def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
         if self.key is None:
             self.last_arm = None
-            return self._keep_clear(f.q_vector, f.dt), f.T_live
+            return self.free(f.q_vector, f.dt, self.key is not None), f.T_live
         self.t += f.dt
         if self.phase == "open":
             q, arm = self._opened(f)
         else:
             q, arm = self._leave(f)
         self.last_arm = arm if self.key is not None else None
-        return self._keep_clear(q, f.dt), arm
+        return self.free(q, f.dt, self.key is not None), arm
 
     def arm_command(self, T_live: np.ndarray) -> np.ndarray:
         """A frame without usable input: the last arm command while a key is held, else the operator's."""
@@ -275,18 +282,3 @@ class KeyStrategy:
         if b >= 1.0:
             self.reset()
         return self.hand.clip(q), arm
-
-    def _keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
-        """``q`` with the joints that do not grip (the ring finger) moved toward the neutral pose at
-        :attr:`CLEAR_RATE` while a key is held (the arm turns the hand; a curled ring finger would sweep
-        the lock's face)."""
-        idx = self.free_idx
-        if not len(idx) or self.key is None:
-            self.q_free = None
-            return q
-        q = q.copy()
-        start = q[idx] if self.q_free is None else self.q_free
-        step = self.CLEAR_RATE * dt
-        self.q_free = start + np.clip(self.hand.neutral()[idx] - start, -step, step)
-        q[idx] = self.q_free
-        return self.hand.clip(q)

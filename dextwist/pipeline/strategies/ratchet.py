@@ -16,7 +16,14 @@ from dextwist.geometry.se3 import radial_offsets
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.grip import GripConfig, RatchetConfig
 from dextwist.pipeline.regrasp import RegraspLevers, Retreat
-from dextwist.pipeline.strategies.base import ArmTurn, EpisodeEnd, JointCommand, LatchedGrip, StrategyFrame
+from dextwist.pipeline.strategies.base import (
+    ArmTurn,
+    EpisodeEnd,
+    FreeFingers,
+    JointCommand,
+    LatchedGrip,
+    StrategyFrame,
+)
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
 from dextwist.robot.tip_ik import solve_tips
@@ -48,7 +55,7 @@ class RatchetStrategy:
         levers: RegraspLevers | None = None,
     ) -> None:
         self.hand, self.tripod_idx, self.g, self.r, self.t_ramp = hand, tripod_idx, grip, ratchet, t_ramp
-        self.free_idx = np.setdiff1d(np.arange(hand.n), tripod_idx)  # the joints that do not grip
+        self.free = FreeFingers(hand, tripod_idx, self.CLEAR_RATE)  # the joints that do not grip
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
@@ -70,7 +77,7 @@ class RatchetStrategy:
         self.closing = 0.0  # the re-grasp's closing fraction
         self.phase = ""  # the pause's phase (retreat, return, regrasp, undocked)
         self.deficit = 0.0  # rad: twist the grip has still to catch up
-        self.q_free: np.ndarray | None = None  # the other fingers' last command (rad)
+        self.free.reset()
         self.last_arm: np.ndarray | None = None  # the last arm command this strategy gave
         # tripod joints (k,) at the grip's end, where they retreat to, time since letting go (s)
         self.retreat: Retreat | None = None
@@ -91,25 +98,6 @@ class RatchetStrategy:
         if self.grip.docked:
             return self.phase == "regrasp" and self.closing >= 1.0
         return self.phase == "undocked"
-
-    def keep_clear(self, q: np.ndarray, dt: float) -> np.ndarray:
-        """``q`` (n,) with the joints that do not grip (the ring finger) moved toward the hand's
-        neutral (open, straight) pose at :attr:`CLEAR_RATE` while a grip is engaged: the arm turns the
-        whole hand about the object, and a ring finger left where the vector stage put it lies on a
-        large cap's rim (measured: 6–9 N on a 23 mm cap, dragging it 44° in one pause). Once the
-        ratchet lets go it is the vector stage's again."""
-        idx = self.free_idx
-        if not len(idx):
-            return q
-        if not self.engaged:
-            self.q_free = None
-            return q
-        q = q.copy()
-        start = q[idx] if self.q_free is None else self.q_free
-        step = self.CLEAR_RATE * dt
-        self.q_free = start + np.clip(self.hand.neutral()[idx] - start, -step, step)
-        q[idx] = self.q_free
-        return self.hand.clip(q)
 
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
@@ -136,7 +124,7 @@ class RatchetStrategy:
     def during(self, f: StrategyFrame, grip: LatchedGrip) -> JointCommand:
         q = f.q_vector.copy()
         q[self.tripod_idx] = self.hold(f.dt)
-        return JointCommand(self.keep_clear(q, f.dt))
+        return JointCommand(self.free(q, f.dt, self.engaged))
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:
         d = self.deficit
@@ -160,10 +148,10 @@ class RatchetStrategy:
     def between(self, f: StrategyFrame) -> tuple[np.ndarray, np.ndarray]:
         if not self.engaged:
             self.last_arm = None
-            return self.keep_clear(f.q_vector, f.dt), f.T_live
+            return self.free(f.q_vector, f.dt, self.engaged), f.T_live
         q, arm = self.pause(f.q_vector, f.q_last, f.dt, f.T_live, f.T_sent, f.pinch_engaged)
         self.last_arm = arm if self.engaged else None
-        return self.keep_clear(q, f.dt), arm
+        return self.free(q, f.dt, self.engaged), arm
 
     def arm_command(self, T_live: np.ndarray) -> np.ndarray:
         """A frame without usable input: the ratchet's last arm command while it is engaged (a grip
