@@ -14,6 +14,7 @@ import numpy as np
 from dextwist.cli.common import add_pipeline_arguments, config_from_args, sim_strategy
 from dextwist.sim.config import (
     COLLISIONS,
+    FINGERTIPS,
     HOLD_BASE,
     OBJECT_KINDS,
     PAD_KINDS,
@@ -72,6 +73,18 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         choices=PAD_KINDS,
         default=None,
         help="fingertip pad: soft (default: Hertz patch, docs/simulation.md) or rigid (Bullet's contact)",
+    )
+    g.add_argument(
+        "--fingertip",
+        choices=FINGERTIPS,
+        default=None,
+        help="fingertip collision: capsule (default: the distal box rounded to the tip sphere) or urdf",
+    )
+    g.add_argument(
+        "--friction-anchor",
+        choices=["on", "off"],
+        default=None,
+        help="Bullet's friction anchors on the fingertips and the object",
     )
     g.add_argument("--pad-modulus", type=float, default=None, help="soft pad: Young's modulus (Pa)")
     g.add_argument("--pad-force", type=float, default=None, help="soft pad: reference normal force (N)")
@@ -132,9 +145,11 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         hand["lateral_friction"] = args.tip_friction
     if args.hold_base:
         hand["hold_base"] = args.hold_base
-    for key in ("pad", "pad_modulus", "pad_force", "pad_rolling", "spinning_friction", "rolling_friction"):
+    for key in ("pad", "fingertip", "pad_modulus", "pad_force", "pad_rolling", "spinning_friction", "rolling_friction"):
         if getattr(args, key) is not None:
             hand[key] = getattr(args, key)
+    if args.friction_anchor:
+        hand["friction_anchor"] = args.friction_anchor == "on"
     if args.pad_stiffness:
         hand["pad_stiffness"] = args.pad_stiffness == "on"
     changes: dict = {

@@ -146,16 +146,25 @@ class RatchetConfig:
             presses with the hand's stiffness, not a chosen force (the Allegro thumb, pressing along
             its own length in some grips, at 40–110 N in simulation); the re-grasp still closes onto
             the latched contact points.
+        arm_rate: the arm's turn of a grip follows the intent at most this fast (rad/s; 0: off), the
+            rest carried to the next frames (the operators turn at up to 160°/s, 2.8 rad/s).
+        arm_accel: and changes its speed at most this fast (rad/s²; 0: off): the intent steps by up
+            to 16° in one frame after a repeated tracking frame, and the arm, carried with it, moved
+            the mount 20–40 mm in one 30 Hz frame (:class:`~dextwist.pipeline.strategies.base.TurnFollower`).
     """
 
     lift: float = 0.01
     dock: float = 0.03
     relief: float = 0.0004
+    arm_rate: float = 3.0
+    arm_accel: float = 40.0
 
     def __post_init__(self) -> None:
         check_range("twist.ratchet", "lift", self.lift, 0.0, 0.05)
         check_range("twist.ratchet", "dock", self.dock, 0.0, 0.2)
         check_range("twist.ratchet", "relief", self.relief, 0.0, 0.005)
+        check_range("twist.ratchet", "arm_rate", self.arm_rate, 0.0)
+        check_range("twist.ratchet", "arm_accel", self.arm_accel, 0.0)
 
 
 def arm_share(shortfall: float, deadband: float) -> float:

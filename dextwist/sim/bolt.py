@@ -121,7 +121,7 @@ class BoltObject(SimObject):
             lateralFriction=cfg.lateral_friction,
             spinningFriction=spin,
             rollingFriction=roll,
-            frictionAnchor=True,
+            frictionAnchor=scene.config.hand.friction_anchor,
         )
         scene.objects.append(self)
         self.before_step()

@@ -21,6 +21,7 @@ COLLISIONS = ("exact", "hull")
 HOLD_BASE = ("never", "grip", "object")
 SERVOS = ("rigid", "pd")
 PAD_KINDS = ("rigid", "soft")
+FINGERTIPS = ("capsule", "urdf")
 PAD_ROLLING = ("patch", "hysteresis")
 #: ``pad = "rigid"``: the rigid fingertip's coefficients (per body; Bullet adds the object's)
 RIGID_SPINNING = 0.003
@@ -92,6 +93,14 @@ class HandSimConfig:
         pad_mass: effective moving mass (kg) behind the pad, for the contact damping.
         pad_damping_ratio: damping ratio of the pad contact (1: critical).
         self_collision: collide the hand's links with each other.
+        friction_anchor: Bullet's friction anchors on the fingertips and the objects (positional
+            friction: a held contact point keeps its anchor instead of being replaced as the contact
+            rolls). Each anchored point stays in the contact manifold, up to 4 points on one pad
+            within 0.5 mm, each a spring of the pad's whole stiffness: the patch's force counted up
+            to four times (measured: a sphere rolling on the cap's rim, 1 point without, 1–4 with).
+        fingertip: collision shape of the fingertips' distal links (:mod:`dextwist.sim.fingertips`):
+            ``"capsule"`` a box that ends at the tip sphere's centre becomes the capsule of the
+            sphere's radius (a rounded finger, no box edges beside the tip); ``"urdf"`` as described.
     """
 
     servo: str = "rigid"
@@ -112,6 +121,8 @@ class HandSimConfig:
     contact_stiffness: float | None = None
     contact_damping: float | None = None
     self_collision: bool = False
+    fingertip: str = "capsule"
+    friction_anchor: bool = True
     pad: str = "soft"
     pad_modulus: float = 4.0e6
     pad_poisson: float = 0.5
@@ -145,6 +156,8 @@ class HandSimConfig:
             v is not None and v < 0 for v in (self.spinning_friction, self.rolling_friction)
         ):
             raise ConfigError("hand: friction coefficients must be ≥ 0")
+        if self.fingertip not in FINGERTIPS:
+            raise ConfigError(f"hand.fingertip must be one of {FINGERTIPS}, got {self.fingertip!r}")
         if self.pad not in PAD_KINDS:
             raise ConfigError(f"hand.pad must be one of {PAD_KINDS}, got {self.pad!r}")
         if self.pad_rolling not in PAD_ROLLING:

@@ -224,7 +224,7 @@ class SimObject:
             lateralFriction=cfg.lateral_friction,
             spinningFriction=spin,
             rollingFriction=roll,
-            frictionAnchor=True,
+            frictionAnchor=scene.config.hand.friction_anchor,
         )
         bc.setJointMotorControl2(
             self.body, 0, scene.p.VELOCITY_CONTROL, targetVelocity=0.0, force=cfg.friction_torque

@@ -33,6 +33,7 @@ from dextwist.geometry.so3 import exp3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
 from dextwist.robot.meshes import pybullet_urdf
+from dextwist.sim.fingertips import capsule_fingertips
 from dextwist.robot.model import RobotHand
 from dextwist.sim.config import PadContact, SimConfig
 from dextwist.sim.servo import PDServo
@@ -69,9 +70,11 @@ class TipSphere:
     radius: float
 
 
-def pad_dynamics(pad: PadContact, lateral_friction: float, mu_object: float) -> dict[str, float | bool]:
+def pad_dynamics(
+    pad: PadContact, lateral_friction: float, mu_object: float, anchor: bool = True
+) -> dict[str, float | bool]:
     """``changeDynamics`` keywords of a fingertip link with contact ``pad`` and Coulomb μ
-    ``lateral_friction``, pressing an object of μ ``mu_object``.
+    ``lateral_friction``, pressing an object of μ ``mu_object``; ``anchor``: Bullet's friction anchor.
 
     Bullet's pair coefficient is pad·μ_object + μ_pad·object (``btManifoldResult``): a pad that carries
     the pair's value alone (``pad.pair``; the object then gets 0, :meth:`SimScene.object_surface_friction`)
@@ -82,7 +85,7 @@ def pad_dynamics(pad: PadContact, lateral_friction: float, mu_object: float) -> 
         "lateralFriction": lateral_friction,
         "spinningFriction": pad.spinning * scale,
         "rollingFriction": pad.rolling * scale,
-        "frictionAnchor": True,
+        "frictionAnchor": anchor,
     }
     if pad.stiffness is not None and pad.damping is not None:
         kw["contactStiffness"] = pad.stiffness
@@ -154,6 +157,8 @@ class SimScene:
                 "collision geometry)",
                 stacklevel=2,
             )
+        if cfg.hand.fingertip == "capsule":
+            urdf, _ = capsule_fingertips(urdf)
         self.body = bc.loadURDF(str(urdf), useFixedBase=False, flags=flags)
         self._index_joints()
         self._couple_mimic_joints()
@@ -292,7 +297,7 @@ class SimScene:
         mu_obj = self.config.object.lateral_friction
         for role in self.desc.fingers:
             pad = self.pad[role] = c.contact(self.tip_sphere[role].radius or 0.012)
-            kw = pad_dynamics(pad, c.lateral_friction, mu_obj)
+            kw = pad_dynamics(pad, c.lateral_friction, mu_obj, c.friction_anchor)
             for j in self.finger_links[role]:
                 bc.changeDynamics(b, j, **kw)
 

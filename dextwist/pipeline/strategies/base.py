@@ -106,6 +106,41 @@ class FreeFingers:
         return self.hand.clip(q)
 
 
+class TurnFollower:
+    """An angle (rad) that follows a goal at most ``rate`` fast (rad/s) and changes its speed by at most
+    ``accel`` (rad/s²), slowing in time to stop at a goal that stands still (0: that limit off).
+
+    The arm's turn of a grip follows the intent through it: the intent steps by up to 16° in one
+    30 Hz frame after a repeated tracking frame (the operator turning at 160°/s), and an arm command
+    that jumps with it moves the mount 20–40 mm in one frame and presses the held thumb at 60–105 N.
+    """
+
+    def __init__(self, rate: float, accel: float) -> None:
+        self.rate, self.accel = rate, accel
+        self.reset()
+
+    def reset(self, theta: float = 0.0) -> None:
+        self.theta, self.speed = theta, 0.0
+
+    def __call__(self, goal: float, dt: float) -> float:
+        """The angle after ``dt`` (s) of following ``goal`` (rad)."""
+        if dt <= 0.0 or (self.rate <= 0.0 and self.accel <= 0.0):
+            self.theta, self.speed = goal, 0.0
+            return goal
+        e = goal - self.theta
+        v = e / dt
+        if self.rate > 0.0:
+            v = float(np.clip(v, -self.rate, self.rate))
+        if self.accel > 0.0:
+            v_stop = float(np.sqrt(2.0 * self.accel * abs(e)))  # the speed it can still stop from
+            v = float(np.clip(v, -v_stop, v_stop))
+            dv = self.accel * dt
+            v = float(np.clip(v, self.speed - dv, self.speed + dv))
+        self.theta += v * dt
+        self.speed = v
+        return self.theta
+
+
 class JointCommand(NamedTuple):
     """A strategy's joint command (n,) (rad, before the safety stage) and the refinement's final cost
     (NaN when it did not refine)."""

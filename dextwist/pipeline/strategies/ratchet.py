@@ -23,6 +23,7 @@ from dextwist.pipeline.strategies.base import (
     JointCommand,
     LatchedGrip,
     StrategyFrame,
+    TurnFollower,
 )
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
@@ -56,6 +57,7 @@ class RatchetStrategy:
     ) -> None:
         self.hand, self.tripod_idx, self.g, self.r, self.t_ramp = hand, tripod_idx, grip, ratchet, t_ramp
         self.free = FreeFingers(hand, tripod_idx, self.CLEAR_RATE)  # the joints that do not grip
+        self.arm = TurnFollower(ratchet.arm_rate, ratchet.arm_accel)  # the arm's turn of a grip
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
@@ -130,7 +132,7 @@ class RatchetStrategy:
         d = self.deficit
         self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * f.dt)
         # the arm turns what the held fingers do not, less what a late latch has not caught up yet
-        theta_arm = f.theta_target - theta_fingers - self.deficit
+        theta_arm = self.arm(f.theta_target - theta_fingers - self.deficit, f.dt)
         self.last_arm = self.grip.arm_turned(theta_arm)
         return ArmTurn(theta_arm, self.last_arm)
 
@@ -176,6 +178,7 @@ class RatchetStrategy:
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
+        self.arm.reset()
         relief = self.r.relief
         if relief > 0.0:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
