@@ -155,9 +155,9 @@ class RatchetConfig:
 
     lift: float = 0.01
     dock: float = 0.03
-    relief: float = 0.0004
-    arm_rate: float = 3.0
-    arm_accel: float = 40.0
+    relief: float = 0.0002
+    arm_rate: float = 6.0
+    arm_accel: float = 80.0
 
     def __post_init__(self) -> None:
         check_range("twist.ratchet", "lift", self.lift, 0.0, 0.05)

@@ -317,7 +317,7 @@ class ObjectConfig:
     radius_rule: str = "mean"
     place_from: str = "commanded"
     radius_range: tuple[float, float] = (0.010, 0.060)
-    interference: float = 0.0008
+    interference: float = 0.0006
     centre: str = "circumcentre"
     height: float = 0.025
     top_margin: float = 0.0
