@@ -40,7 +40,8 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
     assert len(grips) == 3
     theta_task = np.array([r.intent.theta_task for r in rs])
     theta_robot = np.array([r.theta_robot for r in rs])
-    assert np.sqrt(np.mean((theta_task - theta_robot)[active] ** 2)) < 0.2 * DEG
+    # within the arm follower's lag (twist.ratchet.arm_rate, arm_accel)
+    assert np.sqrt(np.mean((theta_task - theta_robot)[active] ** 2)) < 0.5 * DEG
     for r in rs:
         assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.arm_cmd))
         assert np.all(r.q >= rt.hand.q_lower) and np.all(r.q <= rt.hand.q_upper)
@@ -147,9 +148,13 @@ def test_control_relieves_the_held_grip_then_retreats_regrasps_and_lets_go(alleg
     _, rho1 = radial_offsets(allegro.tips_in_palm(q_held, TRIPOD_ROLES), axis, point)
     assert np.allclose(rho1 - rho0, r.relief, atol=5e-5)
     theta = 0.6
-    turn = ctl.turn(frame(q, q_held, theta=theta), grip, 0.0)
+    dt, last = 1.0 / 30.0, 0.0
+    for _ in range(60):  # the arm follows the intent's step within its rate limit, and stops on it
+        turn = ctl.turn(frame(q, q_held, theta=theta), grip, 0.0)
+        assert 0.0 <= turn.theta_arm - last <= r.arm_rate * dt + 1e-12
+        last = turn.theta_arm
     T_turned = turn.arm_cmd
-    assert turn.theta_arm == theta
+    assert turn.theta_arm == pytest.approx(theta, abs=1e-9)
     assert np.allclose(T_turned, T_rotation_about_line(axis, point, theta) @ T_arm)
     # the release: the tips retreat radially from the remembered grip axis
     ctl.end(frame(q, q_held), EpisodeEnd(0.0, theta))

@@ -433,7 +433,8 @@ def test_pd_servo_presses_less_than_the_rigid_servo(twists):
     if twists["servo"] == "rigid":
         assert force.max() > 15.0  # the thumb at its saturated torque (18 N measured)
     else:
-        assert force.max() < 8.0 and force[1:].max() < 2.0  # measured 5.5 / 0.7 / 1.1 N
+        # measured 5.5 / 0.7 / 1.1 N with the URDF's boxes, 8.5 / 0.3 / 0.1 N with capsule fingertips
+        assert force.max() < 10.0 and force[1:].max() < 2.0
 
 
 def test_cli_chooses_the_servo():
@@ -764,7 +765,9 @@ def test_link_clearance_lowers_the_cap_off_the_distal_boxes():
     sphere on the Allegro) comes within the clearance is lowered until it clears."""
     from dextwist.sim.objects import link_clearance, place_clear_of_links
 
-    cfg = sim_config("cap", object={"link_clearance": 0.001, "top_margin": 0.004})
+    cfg = sim_config(
+        "cap", object={"link_clearance": 0.001, "top_margin": 0.004}, hand={"fingertip": "urdf"}
+    )
     with SimScene("allegro_right", cfg) as scene:
         q = pinch_pose(scene.hand, side=0.04)
         scene.reset(q, np.eye(4))

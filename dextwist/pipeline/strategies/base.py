@@ -132,10 +132,15 @@ class TurnFollower:
         if self.rate > 0.0:
             v = float(np.clip(v, -self.rate, self.rate))
         if self.accel > 0.0:
-            v_stop = float(np.sqrt(2.0 * self.accel * abs(e)))  # the speed it can still stop from
+            # the speed it can still stop from on the goal, slowing by accel·dt per step:
+            # v²/(2a) + v·dt/2 ≤ |e|
+            h = 0.5 * self.accel * dt
+            v_stop = float(np.sqrt(h * h + 2.0 * self.accel * abs(e)) - h)
             v = float(np.clip(v, -v_stop, v_stop))
             dv = self.accel * dt
             v = float(np.clip(v, self.speed - dv, self.speed + dv))
+            if e == 0.0 or (e - v * dt) * e < 0.0:
+                v = e / dt  # stop on the goal, not past it
         self.theta += v * dt
         self.speed = v
         return self.theta
