@@ -216,6 +216,17 @@ def test_sim_metrics_on_a_made_up_result():
     m = sim_metrics([{**r, "tip_orbit": orbit, "object_radius": np.array(0.02)}])
     assert m.tip_travel_mm == pytest.approx(0.5 * (0.0 + 0.5 * 20.0), rel=1e-9)
 
+    # a late latch: in grip 1's first 5 frames the robot is still coming back (no tip touches, its open
+    # tips orbit 0.8 rad with the returning arm), then it holds rigidly: no travel along the rim
+    late = frac.copy()
+    late[10:15] = 0.0
+    orbit_late = orbit.copy()
+    orbit_late[10:15] = obj[15] + np.linspace(0.8, 0.16, 5)[:, None]
+    m = sim_metrics(
+        [{**r, "contact_frac": late, "tip_orbit": orbit_late, "object_radius": np.array(0.02)}]
+    )
+    assert m.tip_travel_max_mm == pytest.approx(0.5 * 20.0, rel=1e-9)  # grip 2's, not grip 1's
+
 
 def test_headless_connect_prints_nothing(capfd):
     """Bullet's connect writes ``argv[0]=`` to the C-level stdout; a batch of episodes must not."""

@@ -176,8 +176,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     ``force_n``: mean normal force of a touching tip; ``slip_mm_per_grip``: tangential sliding summed over
     the three tips per grip (the speed integrated over every physics step: contact jitter counts too);
     ``tip_travel_mm``: how far a tip moves along the rim relative to the object during a grip, by sliding
-    or rolling — the largest |Δ tip orbit − Δ object angle| · R over the grip, mean over grips and the
-    three tips (0 for a rigid grip: the tips and the object turn together); ``idle_turn``: mean |object
+    or rolling — the largest |Δ tip orbit − Δ object angle| · R from the grip's first frame with ≥ 2
+    tips touching (:func:`_first_held`) to its end, mean over grips and the three tips (0 for a rigid grip: the tips and the object turn together); ``idle_turn``: mean |object
     turn| between grips (gate off; fingers dragging the object while they let go or come back);
     ``q_error``: mean |q_actual − q_target| of the tripod joints while active;
     ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11);
@@ -257,7 +257,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
                 cg = np.asarray(r["cmd_gap"])[sel]
                 gap_range.append(np.nanmax(cg, axis=0) - np.nanmin(cg, axis=0))
             if "tip_orbit" in r:
-                travel.append(_tip_travel(r, phi, g.first, g.last))
+                travel.append(_tip_travel(r, phi, _first_held(r, g), g.last))
             if "q" in r and g.last + 1 < len(a):
                 tri = _tripod_columns(r)
                 q = np.asarray(r["q"])
@@ -324,6 +324,15 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         peak_force_n=max(peaks) if peaks else float("nan"),
         grip_force_n=float(np.mean(grip_forces)) if grip_forces else float("nan"),
     )
+
+
+def _first_held(r: dict[str, np.ndarray], g: GripStats) -> int:
+    """The first frame of grip ``g`` in which at least :data:`LOST_MIN_TIPS` tips touch the object: a
+    robot that latches after the operator's grip began (the ratchet still coming back) holds from
+    there; before it, its open tips orbit with the returning arm without touching anything."""
+    touching = np.asarray(r["contact_frac"])[g.first : g.last + 1] >= 0.5
+    held = np.flatnonzero(touching.sum(axis=1) >= LOST_MIN_TIPS)
+    return g.first + int(held[0]) if len(held) else g.first
 
 
 def _tip_travel(r: dict[str, np.ndarray], phi: np.ndarray, first: int, last: int) -> np.ndarray:
