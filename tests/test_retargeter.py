@@ -147,6 +147,27 @@ def test_circumcentre_is_equidistant():
     assert abs((c - P[0]) @ np.cross(P[1] - P[0], P[2] - P[0])) < 1e-12  # in the plane
 
 
+def test_circumcentre_about_an_axis_is_equidistant_from_the_line():
+    """The grip's screw line: along the latched axis, at the same distance from all three tips, even
+    when the tips' own plane is tilted to the axis (their 3D circumcentre is then off that line)."""
+    from dextwist.pipeline.grip import circumcentre, circumcentre_about
+
+    rng = np.random.default_rng(4)
+    P = rng.normal(size=(3, 3)) * 0.02
+    a = np.array([0.3, -0.2, 0.93])
+    a /= np.linalg.norm(a)
+    c = circumcentre_about(P, a)
+    rel = P - c
+    d = np.linalg.norm(rel - np.outer(rel @ a, a), axis=1)
+    assert np.allclose(d, d[0], atol=1e-12)
+    c3 = circumcentre(P)  # in the tips' plane: its line along a is not equidistant
+    rel3 = P - c3
+    d3 = np.linalg.norm(rel3 - np.outer(rel3 @ a, a), axis=1)
+    assert np.ptp(d3) > 1e-4
+    n = np.cross(P[1] - P[0], P[2] - P[0])  # about the plane's own normal the two agree
+    assert np.allclose(circumcentre_about(P, n), c3, atol=1e-12)
+
+
 def test_centroid_offset_is_the_float_twin_of_the_circumcentre():
     from dextwist.geometry.elementwise import circumradius
     from dextwist.pipeline.grip import centroid_offset, circumcentre

@@ -322,12 +322,16 @@ def test_allegro_left_mirrors_right():
 
 def test_leap_matches_numpy_chain():
     rng = np.random.default_rng(2)
-    tips = {f: role("leap_right")["fingers"][f]["tip"] for f in LEAP_RIGHT}
+    # the public description's tip heads (the role file's tips are the sphere centres behind them)
+    tips = {f: f"{f}_tip_head" for f in LEAP_RIGHT}
     for i in range(6):
         q = {} if i == 0 else random_q(LEAP_LIMITS, rng)
-        got = poses("leap_right", q, list(tips.values()), relative_to="base")
+        got = poses("leap_right", q, [*tips.values(), *(f"{f}_tip_centre" for f in tips)], "base")
         for finger, frame in tips.items():
             np.testing.assert_allclose(got[frame], leap_tip_in_base(finger, q), atol=1e-9)
+            # the role file's tip: the fingertip sphere's centre, 9 mm behind the head along the link
+            head, centre = got[frame][:3, 3], got[f"{finger}_tip_centre"][:3, 3]
+            assert np.linalg.norm(head - centre) == pytest.approx(0.009, abs=1e-9)
     # the added palm frame: 0.098 m above base on its z axis, axes parallel to base
     T = poses("leap_right", {}, ["palm"], relative_to="base")["palm"]
     np.testing.assert_allclose(T[:3, :3], np.eye(3), atol=1e-9)

@@ -222,9 +222,7 @@ def test_sim_metrics_on_a_made_up_result():
     late[10:15] = 0.0
     orbit_late = orbit.copy()
     orbit_late[10:15] = obj[15] + np.linspace(0.8, 0.16, 5)[:, None]
-    m = sim_metrics(
-        [{**r, "contact_frac": late, "tip_orbit": orbit_late, "object_radius": np.array(0.02)}]
-    )
+    m = sim_metrics([{**r, "contact_frac": late, "tip_orbit": orbit_late, "object_radius": np.array(0.02)}])
     assert m.tip_travel_max_mm == pytest.approx(0.5 * 20.0, rel=1e-9)  # grip 2's, not grip 1's
 
 
@@ -776,9 +774,7 @@ def test_link_clearance_lowers_the_cap_off_the_distal_boxes():
     sphere on the Allegro) comes within the clearance is lowered until it clears."""
     from dextwist.sim.objects import link_clearance, place_clear_of_links
 
-    cfg = sim_config(
-        "cap", object={"link_clearance": 0.001, "top_margin": 0.004}, hand={"fingertip": "urdf"}
-    )
+    cfg = sim_config("cap", object={"link_clearance": 0.001, "top_margin": 0.004}, hand={"fingertip": "urdf"})
     with SimScene("allegro_right", cfg) as scene:
         q = pinch_pose(scene.hand, side=0.04)
         scene.reset(q, np.eye(4))

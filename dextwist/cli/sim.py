@@ -145,7 +145,15 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         hand["lateral_friction"] = args.tip_friction
     if args.hold_base:
         hand["hold_base"] = args.hold_base
-    for key in ("pad", "fingertip", "pad_modulus", "pad_force", "pad_rolling", "spinning_friction", "rolling_friction"):
+    for key in (
+        "pad",
+        "fingertip",
+        "pad_modulus",
+        "pad_force",
+        "pad_rolling",
+        "spinning_friction",
+        "rolling_friction",
+    ):
         if getattr(args, key) is not None:
             hand[key] = getattr(args, key)
     if args.friction_anchor:

@@ -9,7 +9,7 @@ from dextwist.errors import DegenerateTripodError
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.intent.estimator import IntentState
 from dextwist.objectives.twist import TwistObjective
-from dextwist.pipeline.grip import circumcentre
+from dextwist.pipeline.grip import circumcentre_about
 from dextwist.pipeline.pinch import PinchConfig
 from dextwist.pipeline.regrasp import RegraspLevers
 from dextwist.pipeline.result import EpisodeMeter
@@ -70,7 +70,9 @@ class GripGate:
         except DegenerateTripodError:
             return
         tips = self.hand.tips_in_palm(q_latch, TRIPOD_ROLES)
-        grip = LatchedGrip(ref.a_ref, circumcentre(tips), ref, tips, q_latch, f.T_base_palm.copy())
+        grip = LatchedGrip(
+            ref.a_ref, circumcentre_about(tips, ref.a_ref), ref, tips, q_latch, f.T_base_palm.copy()
+        )
         self.meter.begin(grip)
         self.levers.remember(grip)
         self.strategy.begin(f, grip)

@@ -184,6 +184,18 @@ def circumcentre(P: np.ndarray) -> np.ndarray:
     return P[0] + circumcentre_offset(P)
 
 
+def circumcentre_about(P: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """A point (3,) of the line along ``axis`` (3,) equidistant from the three points P (3, 3): the
+    circumcentre of P projected on a plane ⊥ ``axis`` (through their mean), i.e. the axis of the one
+    cylinder about ``axis`` that all three lie on. (The circumcentre of P itself lies in their own
+    plane; with that plane tilted to the axis, a line along the axis through it passes 5–10 mm from
+    the cylinder's on the LEAP hand, whose tips sit at different heights.)"""
+    P = np.asarray(P, dtype=float)
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    return circumcentre(P - np.outer((P - P.mean(axis=0)) @ a, a))
+
+
 @dataclass
 class GripMemory:
     """The last grip's screw axis: where the object was left.

@@ -177,7 +177,8 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     the three tips per grip (the speed integrated over every physics step: contact jitter counts too);
     ``tip_travel_mm``: how far a tip moves along the rim relative to the object during a grip, by sliding
     or rolling — the largest |Δ tip orbit − Δ object angle| · R from the grip's first frame with ≥ 2
-    tips touching (:func:`_first_held`) to its end, mean over grips and the three tips (0 for a rigid grip: the tips and the object turn together); ``idle_turn``: mean |object
+    tips touching (:func:`_first_held`) to its end, mean over grips and the three tips (0 for a rigid
+    grip: the tips and the object turn together); ``idle_turn``: mean |object
     turn| between grips (gate off; fingers dragging the object while they let go or come back);
     ``q_error``: mean |q_actual − q_target| of the tripod joints while active;
     ``closure_mm``/``drift_mm``: the kinematic grip figures (§3.11);

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dextwist.pipeline.grip import circumcentre_about
 from dextwist.sim.config import ObjectConfig
 from dextwist.sim.scene import SimScene, matrix_to_pose, pose_to_matrix
 
@@ -59,17 +60,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def circumcentre(P: np.ndarray) -> np.ndarray:
-    """Centre (3,) of the circle through three points (3, 3)."""
-    a, b, c = P
-    ab, ac = b - a, c - a
-    n = np.cross(ab, ac)
-    nn = n @ n
-    if nn < 1e-16:
-        return P.mean(axis=0)
-    return a + (np.cross(n, ab) * (ac @ ac) + np.cross(ac, n) * (ab @ ab)) / (2.0 * nn)
-
-
 def place_at_tripod(
     cfg: ObjectConfig,
     axis: np.ndarray,
@@ -89,8 +79,7 @@ def place_at_tripod(
     S = np.asarray(sphere_centres, dtype=float)
     rs = np.asarray(sphere_radii, dtype=float)
     if cfg.centre == "circumcentre":
-        Sp = S - np.outer((S - S.mean(axis=0)) @ a, a)  # sphere centres projected on one plane ⊥ a
-        o = circumcentre(Sp)
+        o = circumcentre_about(S, a)  # the line along a equidistant from the three sphere centres
     else:
         o = np.asarray(tip_points, dtype=float).mean(axis=0)
     rel = S - o

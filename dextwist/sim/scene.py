@@ -33,9 +33,9 @@ from dextwist.geometry.so3 import exp3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
 from dextwist.robot.meshes import pybullet_urdf
-from dextwist.sim.fingertips import capsule_fingertips
 from dextwist.robot.model import RobotHand
 from dextwist.sim.config import PadContact, SimConfig
+from dextwist.sim.fingertips import capsule_fingertips
 from dextwist.sim.servo import PDServo
 
 

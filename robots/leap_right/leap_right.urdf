@@ -112,6 +112,13 @@
       <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
     </inertial>
   </link>
+  <link name="index_tip_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
+    </inertial>
+  </link>
   <link name="mcp_joint_2">
     <inertial>
       <origin xyz="-0.0061 0.01905 0.00725" rpy="0 0 0"/>
@@ -181,6 +188,13 @@
     </collision>
   </link>
   <link name="middle_tip_head">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
+    </inertial>
+  </link>
+  <link name="middle_tip_centre">
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.0001"/>
@@ -262,6 +276,13 @@
       <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
     </inertial>
   </link>
+  <link name="ring_tip_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
+    </inertial>
+  </link>
   <link name="thumb_temp_base">
     <inertial>
       <origin xyz="0 0.00715 -0.0065" rpy="0 0 0"/>
@@ -337,6 +358,13 @@
       <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
     </inertial>
   </link>
+  <link name="thumb_tip_centre">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0.0001"/>
+      <inertia ixx="1e-09" ixy="0" ixz="0" iyy="1e-09" iyz="0" izz="1e-09"/>
+    </inertial>
+  </link>
   <joint name="base_to_palm_lower" type="fixed">
     <parent link="base"/>
     <child link="palm_lower"/>
@@ -380,6 +408,11 @@
     <child link="index_tip_head"/>
     <origin xyz="0 -0.048 0.015" rpy="0 0 0"/>
   </joint>
+  <joint name="index_tip_centre" type="fixed">
+    <parent link="fingertip"/>
+    <child link="index_tip_centre"/>
+    <origin xyz="0 -0.03940968 0.012315525" rpy="0 0 0"/>
+  </joint>
   <joint name="5" type="revolute">
     <parent link="palm_lower"/>
     <child link="mcp_joint_2"/>
@@ -412,6 +445,11 @@
     <parent link="fingertip_2"/>
     <child link="middle_tip_head"/>
     <origin xyz="0 -0.048 0.015" rpy="0 0 0"/>
+  </joint>
+  <joint name="middle_tip_centre" type="fixed">
+    <parent link="fingertip_2"/>
+    <child link="middle_tip_centre"/>
+    <origin xyz="0 -0.03940968 0.012315525" rpy="0 0 0"/>
   </joint>
   <joint name="9" type="revolute">
     <parent link="palm_lower"/>
@@ -446,6 +484,11 @@
     <child link="ring_tip_head"/>
     <origin xyz="0 -0.048 0.015" rpy="0 0 0"/>
   </joint>
+  <joint name="ring_tip_centre" type="fixed">
+    <parent link="fingertip_3"/>
+    <child link="ring_tip_centre"/>
+    <origin xyz="0 -0.03940968 0.012315525" rpy="0 0 0"/>
+  </joint>
   <joint name="12" type="revolute">
     <parent link="palm_lower"/>
     <child link="thumb_temp_base"/>
@@ -478,5 +521,10 @@
     <parent link="thumb_fingertip"/>
     <child link="thumb_tip_head"/>
     <origin xyz="0 -0.06 -0.015" rpy="0 0 0"/>
+  </joint>
+  <joint name="thumb_tip_centre" type="fixed">
+    <parent link="thumb_fingertip"/>
+    <child link="thumb_tip_centre"/>
+    <origin xyz="0 -0.051268717 -0.012817179" rpy="0 0 0"/>
   </joint>
 </robot>
