@@ -97,5 +97,5 @@ def test_the_cli_sets_the_fingertip_and_the_friction_anchors():
     assert (hand.fingertip, hand.friction_anchor) == ("urdf", False)
     from dextwist.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="hand.fingertip"):
+    with pytest.raises(ConfigError, match=r"hand\.fingertip"):
         sim_config("cap", hand={"fingertip": "mesh"})
