@@ -208,3 +208,33 @@ def test_a_noisy_live_command_does_not_undock_the_grip():
     for e in np.flatnonzero(a[:-1] & ~a[1:]) + 1:  # the first frame after each grip
         if e + hold < len(A):  # the tips open first, with the arm where the grip ended
             np.testing.assert_allclose(A[e : e + hold - 1], np.broadcast_to(A[e - 1], (hold - 1, 4, 4)))
+
+
+def test_after_a_held_frame_the_arm_turns_no_faster_than_its_rate(allegro):
+    """A frame the tracker lost sends the last arm command again; on the next usable frame (``dt`` two
+    frames, ``dt_sent`` one) the intent may have jumped, and the arm turns at most ``arm_rate`` over
+    one frame: on ``tracking_noise`` the arm had stepped 17° (45 mm at the mount) and the thumb
+    pressed at 70 N."""
+    from dextwist.pipeline.grip import GripConfig, RatchetConfig
+    from dextwist.pipeline.strategies import LatchedGrip, StrategyFrame
+    from dextwist.pipeline.strategies.ratchet import RatchetStrategy
+
+    g, r = GripConfig(strategy="ratchet"), RatchetConfig()
+    idx = allegro.finger_joints(TRIPOD_ROLES)
+    ctl = RatchetStrategy(allegro, idx, g, r, t_ramp=0.2, T_mount_palm=np.eye(4))
+    q = allegro.clip(allegro.neutral() + 0.3)
+    tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
+    axis = np.cross(tips[1] - tips[0], tips[2] - tips[0])
+    axis /= np.linalg.norm(axis)
+    grip = LatchedGrip(axis, circumcentre(tips), None, tips, q, np.eye(4))
+    dt = 1.0 / 30.0
+
+    def frame(theta, dt_usable, dt_sent):
+        return StrategyFrame(q, q, dt_usable, theta, np.eye(4), np.eye(4), np.eye(4), True, 0.0, dt_sent)
+
+    ctl.begin(frame(0.0, dt, dt), grip)
+    last = 0.0
+    for k in range(1, 6):  # turning at the rate limit
+        last = ctl.turn(frame(r.arm_rate * dt * k, dt, dt), grip, 0.0).theta_arm
+    jump = ctl.turn(frame(last + 0.3, 2 * dt, dt), grip, 0.0).theta_arm  # a held frame, then 17°
+    assert jump - last <= r.arm_rate * dt + 1e-9

@@ -151,6 +151,7 @@ class Retargeter:
         for part in (self.safety, self.glitch_guard, self.meter, self.strategy, self.gate):
             part.reset()
         self._t_prev: float | None = None
+        self._t_sent: float | None = None  # the last frame a command was sent for (held or not)
         self._T_base_palm = np.eye(4)  # the previous frame's commanded palm pose (robot base frame)
         self._arm_sent = self.arm.last.copy()  # the last arm command sent
 
@@ -210,6 +211,7 @@ class Retargeter:
         e = inputs.tip_distances[k].tolist()
         dt = timestamp - self._t_prev if self._t_prev is not None else 1.0 / 30.0
         self._t_prev = timestamp
+        dt_sent, self._t_sent = (timestamp - self._t_sent if self._t_sent is not None else dt), timestamp
         vector_cost = self._vector_stage(inputs, k, max(e), dt, timestamp)
         intent = self.intent.update(
             inputs.tips_in_palm[k],
@@ -221,6 +223,7 @@ class Retargeter:
             q_vector=self.vector.q.copy(),
             q_last=self.safety.last,
             dt=dt,
+            dt_sent=dt_sent,
             theta_target=intent.theta_target,
             T_live=self.arm.command(inputs.T_palm_to_world[k]),
             T_sent=self._arm_sent,
@@ -267,6 +270,7 @@ class Retargeter:
     def _held(self, timestamp: float, t0: float) -> RetargetResult:
         """An unusable frame (missing keypoints or a glitch): the last command is held."""
         self.safety.hold(timestamp)
+        self._t_sent = timestamp
         intent = self.intent.update(None, timestamp)
         arm_cmd = self.safety.arm(self.strategy.arm_command(self.arm.command(None)), self._arm_sent)
         nan = float("nan")

@@ -32,7 +32,9 @@ class StrategyFrame(NamedTuple):
     Attributes:
         q_vector: (n,) the vector stage's (nominal) pose of this frame (rad).
         q_last: (n,) the last joint command sent (rad).
-        dt: time since the previous frame (s).
+        dt: time since the previous usable frame (s).
+        dt_sent: time since the last command sent (s; a held frame sends one too): what a rate limit
+            on the commands is over (None: ``dt``).
         theta_target: the intent's target angle of the grip (rad).
         T_live: (4, 4) the operator's arm command of this frame (robot base frame).
         T_sent: (4, 4) the last arm command sent.
@@ -53,6 +55,7 @@ class StrategyFrame(NamedTuple):
     T_base_palm: np.ndarray
     pinch_engaged: bool
     theta_carry: float = 0.0
+    dt_sent: float | None = None
 
 
 @dataclass(frozen=True)

@@ -133,7 +133,7 @@ class BoltStrategy(RatchetStrategy):
         rate = self.bolt.arm_rate
         if rate <= 0.0:
             return t
-        step = rate * f.dt
+        step = rate * (f.dt_sent if f.dt_sent is not None else f.dt)
         self.theta_arm += float(np.clip(t.theta_arm - self.theta_arm, -step, step))
         self.last_arm = self.grip.arm_turned(self.theta_arm)
         return ArmTurn(self.theta_arm, self.last_arm)

@@ -132,7 +132,10 @@ class RatchetStrategy:
         d = self.deficit
         self.deficit = float(np.sign(d)) * max(0.0, abs(d) - self.CATCH_UP_RATE * f.dt)
         # the arm turns what the held fingers do not, less what a late latch has not caught up yet
-        theta_arm = self.arm(f.theta_target - theta_fingers - self.deficit, f.dt)
+        # rate-limited over the time since the last command sent: after a held frame (which sent the
+        # last command again) the arm has one frame's time to move, not two
+        dt = f.dt_sent if f.dt_sent is not None else f.dt
+        theta_arm = self.arm(f.theta_target - theta_fingers - self.deficit, dt)
         self.last_arm = self.grip.arm_turned(theta_arm)
         return ArmTurn(theta_arm, self.last_arm)
 
