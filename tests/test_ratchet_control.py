@@ -238,3 +238,26 @@ def test_after_a_held_frame_the_arm_turns_no_faster_than_its_rate(allegro):
         last = ctl.turn(frame(r.arm_rate * dt * k, dt, dt), grip, 0.0).theta_arm
     jump = ctl.turn(frame(last + 0.3, 2 * dt, dt), grip, 0.0).theta_arm  # a held frame, then 17°
     assert jump - last <= r.arm_rate * dt + 1e-9
+
+
+@pytest.mark.parametrize("hold", [False, True])
+def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
+    """``ratchet.hold_axis``: a docked re-grasp that latches tips 0.3 mm off the remembered ones (its
+    IK error) keeps the remembered contact points, axis and centre; without it they are re-latched."""
+    from dextwist.pipeline.grip import GripConfig, RatchetConfig
+    from dextwist.pipeline.strategies.ratchet import RatchetStrategy
+
+    r = RatchetConfig(hold_axis=hold)
+    idx = allegro.finger_joints(TRIPOD_ROLES)
+    ctl = RatchetStrategy(allegro, idx, GripConfig(strategy="ratchet"), r, 0.2, np.eye(4))
+    q = allegro.clip(allegro.neutral() + 0.3)
+    tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
+    axis = np.cross(tips[1] - tips[0], tips[2] - tips[0])
+    axis /= np.linalg.norm(axis)
+    ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(tips), q, tips)
+    first = ctl.grip
+    first.docked = True  # the grip ended and the arm came back to its dock
+    off = tips + np.array([0.0003, 0.0, 0.0])
+    ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(off), q, off)
+    kept = np.allclose(ctl.grip.tips, first.tips) and np.allclose(ctl.grip.point, first.point)
+    assert kept == hold

@@ -151,6 +151,10 @@ class RatchetConfig:
         arm_accel: and changes its speed at most this fast (rad/s²; 0: off): the intent steps by up
             to 16° in one frame after a repeated tracking frame, and the arm, carried with it, moved
             the mount 20–40 mm in one 30 Hz frame (:class:`~dextwist.pipeline.strategies.base.TurnFollower`).
+        hold_axis: a docked re-grasp keeps the last grip's screw axis, centre and contact points as
+            the memory instead of re-latching them from the re-grasp's own tips (whose IK error adds
+            up over the grips). Off for the cap: on tuning seeds it cut the two-finger grips from 29
+            to 22 of 94, but the idle motion rose on three families of six (the bolt turns it on).
     """
 
     lift: float = 0.01
@@ -158,6 +162,7 @@ class RatchetConfig:
     relief: float = 0.0002
     arm_rate: float = 6.0
     arm_accel: float = 80.0
+    hold_axis: bool = False
 
     def __post_init__(self) -> None:
         check_range("twist.ratchet", "lift", self.lift, 0.0, 0.05)

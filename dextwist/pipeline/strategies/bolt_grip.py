@@ -98,6 +98,7 @@ class BoltStrategy(RatchetStrategy):
     ) -> None:
         self.bolt = bolt
         self.lead = bolt.lead
+        ratchet = replace(ratchet, hold_axis=bolt.hold_axis)
         if bolt.relief is not None:
             ratchet = replace(ratchet, relief=bolt.relief)
         super().__init__(hand, tripod_idx, grip, ratchet, t_ramp, T_mount_palm, levers)
@@ -116,15 +117,9 @@ class BoltStrategy(RatchetStrategy):
         q_latch: np.ndarray,
         tips: np.ndarray,
     ) -> None:
-        prev = self.grip if self.grip is not None and self.grip.docked else None
+        # (with ``bolt.hold_axis`` the ratchet keeps a docked re-grasp's last axis, centre and tips)
         super().grip_latched(T_arm, T_base_palm, axis, point, q_latch, tips)
-        g = ScrewGrip.of(self.grip, self.lead, self.advance)
-        if prev is not None and self.bolt.hold_axis:
-            # the re-grasp closed on the last grip's contact points: they, its axis and its centre
-            # stay the memory (the re-grasp's IK error is not latched into it)
-            g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
-            g.__post_init__()
-        self.grip = g
+        self.grip = ScrewGrip.of(self.grip, self.lead, self.advance)
         self.theta_arm = 0.0
 
     def turn(self, f: StrategyFrame, grip: LatchedGrip, theta_fingers: float) -> ArmTurn:

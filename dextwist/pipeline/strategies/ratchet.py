@@ -177,7 +177,15 @@ class RatchetStrategy:
         """A grip activated with the arm at ``T_arm`` and the palm at ``T_base_palm`` (4, 4), about the
         screw ``axis`` (3,) through ``point`` (3,), latched at ``q_latch`` (n,) with ``tips`` (3, 3)
         (palm frame); the held pose is relieved by ``ratchet.relief``."""
+        prev = self.grip if self.grip is not None and self.grip.docked and self.r.hold_axis else None
         self.grip = grip_in_base(T_arm, T_base_palm, axis, point, q_latch[self.tripod_idx], tips)
+        if prev is not None:
+            # a docked re-grasp closed on the last grip's contact points: they, its axis and its
+            # centre stay the memory (re-latching them from the re-grasp's own tips would add each
+            # re-grasp's IK error to it: the thumb's point walked 0.35 mm out of the rim per grip)
+            g = self.grip
+            g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
+            g.__post_init__()
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
