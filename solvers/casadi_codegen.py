@@ -142,6 +142,26 @@ class Buffered:
         self._trig()
 
 
+def _compiled_or_vm(
+    funs: list[Any], codegen: bool | str, cflags: Sequence[str], cache_dir: Path
+) -> tuple[list[Any], bool]:
+    """``funs`` compiled to C when ``codegen`` is True or "auto" and a compiler works, and whether
+    they are (True: a failed build is an error; "auto": a warning and the SX virtual machine)."""
+    if not codegen:
+        return funs, False
+    try:
+        return list(compile_functions(funs, cache_dir, cflags)), True
+    except (SolverError, OSError, RuntimeError) as exc:
+        if codegen is True:
+            raise SolverError(f"casadi code generation failed: {exc}") from exc
+        warnings.warn(
+            f"casadi code generation unavailable ({exc}); using the SX virtual machine",
+            RuntimeWarning,
+            stacklevel=5,
+        )
+        return funs, False
+
+
 def compiled_pieces(
     sym: Any, codegen: bool | str, cflags: Sequence[str], cache_dir: Path
 ) -> tuple[Any, Any, Any, bool]:
@@ -152,19 +172,7 @@ def compiled_pieces(
     ck = (sym.key, codegen, tuple(cflags), str(cache_dir))
     hit = _JAC_CACHE.get(ck)
     if hit is None:
-        (fr, fj, fn), compiled = _dense_pieces(sym), False
-        if codegen:
-            try:
-                fr, fj, fn = compile_functions([fr, fj, fn], cache_dir, cflags)
-                compiled = True
-            except (SolverError, OSError, RuntimeError) as exc:
-                if codegen is True:
-                    raise SolverError(f"casadi code generation failed: {exc}") from exc
-                warnings.warn(
-                    f"casadi code generation unavailable ({exc}); using the SX virtual machine",
-                    RuntimeWarning,
-                    stacklevel=4,
-                )
+        (fr, fj, fn), compiled = _compiled_or_vm(list(_dense_pieces(sym)), codegen, cflags, cache_dir)
         _JAC_CACHE[ck] = hit = (fr, fj, fn, compiled)
     return hit
 
@@ -197,19 +205,8 @@ def compiled_step(sym: Any, codegen: bool | str, cflags: Sequence[str], cache_di
     ck = (sym.key, codegen, tuple(cflags), str(cache_dir))
     hit = _STEP_CACHE.get(ck)
     if hit is None:
-        fun, compiled = _dense_function(gn_step_function(_dense_pieces(sym)[2])), False
-        if codegen:
-            try:
-                (fun,) = compile_functions([fun], cache_dir, cflags)
-                compiled = True
-            except (SolverError, OSError, RuntimeError) as exc:
-                if codegen is True:
-                    raise SolverError(f"casadi code generation failed: {exc}") from exc
-                warnings.warn(
-                    f"casadi code generation unavailable ({exc}); using the SX virtual machine",
-                    RuntimeWarning,
-                    stacklevel=4,
-                )
+        fun = _dense_function(gn_step_function(_dense_pieces(sym)[2]))
+        (fun,), compiled = _compiled_or_vm([fun], codegen, cflags, cache_dir)
         _STEP_CACHE[ck] = hit = (fun, compiled)
     return hit
 

@@ -3,28 +3,22 @@ the latched screw axis. Three rows. Reads the oriented tripod. Parameters: a_ref
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from dextwist.geometry.symbolic import sym_cross
 from dextwist.geometry.tripod import cross
-from dextwist.objectives.terms.base import BatchKinematics, Kinematics, SymbolicKinematics, Term
+from dextwist.objectives.terms.base import BatchKinematics, Kinematics, ReferenceTerm, SymbolicKinematics
 
 
-class AxisAlignment(Term):
+class AxisAlignment(ReferenceTerm):
     """Attributes: ``ref`` (the latched reference: a_ref (3,) unit, and the normal's sign),
     ``weight`` w_axis (per unit²)."""
 
     name = "axis"
     n_rows, n_params = 3, 4
     needs_tripod = True
-
-    def __init__(self, weight: float) -> None:
-        self.weight = float(weight)
-        self.sw = math.sqrt(self.weight)
-        self.ref: Any = None
 
     def residual(self, kin: Kinematics, x: np.ndarray, r: np.ndarray) -> None:
         r[:] = self.sw * cross(kin.tripod.a, self.ref.a_ref)

@@ -19,6 +19,7 @@ Adding a term is one module with one :class:`Term` subclass, listed in
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
@@ -123,6 +124,16 @@ class Term:
         """What the CasADi graph depends on besides the parameters (frames used, sizes): graphs are
         cached per structure."""
         return (self.name, self.n_rows, self.n_params)
+
+
+class ReferenceTerm(Term):
+    """A term of the twist objective: rows scaled by √``weight`` against the grip's latched reference
+    ``ref`` (set by the objective at activation; None before)."""
+
+    def __init__(self, weight: float) -> None:
+        self.weight = float(weight)
+        self.sw = math.sqrt(self.weight)
+        self.ref: Any = None
 
 
 class TermStack:

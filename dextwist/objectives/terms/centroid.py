@@ -4,25 +4,19 @@ latched (the object does not travel while it turns). Three rows. Reads the tripo
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import BatchKinematics, Kinematics, SymbolicKinematics, Term
+from dextwist.objectives.terms.base import BatchKinematics, Kinematics, ReferenceTerm, SymbolicKinematics
 
 
-class CentroidHold(Term):
+class CentroidHold(ReferenceTerm):
     """Attributes: ``ref`` (the latched reference: c_ref (3,) m), ``weight`` w_pos (per m²)."""
 
     name = "centroid"
     n_rows, n_params = 3, 4
     needs_tripod = True
-
-    def __init__(self, weight: float) -> None:
-        self.weight = float(weight)
-        self.sw = math.sqrt(self.weight)
-        self.ref: Any = None
 
     def residual(self, kin: Kinematics, x: np.ndarray, r: np.ndarray) -> None:
         r[:] = self.sw * (kin.tripod.tri.centroid - self.ref.c_ref)

@@ -4,15 +4,14 @@ the grip presses). Three rows. Reads the tripod. Parameters: e_ref (3), squeeze,
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
-from dextwist.objectives.terms.base import BatchKinematics, Kinematics, SymbolicKinematics, Term
+from dextwist.objectives.terms.base import BatchKinematics, Kinematics, ReferenceTerm, SymbolicKinematics
 
 
-class TripodClosure(Term):
+class TripodClosure(ReferenceTerm):
     """Attributes: ``ref`` (the latched reference: e_ref (3,) m), ``weight`` w_conn (per m²),
     ``squeeze`` (> 0)."""
 
@@ -21,9 +20,8 @@ class TripodClosure(Term):
     needs_tripod = True
 
     def __init__(self, weight: float, squeeze: float) -> None:
-        self.weight, self.squeeze = float(weight), float(squeeze)
-        self.sw = math.sqrt(self.weight)
-        self.ref: Any = None
+        super().__init__(weight)
+        self.squeeze = float(squeeze)
 
     def residual(self, kin: Kinematics, x: np.ndarray, r: np.ndarray) -> None:
         r[:] = self.sw * (kin.tripod.tri.closure - self.squeeze * self.ref.e_ref)

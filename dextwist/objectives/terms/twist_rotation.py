@@ -5,7 +5,6 @@ row-major), a_ref (3), √w_rot."""
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -13,10 +12,10 @@ import numpy as np
 from dextwist.geometry.batch import log3_batch
 from dextwist.geometry.so3 import Jlog3, log3
 from dextwist.geometry.symbolic import log3_sym, sym_dot
-from dextwist.objectives.terms.base import BatchKinematics, Kinematics, SymbolicKinematics, Term
+from dextwist.objectives.terms.base import BatchKinematics, Kinematics, ReferenceTerm, SymbolicKinematics
 
 
-class TwistRotation(Term):
+class TwistRotation(ReferenceTerm):
     """Attributes: ``ref`` (the latched :class:`~dextwist.objectives.twist.TwistReference`: R_ref,
     a_ref), ``theta_target`` (rad), ``weight`` w_rot (per rad²)."""
 
@@ -25,9 +24,7 @@ class TwistRotation(Term):
     needs_tripod = True
 
     def __init__(self, weight: float) -> None:
-        self.weight = float(weight)
-        self.sw = math.sqrt(self.weight)
-        self.ref: Any = None
+        super().__init__(weight)
         self.theta_target = 0.0
 
     def residual(self, kin: Kinematics, x: np.ndarray, r: np.ndarray) -> None:
