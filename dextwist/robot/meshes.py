@@ -72,9 +72,18 @@ def pybullet_urdf(urdf: str | Path) -> tuple[Path, list[str]]:
     )
     if not dropped and plain:
         return Path(urdf), []
+    return cached_urdf(text, Path(urdf).stem), dropped
+
+
+def cached_urdf(text: str, stem: str) -> Path:
+    """A URDF text as a file in the cache (``$DEXTWIST_CACHE`` or ``~/.cache/dextwist``, ``urdf/``),
+    named by ``stem`` and a hash of the text; written once (atomically: parallel workers may ask for
+    the same file). Its mesh paths must be absolute."""
     cache = Path(os.environ.get("DEXTWIST_CACHE", "~/.cache/dextwist")).expanduser() / "urdf"
     cache.mkdir(parents=True, exist_ok=True)
-    out = cache / f"{Path(urdf).stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
+    out = cache / f"{stem}_{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
     if not out.is_file():
-        out.write_text(text)
-    return out, dropped
+        tmp = out.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(text)
+        tmp.replace(out)
+    return out

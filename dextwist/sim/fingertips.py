@@ -17,13 +17,13 @@ keeps the description's shapes.
 
 from __future__ import annotations
 
-import hashlib
-import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from dextwist.robot.meshes import cached_urdf, resolve_mesh
 
 #: the sphere's centre must lie this close (m) to the end of the box's long axis
 _ON_AXIS = 1e-4
@@ -66,25 +66,16 @@ def _capsule_link(link: ET.Element) -> int:
 
 
 def capsule_fingertips(urdf: str | Path) -> tuple[Path, int]:
-    """A copy of ``urdf`` (in ``$DEXTWIST_CACHE``/urdf or ``~/.cache/dextwist/urdf``) whose fingertip
-    boxes are capsules (module doc), and how many were replaced; ``urdf`` itself when none is.
-    Relative mesh paths are made absolute so the copy loads from the cache."""
+    """A copy of ``urdf`` in the URDF cache (:func:`~dextwist.robot.meshes.cached_urdf`, its mesh
+    paths made absolute) whose fingertip boxes are capsules (module doc), and how many were replaced;
+    ``urdf`` itself when none is."""
     urdf = Path(urdf)
-    tree = ET.parse(urdf)
-    root = tree.getroot()
+    root = ET.parse(urdf).getroot()
     n = sum(_capsule_link(link) for link in root.iter("link"))
     if n == 0:
         return urdf, 0
     for m in root.iter("mesh"):
-        f = m.get("filename", "")
-        if f and not f.startswith("package://") and not os.path.isabs(f):
-            m.set("filename", str((urdf.parent / f).resolve()))
-    text = ET.tostring(root, encoding="unicode")
-    cache = Path(os.environ.get("DEXTWIST_CACHE", "~/.cache/dextwist")).expanduser() / "urdf"
-    cache.mkdir(parents=True, exist_ok=True)
-    out = cache / f"{urdf.stem}_capsules_{hashlib.sha1(text.encode()).hexdigest()[:12]}.urdf"
-    if not out.is_file():
-        tmp = out.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(text)
-        tmp.replace(out)
-    return out, n
+        path = resolve_mesh(m.get("filename", ""), urdf)
+        if path is not None:
+            m.set("filename", str(path))
+    return cached_urdf(ET.tostring(root, encoding="unicode"), f"{urdf.stem}_capsules"), n
