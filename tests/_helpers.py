@@ -27,6 +27,22 @@ def grip_q(hand: RobotHand) -> np.ndarray:
     return q
 
 
+def twist_problem(hand: RobotHand, rng: np.random.Generator, bound: float, step: float, key: str):
+    """A tripod twist problem on ``hand``: latched at :func:`grip_q`, a random target in ±0.3 rad, the
+    tripod joints' steps within ±``bound`` (rad) and their joint limits, ``step_max`` = ``step``."""
+    from dextwist.objectives import TwistObjective
+    from dextwist.objectives.base import build_problem
+
+    idx = hand.finger_joints(["thumb", "index", "middle"])
+    obj = TwistObjective(hand, idx)
+    q0 = grip_q(hand)
+    obj.latch(q0)
+    obj.set_target(rng.uniform(-0.3, 0.3), q0)
+    lo = np.maximum(hand.q_lower[idx] - q0[idx], -bound)
+    hi = np.minimum(hand.q_upper[idx] - q0[idx], bound)
+    return build_problem(obj, x0=np.zeros(len(idx)), lower=lo, upper=hi, step_max=step, key=key)
+
+
 def fd_jacobian(f, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
     """Central-difference Jacobian of f at x."""
     f0 = np.asarray(f(x))

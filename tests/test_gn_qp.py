@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _helpers import grip_q, random_q
+from _helpers import random_q, twist_problem
 
 from dextwist.errors import SolverError
-from dextwist.objectives import TwistObjective, VectorObjective
+from dextwist.objectives import VectorObjective
 from dextwist.objectives.base import Objective, build_problem
 from dextwist.solvers import LeastSquaresProblem, make_solver
 from dextwist.solvers.box_qp import ActiveSet, BoxQP, kkt_solution
@@ -24,14 +24,7 @@ def _vector_problem(hand, rng):
 
 
 def _twist_problem(hand, rng):
-    idx = hand.finger_joints(["thumb", "index", "middle"])
-    obj = TwistObjective(hand, idx)
-    q0 = grip_q(hand)
-    obj.latch(q0)
-    obj.set_target(rng.uniform(-0.3, 0.3), q0)
-    lo = np.maximum(hand.q_lower[idx] - q0[idx], -0.2)
-    hi = np.minimum(hand.q_upper[idx] - q0[idx], 0.2)
-    return build_problem(obj, np.zeros(len(idx)), lo, hi, 0.05, "test_twist")
+    return twist_problem(hand, rng, 0.2, 0.05, "test_twist")
 
 
 @pytest.mark.parametrize("kind", ["vector", "twist"])

@@ -2,11 +2,11 @@
 
 import numpy as np
 import pytest
-from _helpers import grip_q, random_q
+from _helpers import random_q, twist_problem
 from conftest import SOLVERS
 
 from dextwist.errors import UnknownSolverError
-from dextwist.objectives import TwistObjective, VectorObjective
+from dextwist.objectives import VectorObjective
 from dextwist.objectives.base import build_problem
 from dextwist.solvers import LeastSquaresProblem, Solver, SolveResult, available, make_solver, register
 from dextwist.solvers.registry import unregister
@@ -23,14 +23,7 @@ def _problem(obj, x0, lower, upper, step=0.2):
 
 
 def _twist_problem(hand, rng):
-    idx = hand.finger_joints(["thumb", "index", "middle"])
-    obj = TwistObjective(hand, idx)
-    q0 = grip_q(hand)
-    obj.latch(q0)
-    obj.set_target(rng.uniform(-0.3, 0.3), q0)
-    lo = np.maximum(hand.q_lower[idx] - q0[idx], -0.5)
-    hi = np.minimum(hand.q_upper[idx] - q0[idx], 0.5)
-    return _problem(obj, np.zeros(len(idx)), lo, hi, 0.1)
+    return twist_problem(hand, rng, 0.5, 0.1, "TwistObjective")
 
 
 def _vector_problem(hand, rng):
