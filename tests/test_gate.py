@@ -73,9 +73,35 @@ def test_a_regrasp_below_d_off_ends_the_episode_and_the_return_is_no_grip(
     assert off[0] * dt < 0.3 + 0.1 + 2 * dt  # within t_off of crossing 1.3x / +10 mm
     # hovering open (less than release_margin closed) while turning back: no grip
     assert not any(e.active for e in _run(gate, list(np.linspace(opened, hover, n)) + [hover] * n, dt))
-    # closing back onto the object: one new episode
+    # closing back onto the object: one new episode (without v_settle it may first open on the way
+    # down, at d_on, and then restart as a hover once the tripod has closed further)
     ev = _run(gate, list(np.linspace(hover, grip, n)) + [grip] * n, dt)
-    assert sum(e.activated for e in ev) == 1
+    assert sum(e.activated for e in ev) - sum(e.restarted for e in ev) == 1 and ev[-1].active
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+def test_a_hover_that_closes_onto_the_object_restarts_the_episode(rate):
+    """A tripod settled at 57 mm (a pre-grasp pause) opens the gate; closing to 31 mm ends that
+    episode as restarted (not released) and the gate opens again once settled; a grip that closes 8 mm
+    further (below d_act / 1.3 only for a grip over 35 mm) stays one episode; restart_on_close off
+    keeps the hover's episode."""
+    dt = 1.0 / rate
+    n = round(0.3 * rate)
+    hover, grip = 0.057, 0.031
+    for restart in (True, False):
+        gate = TripodGate(GateConfig(t_on=0.1, t_off=0.1, v_settle=0.0, restart_on_close=restart))
+        ev = _run(gate, [hover] * n + list(np.linspace(hover, grip, n)) + [grip] * n, dt)
+        assert ev[n - 1].active
+        ends = [e for e in ev if e.deactivated]
+        if restart:
+            assert len(ends) == 1 and ends[0].restarted and not ends[0].released
+            assert sum(e.activated for e in ev) == 2 and ev[-1].active
+            assert gate.restart_threshold() == pytest.approx(grip - 0.010)  # min(d/1.3, d − 10 mm)
+        else:
+            assert not ends and sum(e.activated for e in ev) == 1 and ev[-1].active
+    gate = TripodGate(GateConfig(t_on=0.1, t_off=0.1, v_settle=0.0))
+    ev = _run(gate, [0.036] * n + list(np.linspace(0.036, 0.028, n)) + [0.028] * n, dt)
+    assert sum(e.activated for e in ev) == 1 and not any(e.deactivated for e in ev)
 
 
 def test_release_threshold_is_relative_to_the_grip():

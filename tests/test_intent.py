@@ -135,3 +135,36 @@ def test_free_motion_never_activates():
     for k in range(300):  # open tripod wandering around
         P = _tripod(0.05 + 0.01 * np.sin(k / 10)) + rng.normal(scale=0.002, size=(3, 3))
         assert not est.update(P + np.array([0.08, 0, 0.05]), k / RATE).active
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+def test_a_hover_closing_with_a_turn_is_restarted_and_its_turn_undone(rate):
+    """A pre-grasp pause (the tripod settled 1.5x wider than the grip: 57 mm) opens the gate; the
+    fingers then close onto the rim while turning 20° (not twist: they were not on the object), hold,
+    and twist 30°. The hover's episode ends as restarted, θ_task is back where it was, and the grip's
+    own episode measures the 30°; without ``restart_on_close`` the closing's 20° is taken for twist."""
+    from dataclasses import replace
+
+    center, base = np.array([0.08, 0.0, 0.05]), _tripod()
+    a = np.array([0.0, 0.0, 1.0])
+    n = int(0.4 * rate)
+    tips = [center + 1.5 * base] * n
+    for s in np.linspace(0, 1, n)[1:]:
+        tips.append(center + (1.5 - 0.5 * s) * base @ rotation_about(a, np.radians(20.0) * s).T)
+    R20 = rotation_about(a, np.radians(20.0))
+    tips += [center + base @ R20.T] * n
+    for s in np.linspace(0, 1, int(rate))[1:]:
+        ph = np.radians(30.0) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+        tips.append(center + base @ rotation_about(a, np.radians(20.0) + ph).T)
+    tips += [center + base @ rotation_about(a, np.radians(50.0)).T] * n
+    for restart, expect in ((True, 30.0), (False, 50.0)):
+        cfg = IntentConfig()
+        cfg = replace(cfg, gate=replace(cfg.gate, restart_on_close=restart))
+        out = _run(IntentEstimator(cfg), tips, rate)
+        assert out[n - 1].active  # the hover opened the gate
+        restarts = [s for s in out if s.restarted]
+        assert len(restarts) == (1 if restart else 0)
+        assert out[-1].active and out[-1].episode == (2 if restart else 1)
+        assert np.degrees(out[-1].theta_task) == pytest.approx(expect, abs=3.0)
+        if restart:
+            assert restarts[0].theta_task == 0.0 and restarts[0].deactivated

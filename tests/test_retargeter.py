@@ -369,3 +369,27 @@ def test_step_refuses_what_is_not_a_hand_frame():
     for bad in (np.zeros((21, 3)), None):
         with pytest.raises(InputError, match="HandFrame"):
             rt.step(bad)
+
+
+@pytest.mark.parametrize("strategy", ["fingers", "ratchet"])
+def test_a_hover_before_the_first_grip_adds_no_turn(strategy):
+    """regrasp_quick tuning seed 1 (left, 30 Hz): a pre-grasp pause opens the gate, and the tripod
+    then closes onto the rim turning by ~23° (not twist). That episode ends as restarted: θ_task goes
+    back, the robot's turn of it is not carried, and over the recording θ_task and θ_robot end within
+    8° of the operator's true twist (with ``restart_on_close`` off: 14–16° off)."""
+    from dextwist.evaluation import apply_changes
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["regrasp_quick"].make(1)
+    truth = np.asarray(rec.truth["truth_theta_world"])
+    for restart in (True, False):
+        cfg = apply_changes(
+            dextwist.load_config("default").replace(robot="allegro_left"),
+            {"twist": {"grip": {"strategy": strategy}}, "intent": {"gate": {"restart_on_close": restart}}},
+        )
+        r = run_recording(dextwist.Retargeter(cfg), rec)
+        err = [abs(np.degrees(r[k][-1] - r[k][0] - truth[-1] + truth[0])) for k in ("theta_task", "theta_robot")]
+        if restart:
+            assert max(err) < 8.0, err
+        else:
+            assert min(err) > 12.0, err

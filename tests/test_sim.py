@@ -806,3 +806,23 @@ def test_a_noisy_recording_does_not_move_the_cap_between_grips():
     m = sim_metrics([r])
     assert m.idle_max_deg < 3.0, m.idle_max_deg
     assert m.rmse_deg < 8.0, m.rmse_deg
+
+
+def test_a_hover_before_the_first_grip_does_not_place_the_cap():
+    """regrasp_quick tuning seed 1 (left hand, 30 Hz): the operator's tripod pauses at 57 mm above
+    the cap, which opens the gate, then closes onto a 30 mm grip while turning (the closing, not
+    twist). That episode ends as a hover (restarted); the cap is placed by the grip after it, sized
+    for the real grip (before: placed at the hover, 31 mm, pressed at 55 N, 27° of false turn), and
+    the recording's turns follow the operator's within 10°."""
+    from dextwist.sim.episode import run_sim
+    from dextwist.sim.evaluation import grips, sim_metrics
+    from dextwist.synth.families import FAMILIES
+
+    rec = FAMILIES["regrasp_quick"].make(1)
+    r = run_sim(_ratchet("allegro_left"), rec, SimConfig(), progress=False)
+    restarted = np.flatnonzero(r["active"][:-1] & ~r["active"][1:])[0] + 1  # the hover's end
+    assert r["object_frame"] > restarted and r["episode"][r["object_frame"]] == 2
+    assert r["object_radius"] < 0.025, r["object_radius"]
+    m = sim_metrics([r])
+    assert m.peak_force_n < 30.0 and m.truth_rmse_deg < 10.0 and m.rmse_deg < 8.0, m
+    assert len(grips(r)) == 5 and not any(g.lost for g in grips(r))

@@ -117,6 +117,9 @@ class IntentState(NamedTuple):
         valid: the tips of this frame were usable.
         relatched: references were re-latched after a gap.
         tips_in_palm: the filtered tips (3, 3) in the palm frame, or None.
+        restarted: the episode that ended this frame was a hover, not a grip (the tripod closed
+            further, :class:`~dextwist.intent.gate.GateConfig` ``restart_on_close``): θ_task is back at
+            its value before it, and its turn is not the operator's.
     """
 
     active: bool
@@ -130,6 +133,7 @@ class IntentState(NamedTuple):
     valid: bool
     relatched: bool
     tips_in_palm: np.ndarray | None
+    restarted: bool = False
 
 
 def _centred(P: np.ndarray) -> list[list[float]]:
@@ -279,12 +283,16 @@ class IntentEstimator:
             self._ep_hist = []
             self.episode += 1
             return self._state(True, False, 0.0, valid=True, relatched=False, P=P)
-        if ev.deactivated:
+        if ev.restarted:  # a hover: what it measured was the closing, not twist
+            self.theta_task, self._ep_hist = self._theta_at_activation, []
+        elif ev.deactivated:
             self._roll_back_release(t, e_mean_raw)
         if ev.deactivated or not ev.active:
             self._a_task = None
             self._measured_last = False
-            return self._state(False, ev.deactivated, 0.0, valid=True, relatched=False, P=P)
+            return self._state(
+                False, ev.deactivated, 0.0, valid=True, relatched=False, P=P, restarted=ev.restarted
+            )
         # active, continuing
         if self._e_grip is not None:
             self._ep_hist.append((t, e_mean_raw - self._e_grip, math.nan))
@@ -429,6 +437,7 @@ class IntentEstimator:
         valid: bool,
         relatched: bool,
         P: np.ndarray | None,
+        restarted: bool = False,
     ) -> IntentState:
         active = self.gate.active
         if active and self._ep_hist and math.isnan(self._ep_hist[-1][2]):
@@ -448,4 +457,5 @@ class IntentEstimator:
             valid=valid,
             relatched=relatched,
             tips_in_palm=P,
+            restarted=restarted,
         )

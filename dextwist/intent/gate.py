@@ -28,6 +28,15 @@ class GateConfig:
     largest distance rose at most 6.3 mm / 1.22× above the size at activation (1 mm noise);
     re-grasps opened at least 26 mm / 1.68× beyond it; DESIGN §3.4 puts real openings at 15 mm
     and more.
+
+    A hover is not a grip (``restart_on_close``): a tripod can settle above the object before it
+    closes on it (a pre-grasp pause), and the gate, which sees only the tips, opens there. When the
+    tripod then closes below ``min(d_act / release_ratio, d_act − release_margin)`` (``d_act``: its
+    largest distance at activation; the release's own ratio and margin, mirrored) for ``t_off``, the
+    episode ends as ``restarted`` and the gate re-arms at once: the operator had not reached the
+    object. Measured on tuning seeds 0–7 of the six twist families: in grips the tripod closed at most
+    8.7 mm below its size at activation (95th percentile 2.9 mm); the five pre-grasp pauses that
+    opened the gate closed by 22–33 mm from 53–59 mm (docs/intent.md "A hover is not a grip").
     """
 
     d_on: float = 0.060
@@ -40,6 +49,7 @@ class GateConfig:
     v_settle: float = 0.05
     release_ratio: float = 1.3
     release_margin: float = 0.010
+    restart_on_close: bool = True
 
     def __post_init__(self) -> None:
         from dextwist.errors import ConfigError
@@ -65,6 +75,7 @@ class GateEvent(NamedTuple):
     activated: bool
     deactivated: bool
     released: bool = False  # the episode ended by the release relative to the grip
+    restarted: bool = False  # the episode ended because the tripod closed further (a hover, not a grip)
 
 
 class TripodGate:
@@ -79,6 +90,7 @@ class TripodGate:
         self.active = False
         self._hold = 0.0
         self.d_grip: float | None = None  # the grip's size (largest distance, m) while active
+        self.d_act: float | None = None  # the largest distance (m) at activation, while active
         self._peak: float | None = None  # widest opening since a relative release (m), until re-armed
 
     def release_threshold(self, scale: float = 1.0) -> float:
@@ -88,6 +100,15 @@ class TripodGate:
             return math.inf
         k = scale if c.relative else 1.0
         return max(c.release_ratio * self.d_grip, self.d_grip + c.release_margin * k)
+
+    def restart_threshold(self, scale: float = 1.0) -> float:
+        """The largest distance (m) below which the active episode was a hover (see
+        :class:`GateConfig`; −inf: none)."""
+        c = self.config
+        if not c.restart_on_close or c.release_ratio <= 0 or self.d_act is None:
+            return -math.inf
+        k = scale if c.relative else 1.0
+        return min(self.d_act / c.release_ratio, self.d_act - c.release_margin * k)
 
     def update(
         self,
@@ -120,16 +141,17 @@ class TripodGate:
                     ok = False
             self._hold = self._hold + dt if ok else 0.0
             if ok and self._hold >= c.t_on - 1e-9:
-                self.active, self._hold, self.d_grip = True, 0.0, d_max
+                self.active, self._hold, self.d_grip, self.d_act = True, 0.0, d_max, d_max
                 return GateEvent(True, True, False)
             return GateEvent(False, False, False)
         rel = d_max > self.release_threshold(scale)
-        off = d_max > c.d_off * k or rel
+        closed = d_max < self.restart_threshold(scale)
+        off = d_max > c.d_off * k or rel or closed
         if self.d_grip is not None and d_max < self.d_grip:  # closing further: the grip follows
             self.d_grip += 0.2 * (d_max - self.d_grip)
         self._hold = self._hold + dt if off else 0.0
         if off and self._hold >= c.t_off - 1e-9:
-            self.active, self._hold, self.d_grip = False, 0.0, None
+            self.active, self._hold, self.d_grip, self.d_act = False, 0.0, None, None
             self._peak = d_max if rel and d_max <= c.d_off * k else None
-            return GateEvent(False, False, True, released=self._peak is not None)
+            return GateEvent(False, False, True, released=self._peak is not None, restarted=closed)
         return GateEvent(True, False, False)

@@ -55,8 +55,12 @@ class GripGate:
         ending = intent.deactivated or (not intent.active and self.meter.grip is not None)
         if ending and (self.meter.grip is not None or not waits):  # (a grip never latched has no end)
             m = self.meter
-            self.strategy.end(f, EpisodeEnd(m.theta_episode, m.theta_arm))
-            self.levers.grip_ended(m.end(), t_prev if t_prev is not None else 0.0)
+            self.strategy.end(f, EpisodeEnd(m.theta_episode, m.theta_arm, hover=intent.restarted))
+            if intent.restarted:  # a hover: its turn is not carried and the re-grasp learns nothing
+                m.end(carry=False)
+                self.levers.forget()
+            else:
+                self.levers.grip_ended(m.end(), t_prev if t_prev is not None else 0.0)
         # the ratchet latches once the robot is back (the operator may pinch again sooner)
         self.pending = intent.active and (self.pending or intent.activated)
         if self.pending and (not waits or self.strategy.ready):

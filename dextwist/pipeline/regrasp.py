@@ -59,6 +59,7 @@ class RegraspLevers:
         self.prerotation = 0.0
         self._prerotation_next = 0.0  # ... for the next grip, applied once the pinch let go
         self.memory: GripMemory | None = None
+        self._memory_before: GripMemory | None = None  # the memory before the grip last latched
         self.w_place = 0.0
         self.w_clear = 0.0
 
@@ -112,6 +113,7 @@ class RegraspLevers:
 
     def remember(self, grip: LatchedGrip) -> None:
         """A grip was latched: its axis becomes the memory."""
+        self._memory_before = self.memory
         _, rho = radial_offsets(grip.tips, grip.axis, grip.centre)
         self.memory = GripMemory(
             grip.axis.copy(),
@@ -120,6 +122,10 @@ class RegraspLevers:
             grip.T_base_palm.copy(),
             radius_max=float(np.max(rho)),
         )
+
+    def forget(self) -> None:
+        """The grip just latched was a hover, not a grip: the memory is the one before it."""
+        self.memory = self._memory_before
 
     def grip_ended(self, theta: float, t_end: float) -> None:
         """A grip that turned by ``theta`` (rad, fingers and arm) ended at ``t_end`` (s)."""

@@ -101,11 +101,13 @@ class EpisodeMeter:
         self.theta_episode, self.tri = self.objective.measure(q)
         return self.theta_episode
 
-    def end(self) -> float:
-        """The grip ended: its turn (rad, fingers and arm) is carried; returns it."""
+    def end(self, carry: bool = True) -> float:
+        """The grip ended: its turn (rad, fingers and arm) is carried (unless ``carry`` is false: a
+        hover's turn is not the operator's, see ``IntentState.restarted``); returns it."""
         theta = self.theta_episode + self.theta_arm
-        self.theta_carried += theta
-        self.theta_arm_carried += self.theta_arm
+        if carry:
+            self.theta_carried += theta
+            self.theta_arm_carried += self.theta_arm
         self.theta_episode = self.theta_arm = 0.0
         self.grip = None
         return theta

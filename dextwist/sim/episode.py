@@ -4,7 +4,8 @@ Per frame t (the recording's own timestamps set the rate): the retargeter turns 
 joint command q_t and an arm command; the hand's base constraint moves to the arm command (unless held,
 :attr:`HandSimConfig.hold_base`); at the frame where the first grip activates the object is placed at the
 robot tripod (:func:`dextwist.sim.objects.place_at_tripod`: its axis is the latched a_ref, taken from the
-robot palm frame to the world through the hand's actual pose); then physics runs
+robot palm frame to the world through the hand's actual pose; a first grip that ends as a hover,
+``IntentState.restarted``, takes it out again and the next grip places it); then physics runs
 round((t_{t+1} − t_t) / time_step) steps (480 Hz by default) with the joint targets ramped from q_{t−1}
 to q_t, and the state at the end is recorded.
 
@@ -56,7 +57,7 @@ from dextwist.pipeline.retargeter import Retargeter, RetargetResult
 from dextwist.recording import Recording
 from dextwist.sim.config import SimConfig
 from dextwist.sim.contacts import ContactAccumulator, sample_contacts
-from dextwist.sim.objects import SimObject, add_object, place_clear_of_links
+from dextwist.sim.objects import SimObject, add_object, place_clear_of_links, remove_object
 from dextwist.sim.scene import SimScene
 
 
@@ -74,6 +75,20 @@ def _settled(scene: SimScene, q_cmd: np.ndarray, cfg: SimConfig, waited: float) 
     _, C_cmd, _ = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
     C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
     return float(np.max(np.linalg.norm(C_cmd - C_act, axis=1))) <= cfg.object.settle
+
+
+def _unplace(scene: SimScene, obj: SimObject, out: dict[str, np.ndarray], t0: int, t: int) -> None:
+    """The grip that placed ``obj`` at frame ``t0`` ended at ``t`` as a hover (the operator's tripod
+    closed further: ``IntentState.restarted``): the object was not there. It is taken out, its frames'
+    figures are cleared, and the next grip places it."""
+    remove_object(scene, obj)
+    for key in ("object_angle", "object_velocity", "cmd_gap", "cmd_orbit", "tip_gap", "tip_orbit"):
+        out[key][t0:t] = np.nan
+    for key in ("contact_force", "contact_force_peak", "contact_tangential", "contact_slip", "contact_frac"):
+        out[key][t0:t] = 0.0
+    out["contact_other"][t0:t] = 0.0
+    for key in [k for k in out if k.startswith("object_") and k not in ("object_angle", "object_velocity")]:
+        out[key][t0:t] = np.nan
 
 
 def _phase(rt: Retargeter, r: RetargetResult) -> str:
@@ -136,7 +151,7 @@ def run_sim(
         "tip_orbit": np.full((T, k), nan),
         "strategy_phase": np.full(T, "", dtype="<U9"),
     }
-    state: dict = {"obj": None, "frame": -1}
+    state: dict = {"obj": None, "frame": -1, "episode": -1}
     acc = ContactAccumulator(k=k, dt=cfg.time_step)
     bar = None
     if progress is None:
@@ -151,6 +166,10 @@ def run_sim(
         q_cmd = r.q
         if t == 0:
             scene.reset(q_cmd, r.arm_cmd)
+        if obj is not None and r.intent.restarted and state["episode"] == r.intent.episode:
+            _unplace(scene, obj, out, state["frame"], t)
+            obj = state["obj"] = None
+            state["frame"] = -1
         hold = cfg.hand.hold_base
         if hold == "never" or (hold == "grip" and not r.intent.active) or (hold == "object" and obj is None):
             scene.set_base_target(r.arm_cmd, ramp=t > 0)
@@ -170,7 +189,7 @@ def run_sim(
             obj = state["obj"] = place_clear_of_links(
                 scene, cfg.object, obj, a_world, origin=origin, q=q_place
             )
-            state["frame"] = t
+            state["frame"], state["episode"] = t, r.intent.episode
         dt = ts[t] - ts[t - 1] if t > 0 else dt0
         n_sub = max(1, round(dt / cfg.time_step))
         acc.reset()

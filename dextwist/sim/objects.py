@@ -346,6 +346,12 @@ def link_clearance(scene: SimScene, obj: SimObject, within: float = 0.01) -> tup
     return best, normal
 
 
+def remove_object(scene: SimScene, obj: SimObject) -> None:
+    """Take ``obj`` out of the scene (its body and the scene's list)."""
+    scene.bc.removeBody(obj.body)
+    scene.objects.remove(obj)
+
+
 def place_clear_of_links(
     scene: SimScene, cfg: ObjectConfig, obj: SimObject, axis: np.ndarray, **kw
 ) -> SimObject:
@@ -362,8 +368,7 @@ def place_clear_of_links(
         if gap >= cfg.link_clearance or lowered >= 0.015:
             break
         lowered = min(0.015, lowered + cfg.link_clearance - gap)
-        scene.bc.removeBody(obj.body)
-        scene.objects.remove(obj)
+        remove_object(scene, obj)
         obj = add_object(
             scene, dataclasses.replace(cfg, top_margin=cfg.top_margin - lowered), axis=axis, **kw
         )

@@ -165,11 +165,14 @@ class ArmTurn(NamedTuple):
 
 
 class EpisodeEnd(NamedTuple):
-    """How a grip ended: the turn of the fingers and of the arm over it (rad). (The grip's last joint
-    command and palm pose are the frame's ``q_last`` and ``T_base_palm``.)"""
+    """How a grip ended: the turn of the fingers and of the arm over it (rad); ``hover``: it was a
+    hover, not a grip (``IntentState.restarted``: the operator's tripod then closed further), so its
+    tips never held anything. (The grip's last joint command and palm pose are the frame's ``q_last``
+    and ``T_base_palm``.)"""
 
     theta_fingers: float
     theta_arm: float
+    hover: bool = False
 
 
 class GripStrategy(Protocol):
