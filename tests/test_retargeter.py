@@ -388,7 +388,8 @@ def test_a_hover_before_the_first_grip_adds_no_turn(strategy):
             {"twist": {"grip": {"strategy": strategy}}, "intent": {"gate": {"restart_on_close": restart}}},
         )
         r = run_recording(dextwist.Retargeter(cfg), rec)
-        err = [abs(np.degrees(r[k][-1] - r[k][0] - truth[-1] + truth[0])) for k in ("theta_task", "theta_robot")]
+        turned = {k: r[k][-1] - r[k][0] for k in ("theta_task", "theta_robot")}
+        err = [abs(np.degrees(v - (truth[-1] - truth[0]))) for v in turned.values()]
         if restart:
             assert max(err) < 8.0, err
         else:
