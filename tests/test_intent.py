@@ -168,3 +168,29 @@ def test_a_hover_closing_with_a_turn_is_restarted_and_its_turn_undone(rate):
         assert np.degrees(out[-1].theta_task) == pytest.approx(expect, abs=3.0)
         if restart:
             assert restarts[0].theta_task == 0.0 and restarts[0].deactivated
+
+
+@pytest.mark.parametrize("rate", [30.0, 90.0])
+def test_a_release_crossing_the_freeze_threshold_back_and_forth_is_not_twist(rate):
+    """A held grip starts to open while turning back 2° per frame, its mean tip distance alternating
+    3.0 and 2.0 mm above the grip (the freeze threshold is 2.5 mm: noise makes a release cross it back
+    and forth). With the hysteresis (``freeze_resume`` 0.5) θ stays held through the release; letting
+    the frames below the threshold through (``freeze_resume`` 1) measures the back-turn, and each such
+    frame would catch up all of the turn since the last measured one."""
+    from dextwist.geometry.elementwise import pair_distances
+
+    center, base = np.array([0.08, 0.0, 0.05]), _tripod()
+    a = np.array([0.0, 0.0, 1.0])
+    e0 = float(np.mean(pair_distances(base)))
+    n = int(0.6 * rate)
+    tips = [center + base] * n
+    for k in range(1, 7):
+        grow = 1.0 + (0.0030 if k % 2 else 0.0020) / e0
+        tips.append(center + grow * base @ rotation_about(a, np.radians(-2.0 * k)).T)
+    held = {}
+    for resume in (0.5, 1.0):
+        out = _run(IntentEstimator(IntentConfig(freeze_resume=resume)), tips, rate)
+        assert all(s.active for s in out[n - 1 :])
+        held[resume] = np.degrees(out[-1].theta_task - out[n - 1].theta_task)
+    assert abs(held[0.5]) < 0.5, held
+    assert held[1.0] < -5.0, held

@@ -28,7 +28,9 @@ class IntentConfig:
     """Parameters of the intent estimator.
 
     Attributes:
-        dtheta_max: largest twist rate (rad/s) integrated; faster increments are clipped.
+        dtheta_max: largest twist rate (rad/s) integrated; faster increments are clipped, per frame
+            (after frames that were not measured θ catches up at this rate over the next frames, not
+            at once: the one frame let through at a release's end would otherwise carry all of it).
         axis_smoothing: EMA weight of a new normal in the stabilised axis a_task (0 = latched).
         outlier_deg: a normal further than this from a_task adds no twist.
         glitch_speed: a tip faster than this (m/s) for one frame is a glitch and is ignored.
@@ -59,6 +61,10 @@ class IntentConfig:
             noise)`` m (well below ``open_tol``), the frame is not measured and θ is held; it resumes
             when the tripod comes back (the twist is measured against the grip's reference, so a
             held frame loses nothing). ``freeze_noise = 0`` disables.
+        freeze_resume: once frozen (or skipped as opening), θ resumes only when the tripod is back
+            within this share of the freeze threshold (hysteresis): under 4–6 mm of noise a release's
+            distances cross the threshold back and forth, and each frame let through measured the
+            release's turn (docs/intent.md "The release is not twist").
         rollback_tol, rollback_noise, rollback_window: the release roll-back (issue 14, docs/intent.md
             "Release roll-back"). When an episode ends, the frames just before it in which the tripod
             was already open wider than the grip (mean raw tip distance above the grip's settled value
@@ -88,6 +94,7 @@ class IntentConfig:
     default_rate: float = 30.0
     freeze_tol: float = 0.0025
     freeze_noise: float = 1.5
+    freeze_resume: float = 0.5
     rollback_tol: float = 0.001
     rollback_noise: float = 0.5
     rollback_window: float = 0.0
@@ -96,6 +103,8 @@ class IntentConfig:
     def __post_init__(self) -> None:
         if self.dtheta_max <= 0 or not 0 <= self.axis_smoothing <= 1 or not 0 < self.outlier_deg < 90:
             raise ConfigError("intent: need dtheta_max > 0, 0 ≤ axis_smoothing ≤ 1, 0 < outlier_deg < 90")
+        if not 0.0 <= self.freeze_resume <= 1.0:
+            raise ConfigError(f"intent: need 0 ≤ freeze_resume ≤ 1, got {self.freeze_resume}")
         if self.rollback_tol < 0 or self.rollback_noise < 0 or self.rollback_window < 0:
             raise ConfigError(
                 f"intent: need rollback_tol, rollback_noise, rollback_window ≥ 0, got "
@@ -176,6 +185,7 @@ class IntentEstimator:
         self._rows_last_raw: list[list[float]] | None = None
         self._rows: list[list[float]] = []  # the accepted (filtered) tips of this frame, as rows
         self._e_grip: float | None = None
+        self._frozen = False  # the last frame was held by the release freeze (or an opening)
         # (t, mean tip distance) of recent valid frames, filtered and raw tips
         self._hist_f: list[tuple[float, float]] = []
         self._hist_r: list[tuple[float, float]] = []
@@ -277,6 +287,7 @@ class IntentEstimator:
             a = (nx, ny, nz) if nz >= 0 else (-nx, -ny, -nz)  # on the palm side (+z of {P})
             self._a_task = self._a_prev = a
             self._e_grip = e_mean_raw
+            self._frozen = False
             self._theta_at_activation = self.theta_task
             self._latch_reference(self._pre)
             self._pre = []
@@ -310,10 +321,14 @@ class IntentEstimator:
                 else 0
             )
             if dev > tol or (v > 0 and rate > v):
+                self._frozen = True
                 return skip(P)  # opening: not turning, not measured (the filter waits)
             self._e_grip += c.open_follow * dev
-            if c.freeze_noise > 0 and dev > max(c.freeze_tol, c.freeze_noise * self._noise):
+            thr = max(c.freeze_tol, c.freeze_noise * self._noise)
+            if c.freeze_noise > 0 and (dev > thr or (self._frozen and dev > c.freeze_resume * thr)):
+                self._frozen = True
                 return skip(P)  # maybe the release beginning: θ held (the grip's size still follows)
+            self._frozen = False
         if gap or self._P_ref is None:
             # a long gap: the operator may have re-placed the tips; a new reference, no twist across
             self._latch_reference([(t, _centred(self._P_last_raw))])
@@ -333,7 +348,7 @@ class IntentEstimator:
         if self._t_anchor is not None and t - self._t_anchor > c.anchor_window:
             self._kf.freeze_anchor()  # the anchor is refined over the frames around activation only
             self._t_anchor = None
-        lim = c.dtheta_max * max(t - self._t_ref, dt_frame)
+        lim = c.dtheta_max * dt_frame
         target = self._theta_at_activation + self._theta_base + self._kf.twist
         dtheta = min(max(target - self.theta_task, -lim), lim)
         self.theta_task += dtheta
