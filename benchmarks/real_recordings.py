@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from dextwist.datasets import open_recording
+from dextwist.errors import RecordingError
 from dextwist.evaluation.metrics import velocity_over
 from dextwist.evaluation.protocol import robot_for_hand
 from dextwist.evaluation.runner import run_recording
@@ -59,7 +60,13 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     for p in args.paths:
         for hand in hands:
-            rec = open_recording(p, hand=hand)
+            try:
+                rec = open_recording(p, hand=hand)
+            except RecordingError as e:  # --hand both on a recording of one hand
+                if args.hand != "both":
+                    raise
+                print(f"{p.name[:44]:44s} {hand:>5s}  skipped: {e}")
+                continue
             cfg = robot_for_hand(base, rec.hand)
             key = repr(cfg)
             rt = cache.get(key) or cache.setdefault(key, Retargeter(cfg))
