@@ -82,13 +82,11 @@ def _unplace(scene: SimScene, obj: SimObject, out: dict[str, np.ndarray], t0: in
     closed further: ``IntentState.restarted``): the object was not there. It is taken out, its frames'
     figures are cleared, and the next grip places it."""
     remove_object(scene, obj)
-    for key in ("object_angle", "object_velocity", "cmd_gap", "cmd_orbit", "tip_gap", "tip_orbit"):
-        out[key][t0:t] = np.nan
-    for key in ("contact_force", "contact_force_peak", "contact_tangential", "contact_slip", "contact_frac"):
-        out[key][t0:t] = 0.0
-    out["contact_other"][t0:t] = 0.0
-    for key in [k for k in out if k.startswith("object_") and k not in ("object_angle", "object_velocity")]:
-        out[key][t0:t] = np.nan
+    for key, arr in out.items():  # the object's own figures (a key's press, ...) and the gaps: NaN
+        if key.startswith(("object_", "cmd_", "tip_")):
+            arr[t0:t] = np.nan
+        elif key.startswith("contact_"):
+            arr[t0:t] = 0.0
 
 
 def _phase(rt: Retargeter, r: RetargetResult) -> str:

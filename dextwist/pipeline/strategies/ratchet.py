@@ -146,9 +146,7 @@ class RatchetStrategy:
         if episode.hover:
             # nothing was held: no retreat, no lift and no re-grasp here; the arm blends from where it
             # is back to the operator (an undocked grip's return) and the tripod into the vector stage
-            rg = self.grip
-            rg.end(episode.theta_arm, docked=False)
-            rg.t_since_end, rg.lift_end = 2.0 * self.g.retreat_time, 0.0
+            self.grip.end_hover(episode.theta_arm, self.g.retreat_time)
             self.retreat = Retreat(f.q_last[idx].copy(), f.q_last[idx].copy())
             return
         if self.levers is not None and self.levers.memory is not None:

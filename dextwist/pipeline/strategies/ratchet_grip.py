@@ -72,6 +72,13 @@ class RatchetGrip:
         self.docked = docked
         self.lift_end = None
 
+    def end_hover(self, theta: float, hold: float) -> None:
+        """The grip held nothing (a hover, ``EpisodeEnd.hover``): it ends with the arm turned by
+        ``theta`` (rad) and without a release (no retreat of ``hold`` s, no lift): the return to the
+        operator's live command starts at once, as after an undock."""
+        self.end(theta, docked=False)
+        self.t_since_end, self.lift_end = 2.0 * hold, 0.0
+
     def lifted(self, T: np.ndarray, lift: float) -> np.ndarray:
         """(4, 4) ``T`` moved by ``lift`` (m) along −axis."""
         T = T.copy()
