@@ -1,6 +1,7 @@
 """The operator's intent: tripod gate, fingertip filter and twist estimator."""
 
-from dextwist.intent.estimator import IntentConfig, IntentEstimator, IntentState
+from dextwist.intent.config import IntentConfig
+from dextwist.intent.estimator import IntentEstimator, IntentState
 from dextwist.intent.filters import OneEuroFilter
 from dextwist.intent.gate import GateConfig, GateEvent, TripodGate
 

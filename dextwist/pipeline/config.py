@@ -19,7 +19,7 @@ import numpy as np
 
 from dextwist._toml import load_toml
 from dextwist.errors import ConfigError, UnknownSolverError
-from dextwist.intent.estimator import IntentConfig
+from dextwist.intent.config import IntentConfig
 from dextwist.intent.filters import CommandConfig
 from dextwist.objectives.twist import TwistWeights
 from dextwist.pipeline.grip import FingersConfig, GripConfig, RatchetConfig
