@@ -180,3 +180,27 @@ def test_solvers_check_their_options_when_built():
     with pytest.raises(ConfigError, match="lr of solver 'fd' must be a finite number"):
         make_solver("fd", lr="fast")
     assert make_solver("fd", iterations=2).iterations == 2
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("dtheta_max", 0.0),
+        ("default_rate", 0.0),
+        ("open_tol", -0.01),
+        ("freeze_tol", -1.0),
+        ("freeze_noise", -1.0),
+        ("freeze_resume", 2.0),
+        ("freeze_resume", float("nan")),
+        ("glitch_frames", -3),
+        ("twist_q", -1.0),
+        ("axis_smoothing", 1.5),
+    ],
+)
+def test_an_intent_value_out_of_range_is_refused_naming_key_and_value(key, value):
+    """Out-of-range ``[intent]`` values fail when the config is made, with the key and the value in
+    the message (``default_rate = 0`` used to load and then divide by zero at the first frame)."""
+    from dextwist.intent import IntentConfig
+
+    with pytest.raises(ConfigError, match=rf"need {key} .*got {value!r}".replace("(", r"\(")):
+        IntentConfig(**{key: value})

@@ -390,6 +390,7 @@ def test_a_hover_before_the_first_grip_adds_no_turn(strategy):
         r = run_recording(dextwist.Retargeter(cfg), rec)
         turned = {k: r[k][-1] - r[k][0] for k in ("theta_task", "theta_robot")}
         err = [abs(np.degrees(v - (truth[-1] - truth[0]))) for v in turned.values()]
+        assert int(np.sum(r["restarted"])) == (1 if restart else 0)  # one hover, in the results too
         if restart:
             assert max(err) < 8.0, err
         else:

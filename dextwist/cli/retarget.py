@@ -25,8 +25,11 @@ def run(args: argparse.Namespace) -> int:
     save_result(args.output, res)
     a = res["active"]
     ms = np.median(res["solve_time"]) * 1e3
+    n_hover = int(np.asarray(res["restarted"], bool).sum())
+    grips = int(res["episode"].max(initial=0)) - n_hover
+    hovers = f" (and {n_hover} hover{'s' * (n_hover != 1)}, not grips)" if n_hover else ""
     print(
-        f"{len(rec)} frames, {int(a.sum())} active in {int(res['episode'].max())} grips; "
+        f"{len(rec)} frames, {int(a.sum())} active in {grips} grips{hovers}; "
         f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
         f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}"
     )

@@ -30,6 +30,7 @@ _COLUMNS: tuple[tuple[str, type, tuple], ...] = (
     ("vector_cost", float, ()),
     ("twist_cost", float, ()),
     ("episode", int, ()),
+    ("restarted", bool, ()),
     ("arm_cmd", float, (4, 4)),
 )
 
@@ -45,7 +46,8 @@ def run_recording(
 
     Extra arrays beyond the contract: ``theta_arm`` (the arm-assisted part of ``theta_robot``),
     ``theta_target``, ``closure_change``, ``centroid_drift`` (m, NaN
-    when inactive), ``at_limit``, ``held``, ``vector_cost``, ``twist_cost``, ``episode``, ``q_vector``,
+    when inactive), ``at_limit``, ``held``, ``vector_cost``, ``twist_cost``, ``episode``, ``restarted``
+    (the frame ended an episode that was a hover, ``IntentState.restarted``), ``q_vector``,
     ``timestamps``, ``v_limit`` (n,) the joints' velocity limits (rad/s) and the recording's truth
     arrays.
     """
@@ -80,6 +82,7 @@ def run_recording(
                 r.vector_cost,
                 r.twist_cost,
                 i.episode,
+                i.restarted,
                 r.arm_cmd,
             )
         )

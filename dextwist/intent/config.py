@@ -37,8 +37,9 @@ class IntentConfig:
             this many times the rate the tips' tracking noise alone gives (0: the fixed threshold).
         open_tol: a tripod whose mean pairwise distance is further than this (m) from the grip's
             settled value is opening or closing, not turning: such frames are not measured (0
-            disables). While the tripod closes further the settled value follows it; while it holds
-            the settled value follows slowly (``open_follow``).
+            disables this, and the release freeze with it). While the tripod closes further the
+            settled value follows it; while it holds the settled value follows slowly
+            (``open_follow``).
         filter_min_cutoff, filter_beta: One-Euro filter of the tips for the gate and the axis
             (``filter=False`` disables it; the twist is measured on the raw tips, see ``twist_q``).
         default_rate: frame rate (Hz) assumed for the first frame's interval.
@@ -87,12 +88,29 @@ class IntentConfig:
     gate: GateConfig = field(default_factory=GateConfig)
 
     def __post_init__(self) -> None:
-        if self.dtheta_max <= 0 or not 0 <= self.axis_smoothing <= 1 or not 0 < self.outlier_deg < 90:
-            raise ConfigError("intent: need dtheta_max > 0, 0 ≤ axis_smoothing ≤ 1, 0 < outlier_deg < 90")
-        if not 0.0 <= self.freeze_resume <= 1.0:
-            raise ConfigError(f"intent: need 0 ≤ freeze_resume ≤ 1, got {self.freeze_resume}")
-        if self.rollback_tol < 0 or self.rollback_noise < 0 or self.rollback_window < 0:
-            raise ConfigError(
-                f"intent: need rollback_tol, rollback_noise, rollback_window ≥ 0, got "
-                f"{self.rollback_tol}, {self.rollback_noise}, {self.rollback_window}"
-            )
+        for name, ok, need in (
+            ("dtheta_max", lambda v: v > 0, "> 0"),
+            ("axis_smoothing", lambda v: 0 <= v <= 1, "in [0, 1]"),
+            ("outlier_deg", lambda v: 0 < v < 90, "in (0, 90)"),
+            ("glitch_speed", lambda v: v > 0, "> 0"),
+            ("glitch_frames", lambda v: v >= 0, "≥ 0"),
+            ("open_tol", lambda v: v >= 0, "≥ 0"),
+            ("open_follow", lambda v: 0 <= v <= 1, "in [0, 1]"),
+            ("twist_q", lambda v: v > 0, "> 0"),
+            ("angle_sigma0", lambda v: v > 0, "> 0"),
+            ("anchor_window", lambda v: v >= 0, "≥ 0"),
+            ("rate_sigma0", lambda v: v > 0, "> 0"),
+            ("settle_noise", lambda v: v >= 0, "≥ 0"),
+            ("filter_min_cutoff", lambda v: v > 0, "> 0"),
+            ("filter_beta", lambda v: v >= 0, "≥ 0"),
+            ("default_rate", lambda v: v > 0, "> 0"),
+            ("freeze_tol", lambda v: v >= 0, "≥ 0"),
+            ("freeze_noise", lambda v: v >= 0, "≥ 0"),
+            ("freeze_resume", lambda v: 0 <= v <= 1, "in [0, 1]"),
+            ("rollback_tol", lambda v: v >= 0, "≥ 0"),
+            ("rollback_noise", lambda v: v >= 0, "≥ 0"),
+            ("rollback_window", lambda v: v >= 0, "≥ 0"),
+        ):
+            value = getattr(self, name)
+            if not ok(value):  # (NaN fails every test)
+                raise ConfigError(f"need {name} {need}, got {value!r}")

@@ -34,9 +34,10 @@ class GateConfig:
     tripod then closes below ``min(d_act / release_ratio, d_act − release_margin)`` (``d_act``: its
     largest distance at activation; the release's own ratio and margin, mirrored) for ``t_off``, the
     episode ends as ``restarted`` and the gate re-arms at once: the operator had not reached the
-    object. Measured on tuning seeds 0–7 of the six twist families: in grips the tripod closed at most
-    8.7 mm below its size at activation (95th percentile 2.9 mm); the five pre-grasp pauses that
-    opened the gate closed by 22–33 mm from 53–59 mm (docs/intent.md "A hover is not a grip").
+    object (``release_ratio = 0`` turns this off too). Measured on tuning seeds 0–7 of the six twist
+    families: in grips the tripod closed at most 8.7 mm below its size at activation (95th
+    percentile 2.9 mm); the five pre-grasp pauses that opened the gate closed by 22–33 mm from
+    53–59 mm (docs/intent.md "A hover is not a grip").
     """
 
     d_on: float = 0.060
