@@ -240,6 +240,8 @@ def _construct(make: Any, where: str) -> Any:
     except ConfigError as e:
         msg = str(e)
         prefix = f"[{where}]: "
+        own = where.rsplit(".", 1)[-1] + ": "  # a section's own "name: ..." (not "[name]: name: ...")
+        msg = msg[len(own) :] if where and msg.startswith(own) else msg
         plain = not where or msg.startswith(("[", where + ".", where.rsplit(".", 1)[-1] + "."))
         raise ConfigError(msg if plain else prefix + msg) from None
     except (TypeError, ValueError) as e:
