@@ -208,6 +208,15 @@ def test_sim_metrics_on_a_made_up_result():
     gs = grips(r)
     assert [g.lost for g in gs] == [False, True]
     assert np.isnan(m.tip_travel_mm)  # no tip orbit recorded
+    assert m.slipped_grips == 0 and not any(g.slipped for g in gs)
+
+    # slipped: grip 1's tips touch but the object stays put (0° for 28.6° intended); a lost grip is
+    # not counted twice
+    still = obj.copy()
+    still[10:40] = 0.0
+    m = sim_metrics([{**r, "object_angle": still}])
+    assert [g.slipped for g in grips({**r, "object_angle": still})] == [True, False]
+    assert m.slipped_grips == 1 and m.lost_grips == 1
 
     # tip travel: grip 1 rigid (the tips orbit with the object), grip 2 the tips stand still on a 20 mm rim
     orbit = np.full((T, 3), np.nan)

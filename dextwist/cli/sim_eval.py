@@ -180,7 +180,8 @@ the frames a grip is on by the gate or the truth; idle max: the worst recording'
 while no grip is on; travel / trav max: a tip's travel along the rim relative to the object in a grip,
 mean / worst grip (mm); peak N: the largest normal force of one tripod finger in one physics step in a
 grip; grip N: mean normal force of a touching finger; lost: grips in which fewer than 2 tips touch for
-most of the grip."""
+most of the grip; slipped: grips not lost in which the object turned less than half of an intended turn
+of 10° or more (the tips touch without holding)."""
 
 
 KEY_LEGEND = """unlocks: runs whose operator turns the key to its open angle (the truth in the world, else the

@@ -27,6 +27,11 @@ LOST_MIN_TIPS = 2
 #: ... for more than this share of the grip's frames (a tip touches in a frame when it is in contact for
 #: at least half of the frame's physics steps)
 LOST_SHARE = 0.5
+#: a grip slipped when its tips touch but the object turned less than this share of an intended turn of
+#: at least SLIP_MIN_TURN (rad) in the intended direction (touching tips that carry no load: the LEAP's
+#: re-grasps on regrasp_quick tuning seed 3 turned the cap 0–6° for 34–56°)
+SLIP_SHARE = 0.5
+SLIP_MIN_TURN = np.radians(10.0)
 
 
 def aligned_object_angle(r: dict[str, np.ndarray]) -> np.ndarray:
@@ -79,6 +84,14 @@ class GripStats:
     lost: bool
     peak_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
     mean_force: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def slipped(self) -> bool:
+        """Not lost, but the object turned less than ``SLIP_SHARE`` of the intended turn (of at least
+        ``SLIP_MIN_TURN``) in its direction: the tips touch without holding."""
+        want = abs(self.d_task)
+        turned = self.d_object * np.sign(self.d_task)
+        return not self.lost and want >= SLIP_MIN_TURN and turned < SLIP_SHARE * want
 
 
 def grips(r: dict[str, np.ndarray]) -> list[GripStats]:
@@ -156,6 +169,7 @@ class SimMetrics:
     key_pressed: int = -1
     key_press_max_nm: float = float("nan")
     key_open_time_s: float = float("nan")
+    slipped_grips: int = 0
 
     def as_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -172,7 +186,9 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     ``object_vs_robot_rmse``: φ against θ_robot (what the physics loses);
     ``rotation``: Σ over grips of |object turn| (deg, summed over runs; ``intent_rotation`` the same
     for θ_task); ``net_rotation``: mean |φ(end) − φ(t0)| per run; ``lost_grips``: grips in which fewer
-    than 2 tripod tips touch for most of the grip; ``contact_pct``: active frames with ≥ 2 tips touching;
+    than 2 tripod tips touch for most of the grip; ``slipped_grips``: grips not lost whose object turned
+    less than half of an intended turn of 10° or more (:attr:`GripStats.slipped`); ``contact_pct``:
+    active frames with ≥ 2 tips touching;
     ``force_n``: mean normal force of a touching tip; ``slip_mm_per_grip``: tangential sliding summed over
     the three tips per grip (the speed integrated over every physics step: contact jitter counts too);
     ``tip_travel_mm``: how far a tip moves along the rim relative to the object during a grip, by sliding
@@ -205,7 +221,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
     orb, orb_task, gap_range, jumps, travel = 0.0, 0.0, [], [], []
     rot = irot = 0.0
     nets, forces, qerr, closure, drift, idle = [], [], [], [], [], []
-    n_grips = lost = 0
+    n_grips = lost = slipped = 0
     contact_frames = active_frames = 0
     slip_total = 0.0
     e_t, phis_t, truths, idle_runs, peaks, grip_forces = [], [], [], [], [], []
@@ -244,6 +260,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         )
         n_grips += len(gs)
         lost += sum(g.lost for g in gs)
+        slipped += sum(g.slipped for g in gs)
         rot += sum(abs(g.d_object) for g in gs)
         for g in gs:
             sel = slice(g.first, g.last + 1)
@@ -306,6 +323,7 @@ def sim_metrics(results: Sequence[dict[str, np.ndarray]]) -> SimMetrics:
         net_rotation_deg=float(deg(np.mean(nets))) if nets else float("nan"),
         grips=n_grips,
         lost_grips=lost,
+        slipped_grips=slipped,
         contact_pct=100.0 * contact_frames / active_frames if active_frames else float("nan"),
         force_n=nanmean(concat(forces)),
         slip_mm_per_grip=1e3 * slip_total / n_grips if n_grips else float("nan"),
@@ -389,6 +407,7 @@ FAMILY_COLUMNS = [
     ("grip N", "grip_force_n", "{:.1f}"),
     ("grips", "grips", "{:d}"),
     ("lost", "lost_grips", "{:d}"),
+    ("slipped", "slipped_grips", "{:d}"),
 ]
 KEY_COLUMNS = [
     ("unlocks", "key_unlock_sessions", "{:d}"),
