@@ -202,5 +202,5 @@ def test_an_intent_value_out_of_range_is_refused_naming_key_and_value(key, value
     the message (``default_rate = 0`` used to load and then divide by zero at the first frame)."""
     from dextwist.intent import IntentConfig
 
-    with pytest.raises(ConfigError, match=rf"need {key} .*got {value!r}".replace("(", r"\(")):
+    with pytest.raises(ConfigError, match=rf"intent\.{key} must be in .*got {value!r}"):
         IntentConfig(**{key: value})

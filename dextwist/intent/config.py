@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from dextwist.errors import ConfigError
 from dextwist.intent.gate import GateConfig
 
 
@@ -88,29 +87,29 @@ class IntentConfig:
     gate: GateConfig = field(default_factory=GateConfig)
 
     def __post_init__(self) -> None:
-        for name, ok, need in (
-            ("dtheta_max", lambda v: v > 0, "> 0"),
-            ("axis_smoothing", lambda v: 0 <= v <= 1, "in [0, 1]"),
-            ("outlier_deg", lambda v: 0 < v < 90, "in (0, 90)"),
-            ("glitch_speed", lambda v: v > 0, "> 0"),
-            ("glitch_frames", lambda v: v >= 0, "≥ 0"),
-            ("open_tol", lambda v: v >= 0, "≥ 0"),
-            ("open_follow", lambda v: 0 <= v <= 1, "in [0, 1]"),
-            ("twist_q", lambda v: v > 0, "> 0"),
-            ("angle_sigma0", lambda v: v > 0, "> 0"),
-            ("anchor_window", lambda v: v >= 0, "≥ 0"),
-            ("rate_sigma0", lambda v: v > 0, "> 0"),
-            ("settle_noise", lambda v: v >= 0, "≥ 0"),
-            ("filter_min_cutoff", lambda v: v > 0, "> 0"),
-            ("filter_beta", lambda v: v >= 0, "≥ 0"),
-            ("default_rate", lambda v: v > 0, "> 0"),
-            ("freeze_tol", lambda v: v >= 0, "≥ 0"),
-            ("freeze_noise", lambda v: v >= 0, "≥ 0"),
-            ("freeze_resume", lambda v: 0 <= v <= 1, "in [0, 1]"),
-            ("rollback_tol", lambda v: v >= 0, "≥ 0"),
-            ("rollback_noise", lambda v: v >= 0, "≥ 0"),
-            ("rollback_window", lambda v: v >= 0, "≥ 0"),
+        from dextwist.pipeline.sections import check_range  # (here: the pipeline imports this module)
+
+        for name, lo, hi, lo_open, hi_open in (
+            ("dtheta_max", 0.0, None, True, False),
+            ("axis_smoothing", 0.0, 1.0, False, False),
+            ("outlier_deg", 0.0, 90.0, True, True),
+            ("glitch_speed", 0.0, None, True, False),
+            ("glitch_frames", 0, None, False, False),
+            ("open_tol", 0.0, None, False, False),
+            ("open_follow", 0.0, 1.0, False, False),
+            ("twist_q", 0.0, None, True, False),
+            ("angle_sigma0", 0.0, None, True, False),
+            ("anchor_window", 0.0, None, False, False),
+            ("rate_sigma0", 0.0, None, True, False),
+            ("settle_noise", 0.0, None, False, False),
+            ("filter_min_cutoff", 0.0, None, True, False),
+            ("filter_beta", 0.0, None, False, False),
+            ("default_rate", 0.0, None, True, False),
+            ("freeze_tol", 0.0, None, False, False),
+            ("freeze_noise", 0.0, None, False, False),
+            ("freeze_resume", 0.0, 1.0, False, False),
+            ("rollback_tol", 0.0, None, False, False),
+            ("rollback_noise", 0.0, None, False, False),
+            ("rollback_window", 0.0, None, False, False),
         ):
-            value = getattr(self, name)
-            if not ok(value):  # (NaN fails every test)
-                raise ConfigError(f"need {name} {need}, got {value!r}")
+            check_range("intent", name, getattr(self, name), lo, hi, lo_open=lo_open, hi_open=hi_open)

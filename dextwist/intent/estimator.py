@@ -99,7 +99,6 @@ class IntentEstimator:
         # (t, mean tip distance) of recent valid frames, filtered and raw tips
         self._hist_f: list[tuple[float, float]] = []
         self._hist_r: list[tuple[float, float]] = []
-        self._t_ref = 0.0  # time of the last update of θ_task
         self._glitches = 0
         self._noise = 0.0  # running estimate of the tips' tracking noise (m)
         # (t, opening beyond the grip (m), θ_task after the frame) of this episode's recent frames
@@ -262,7 +261,6 @@ class IntentEstimator:
         target = self._theta_at_activation + self._theta_base + self._kf.twist
         dtheta = min(max(target - self.theta_task, -lim), lim)
         self.theta_task += dtheta
-        self._t_ref = t
         if c.axis_smoothing > 0:
             w0, w1 = 1.0 - c.axis_smoothing, c.axis_smoothing
             mx, my, mz = w0 * tx + w1 * a[0], w0 * ty + w1 * a[1], w0 * tz + w1 * a[2]
@@ -321,7 +319,7 @@ class IntentEstimator:
         for t, P_c in frames[1:]:
             self._measure(P_c, t)
         self._kf.anchor()
-        self._t_ref = self._t_anchor = frames[-1][0]
+        self._t_anchor = frames[-1][0]
 
     def _measure(self, P_c: list[list[float]], t: float) -> None:
         """Measure the centred raw tips ``P_c`` at ``t`` s against the reference and filter the angle."""
