@@ -139,6 +139,32 @@ def test_key_and_knob_are_placed_at_the_tripod(kind, servo):
         assert np.all(np.abs(obj.placement.tip_gaps) < 0.01)
 
 
+def test_an_object_placed_while_the_base_lags_is_placed_about_the_arm_command():
+    """The first grip places the object about the commanded grip, the joints' and the arm's: placed
+    while the hand's base is still 2 mm short of its target, the rim is at each tip's planned gap
+    once the base has arrived. (Placed about the lagging palm, each tip would end up to 3 mm off it:
+    on ``world_cap`` tuning seed 7, the index then never touched the cap in any grip.)"""
+    cfg = sim_config("cap")
+    with SimScene("allegro_right", cfg) as scene:
+        q = pinch_pose(scene.hand, side=0.04)
+        scene.reset(q, np.eye(4))
+        scene.step(24, q)
+        P, _, _ = scene.commanded_tips_world(q)
+        u = P[0] - P.mean(axis=0)
+        T = np.eye(4)
+        T[:3, 3] = 0.003 * u / np.linalg.norm(u)  # the arm command moves 3 mm toward the thumb
+        scene.set_base_target(T)
+        scene.step(1, q)
+        lag = np.linalg.norm(scene.T_world_mount()[:3, 3] - T[:3, 3])
+        assert lag > 2e-3, lag  # the base is on its way
+        obj = add_object(scene, cfg.object, q=q)
+        scene.step(120, q)
+        assert np.linalg.norm(scene.T_world_mount()[:3, 3] - T[:3, 3]) < 2e-4
+        _, C, R = scene.commanded_tips_world(q)  # the command, about the palm where it now is
+        gaps, _ = obj.surface_coordinates(C, R)
+        assert np.allclose(gaps, obj.placement.tip_gaps, atol=2e-4), (gaps, obj.placement.tip_gaps)
+
+
 @pytest.mark.parametrize("servo", SERVOS)
 def test_runner_never_sends_nan_or_out_of_limit_targets(servo):
     from dextwist.pipeline.retargeter import Retargeter

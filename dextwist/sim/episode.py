@@ -67,12 +67,14 @@ def _wrap(x: np.ndarray) -> np.ndarray:
 
 def _settled(scene: SimScene, q_cmd: np.ndarray, cfg: SimConfig, waited: float) -> bool:
     """The first grip may place the object: every tripod tip sphere is within ``object.settle`` (m) of
-    where the command puts it (else the object would appear around a finger that is still on its way
-    — measured on the left Allegro at 90 Hz: a middle finger 4–6 mm inside the new cap, which turned
-    by 14–90° at once), or ``object.settle_time`` (s) has passed since the gate opened."""
+    where the command — joints and arm — puts it (else the object would appear around a finger that is
+    still on its way — measured on the left Allegro at 90 Hz: a middle finger 4–6 mm inside the new cap,
+    which turned by 14–90° at once; or around a hand whose base still lags the arm command: on
+    ``world_cap`` tuning seed 7, 1.2 mm, and the index never touched the cap in any of its grips), or
+    ``object.settle_time`` (s) has passed since the gate opened."""
     if waited >= cfg.object.settle_time:
         return True
-    _, C_cmd, _ = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES)
+    _, C_cmd, _ = scene.commanded_tips_world(q_cmd, TRIPOD_ROLES, palm="target")
     C_act, _ = scene.tip_spheres_world(TRIPOD_ROLES)
     return float(np.max(np.linalg.norm(C_cmd - C_act, axis=1))) <= cfg.object.settle
 
@@ -177,7 +179,8 @@ def run_sim(
         else:
             state.pop("t_active", None)
         if "t_active" in state and obj is None and _settled(scene, q_cmd, cfg, ts[t] - state["t_active"]):
-            T_wp = scene.T_world_palm()
+            # the palm where the arm command takes it (the object is where the commanded grip is)
+            T_wp = scene.T_world_palm_target() if cfg.object.place_from == "commanded" else scene.T_world_palm()
             a_world = T_wp[:3, :3] @ ref.a_ref
             # centroid: the latched c_ref, the point the refinement (and the arm's assisting rotation)
             # turns the tripod about; circumcentre: computed from the actual tip spheres

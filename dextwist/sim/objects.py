@@ -288,8 +288,9 @@ def add_object(
     """Add an object: at an explicit ``placement``; or at the hand's current tripod with the given world
     ``axis`` (default: the tripod's own normal, oriented along the palm normal); ``origin`` (a point of
     the axis, {W}) replaces the automatic centre, ``radius`` (m) the automatic size; with ``q`` (n,) the
-    tripod is that configuration's (kinematic model, palm at its actual pose) instead of the measured one
-    — the commanded grip, where the fingers are going, while the servos may still lag behind."""
+    tripod is that configuration's (kinematic model, palm at the base's target pose) instead of the
+    measured one — the commanded grip, where the fingers and the arm are going, while the servos and
+    the base may still lag behind."""
     import dataclasses
 
     from dextwist.geometry.tripod import TRIPOD_ROLES
@@ -299,7 +300,7 @@ def add_object(
             tips = scene.tip_frames_world(TRIPOD_ROLES)
             C, R = scene.tip_spheres_world(TRIPOD_ROLES)
         else:
-            tips, C, R = scene.commanded_tips_world(q, TRIPOD_ROLES)
+            tips, C, R = scene.commanded_tips_world(q, TRIPOD_ROLES, palm="target")
         if axis is None:
             n = np.cross(tips[1] - tips[0], tips[2] - tips[0])
             pn = scene.T_world_palm()[:3, :3] @ scene.desc.palm_normal

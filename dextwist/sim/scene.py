@@ -480,6 +480,13 @@ class SimScene:
         """Actual pose of the mount frame in {W} (compare with the arm command)."""
         return self.T_world_root() @ self.T_root_mount
 
+    def T_world_palm_target(self) -> np.ndarray:
+        """Pose of the robot palm frame in {W} where the base constraint is taking it: its target, or
+        the end of the ramp the next :meth:`step` runs (the arm command's palm, once the base has
+        settled)."""
+        T_mount = self._base_ramp[1] if self._base_ramp is not None else self.T_base_target
+        return T_mount @ inv_pose(self.T_root_mount) @ self.T_root_palm
+
     def link_com_pose(self, link: int) -> np.ndarray:
         """(4, 4) pose of a link's centre-of-mass frame in {W}."""
         if link == -1:
@@ -508,11 +515,12 @@ class SimScene:
         return np.asarray(C), np.asarray(R)
 
     def commanded_tips_world(
-        self, q: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES
+        self, q: np.ndarray, roles: Sequence[str] = TRIPOD_ROLES, palm: str = "actual"
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where the fingertips of configuration q (n,) are, by the kinematic model, with the palm at its
-        actual pose: tip frames (k, 3), tip-sphere centres (k, 3) in {W} (m) and sphere radii (k,)."""
-        T_wp = self.T_world_palm()
+        ``"actual"`` pose or at its ``"target"`` (:meth:`T_world_palm_target`): tip frames (k, 3),
+        tip-sphere centres (k, 3) in {W} (m) and sphere radii (k,)."""
+        T_wp = self.T_world_palm() if palm == "actual" else self.T_world_palm_target()
         P, C = [], []
         for r in roles:
             T = T_wp @ self.hand.T_frame_to_palm(q, self.desc.fingers[r].tip)
