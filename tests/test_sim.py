@@ -358,6 +358,28 @@ def test_every_bundled_hand_loads_and_follows_its_base_target(robot, servo):
         assert np.allclose(C_cmd, scene.tip_spheres_world()[0], atol=2e-3)
 
 
+def test_a_ramped_base_follows_a_steady_arm_command_without_lag():
+    """An arm command streamed at 30 Hz, moving at 0.3 m/s while turning at 60°/s: the hand's base is
+    where each command puts it at the end of the frame. (A ramp that started from the last target sent,
+    which runs ``base_lead_steps`` ahead, instead of from the last command, left it 0.67 mm off
+    here, and under a grip's contact forces alternately 0.1 and 0.8° behind from frame to frame.)"""
+    from dextwist.pipeline.arm import rotation_about
+
+    with SimScene("allegro_right", _cfg("pd")) as scene:
+        q = scene.hand.neutral()
+        scene.reset(q, np.eye(4))
+        scene.step(24, q)
+        offsets = []
+        for k in range(1, 31):
+            T = np.eye(4)
+            T[:3, :3] = rotation_about(np.array([0.0, 0.0, 1.0]), np.radians(60.0) * k / 30)
+            T[:3, 3] = [0.3 * k / 30, 0.0, 0.0]
+            scene.set_base_target(T, ramp=True)
+            scene.step(8, q)
+            offsets.append(np.linalg.norm(scene.T_world_mount()[:3, 3] - T[:3, 3]))
+        assert max(offsets[5:]) < 1e-4, np.round(np.array(offsets) * 1e3, 2)
+
+
 def test_release_retreat_lets_go_of_the_cap_between_grips():
     """With the re-grasp levers (default), the tripod tips have let go of the simulated cap 0.33 s after
     each grip ends (recording 5 of the Table II suite)."""

@@ -165,7 +165,8 @@ class SimScene:
         self._init_frames()
         self._init_dynamics()
         self.constraint: int | None = None
-        self.T_base_target = np.eye(4)
+        self.T_base_target = np.eye(4)  # the base constraint's target now (mount frame in {W})
+        self.T_base_command = np.eye(4)  # the last arm command (a ramp's end; the target runs ahead)
         self._base_ramp: tuple[np.ndarray, np.ndarray] | None = None  # (from, to) over the next step()
         self.q_target = self.hand.neutral()
         self.objects: list = []
@@ -326,6 +327,7 @@ class SimScene:
                 b, -1, -1, -1, self.p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], pos, [0, 0, 0, 1], quat
             )
         self.T_base_target = np.array(T_world_mount, dtype=float)
+        self.T_base_command = self.T_base_target.copy()
         self.set_base_target(T_world_mount)
         self.q_target = q
         self.send_targets(q)
@@ -339,8 +341,13 @@ class SimScene:
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             return
         if ramp and self.config.hand.interpolate_base:
-            self._base_ramp = (self.T_base_target.copy(), T.copy())
+            # from the last command, not from the target sent last (which ran ``base_lead_steps`` ahead
+            # of it: ramping from there added the lead to every frame's start, and the hand's base
+            # lagged the command by 0.1–0.8° in turn, alternately from frame to frame)
+            self._base_ramp = (self.T_base_command.copy(), T.copy())
+            self.T_base_command = T.copy()
             return
+        self.T_base_command = T.copy()
         self._base_ramp = None
         self._send_base(T)
 
@@ -481,11 +488,9 @@ class SimScene:
         return self.T_world_root() @ self.T_root_mount
 
     def T_world_palm_target(self) -> np.ndarray:
-        """Pose of the robot palm frame in {W} where the base constraint is taking it: its target, or
-        the end of the ramp the next :meth:`step` runs (the arm command's palm, once the base has
-        settled)."""
-        T_mount = self._base_ramp[1] if self._base_ramp is not None else self.T_base_target
-        return T_mount @ inv_pose(self.T_root_mount) @ self.T_root_palm
+        """Pose of the robot palm frame in {W} where the base is going: the last arm command's (the end
+        of the ramp of the next :meth:`step`)."""
+        return self.T_base_command @ inv_pose(self.T_root_mount) @ self.T_root_palm
 
     def link_com_pose(self, link: int) -> np.ndarray:
         """(4, 4) pose of a link's centre-of-mass frame in {W}."""
