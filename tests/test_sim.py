@@ -802,9 +802,9 @@ def test_world_fixed_cap_is_not_moved_between_grips():
     m = sim_metrics([r])
     assert m.idle_max_deg < 3.0, m.idle_max_deg
     assert m.tip_travel_max_mm < 3.0 and m.tip_travel_mm < 2.0, (m.tip_travel_mm, m.tip_travel_max_mm)
-    # (the first grip's closing presses at 41 N for a few physics steps on this recording: issue 15's
-    # 30 N is not met there; later grips stay under 30 N)
-    assert m.peak_force_n < 50.0, m.peak_force_n
+    # issue 15's 30 N (24.3 N here; 41 N in the first grip's closing before round 10's placement and
+    # arm-ramp fixes of the simulator)
+    assert m.peak_force_n < 30.0, m.peak_force_n
     assert m.rmse_deg < 8.0 and m.truth_rmse_deg < 10.0, (m.rmse_deg, m.truth_rmse_deg)
 
 
