@@ -180,7 +180,8 @@ def run_sim(
             state.pop("t_active", None)
         if "t_active" in state and obj is None and _settled(scene, q_cmd, cfg, ts[t] - state["t_active"]):
             # the palm where the arm command takes it (the object is where the commanded grip is)
-            T_wp = scene.T_world_palm_target() if cfg.object.place_from == "commanded" else scene.T_world_palm()
+            commanded = cfg.object.place_from == "commanded"
+            T_wp = scene.T_world_palm_target() if commanded else scene.T_world_palm()
             a_world = T_wp[:3, :3] @ ref.a_ref
             # centroid: the latched c_ref, the point the refinement (and the arm's assisting rotation)
             # turns the tripod about; circumcentre: computed from the actual tip spheres
