@@ -48,3 +48,7 @@ class UnknownSolverError(DexTwistError, KeyError):
 
 class SourceError(DexTwistError, RuntimeError):
     """A live source (e.g. the Vision Pro stream) that cannot deliver frames."""
+
+
+class SimError(DexTwistError, RuntimeError):
+    """The physics simulator cannot do what was asked (e.g. open its GUI without a display)."""

@@ -144,3 +144,35 @@ def test_synth_writes_a_scenario_family(tmp_path, capsys):
     assert "truth_key_open" in load_recording(files[0]).truth
     assert main(["synth", "-o", str(tmp_path), "--family", "nosuch"]) == 2
     assert "unknown scenario family 'nosuch'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--radius", "abc"], "radius in m or 'auto'"),
+        (["--radius", "5"], "object.radius must be in"),
+        (["--interference", "-0.01"], "object.interference must be in"),
+        (["--time-step", "0"], "time_step must be in"),
+        (["--plot", "fig.jpgx"], "a figure is written as"),
+    ],
+)
+def test_sim_refuses_bad_options_before_it_runs(rec_path, tmp_path, extra, message, capsys):
+    """Each bad simulation option is refused naming it, before any physics runs (a new user's trial:
+    ``--radius abc`` and ``--plot fig.jpgx`` used to end in an internal error, the second after the
+    whole simulation; ``--time-step 0`` ran at the default step; a 5 m cap and a negative squeeze ran)."""
+    pytest.importorskip("pybullet")
+    out = tmp_path / "o.npz"
+    try:
+        code = main(["sim", str(rec_path), "-o", str(out), "--no-progress", *extra])
+    except SystemExit as e:  # argparse's refusal of a value that is not one
+        code = e.code
+    assert code == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_sim_eval_refuses_a_family_without_grips(capsys):
+    pytest.importorskip("pybullet")
+    assert main(["sim-eval", "--family", "gestures", "-n", "1", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "gestures" in err and "no grip to simulate" in err and "world_cap" in err

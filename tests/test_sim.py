@@ -883,3 +883,18 @@ def test_a_hover_before_the_first_grip_does_not_place_the_cap():
     m = sim_metrics([r])
     assert m.peak_force_n < 30.0 and m.truth_rmse_deg < 10.0 and m.rmse_deg < 8.0, m
     assert len(grips(r)) == 5 and not any(g.lost for g in grips(r))
+
+
+def test_the_gui_without_a_display_is_a_clear_error(monkeypatch):
+    """Bullet's GUI ends the process when it finds no X server; asked for it without a display, the
+    simulator says so instead."""
+    import sys
+
+    from dextwist.errors import SimError
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display check is Linux's")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(SimError, match="needs a display"):
+        connect(gui=True)

@@ -25,11 +25,23 @@ from dextwist.sim.config import (
 )
 
 
+def _radius(text: str) -> str | float:
+    """``--radius``: ``auto`` or a radius in m."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a radius in m or 'auto', got {text!r}") from None
+
+
 def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     """Simulation options shared by ``sim`` and ``sim-eval``."""
     g = p.add_argument_group("simulation (defaults: docs/simulation.md)")
     g.add_argument("--object", choices=OBJECT_KINDS, default="cap", help="object to turn (default cap)")
-    g.add_argument("--radius", default=None, help="object radius in m, or 'auto' (sized to the tripod)")
+    g.add_argument(
+        "--radius", type=_radius, default=None, help="object radius in m, or 'auto' (sized to the tripod)"
+    )
     g.add_argument(
         "--centre",
         choices=["centroid", "circumcentre"],
@@ -118,7 +130,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
 def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
     obj: dict = {}
     if args.radius is not None:
-        obj["radius"] = args.radius if args.radius == "auto" else float(args.radius)
+        obj["radius"] = args.radius
     if args.centre:
         obj["centre"] = args.centre
     if args.interference is not None:
@@ -166,7 +178,7 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
         "gui": bool(getattr(args, "gui", False)),
         "realtime": bool(getattr(args, "gui", False)),
     }
-    if args.time_step:
+    if args.time_step is not None:
         changes["time_step"] = args.time_step
     return sim_config(args.object, **changes)
 
@@ -194,6 +206,10 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.sim.episode import run_sim
     from dextwist.sim.evaluation import format_sim_table, grips, sim_metrics
 
+    if args.plot:
+        from dextwist.sim.plot import check_figure_path
+
+        check_figure_path(args.plot)  # before the run, not after it
     rec = load_recording(args.recording)
     cfg = apply_changes(config_from_args(args), squeeze_changes(args))
     scfg = sim_config_from_args(args)
@@ -222,8 +238,12 @@ def run(args: argparse.Namespace) -> int:
             f"  grip {g.episode}: frames {g.first}-{g.last}, intent {np.degrees(g.d_task):+.1f}°, robot "
             f"{np.degrees(g.d_robot):+.1f}°, object {np.degrees(g.d_object):+.1f}°, ≥2 tips touching "
             f"{100 * g.tips_share:.0f}%, normal force thumb/index/middle peak {peak} N, mean {mean} N"
-            f"{' LOST' if g.lost else ''}"
+            f"{' LOST' if g.lost else ' SLIPPED' if g.slipped else ''}"
         )
+    held = int(np.asarray(res["held"], bool).sum())
+    if held:  # frames whose input was unusable (missing, NaN, unseen or glitched keypoints)
+        note = " (every frame: is the hand tracked at all?)" if held == len(rec) else ""
+        print(f"{held} of {len(rec)} frames held the last command: their keypoints were unusable{note}")
     if int(res["object_frame"]) < 0:
         print("no grip activated: the object was never placed", file=sys.stderr)
     if args.plot:

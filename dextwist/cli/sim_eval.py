@@ -10,6 +10,7 @@ from pathlib import Path
 
 from dextwist.cli.common import OBJECT_STRATEGIES, method_config_name, positive_int
 from dextwist.cli.sim import add_sim_arguments, sim_config_from_args, squeeze_changes
+from dextwist.errors import InputError
 
 LEGEND = """
 RMSE/MAE/ρ: object angle vs θ_task over the active frames, carried over the grips (aligned at the first
@@ -92,7 +93,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="--family: report seeds (1000+, never used for a choice; default) or tuning seeds (0-999)",
     )
     p.add_argument("--no-vector", action="store_true", help="leave out the vector baseline's row")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="first seed: of the standard suite, or with --family an offset into the report/tuning seeds",
+    )
     p.add_argument("--noise-mm", type=float, default=None, help="tracking noise of the suite (mm)")
     p.add_argument("--workers", type=positive_int, default=min(2, os.cpu_count() or 1))
     p.add_argument("--plot-dir", default=None, help="write one figure per method and recording here")
@@ -200,8 +206,17 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
         if args.family == "all"
         else args.family.split(",")
     )
+    twist = twist_family_names()
+    for name in names:  # (an unknown name is refused by run_family, with the list)
+        from dextwist.synth.families import FAMILIES
+
+        if name in FAMILIES and name not in twist:
+            raise InputError(
+                f"family {name!r} has no grip to simulate (Table I's `dextwist eval --families` measures "
+                f"its false activations); the families with grips: {', '.join(twist)}"
+            )
     n = 4 if args.recordings is None else args.recordings
-    seeds = family_seeds(n, args.seeds)
+    seeds = family_seeds(n, args.seeds, start=args.seed)
     rows = []
     runs = []
     for name in names:

@@ -360,8 +360,18 @@ class ObjectConfig:
         if isinstance(self.radius, str):
             if self.radius != "auto":
                 raise ConfigError(f"object.radius must be a number or 'auto', got {self.radius!r}")
-        elif not self.radius > 0:
-            raise ConfigError(f"object.radius must be positive, got {self.radius}")
+        elif not 0.002 <= self.radius <= 0.2:
+            raise ConfigError(f"object.radius must be in [0.002, 0.2] m or 'auto', got {self.radius}")
+        lo, hi = self.radius_range
+        if not 0.002 <= lo <= hi <= 0.2:
+            raise ConfigError(
+                f"object.radius_range must be (min, max) within [0.002, 0.2] m, got {self.radius_range}"
+            )
+        if not 0.0 <= self.interference <= 0.005:
+            raise ConfigError(
+                f"object.interference must be in [0, 0.005] m (the rim's reach into the tip spheres), "
+                f"got {self.interference}"
+            )
         if not 0.0 <= self.link_clearance <= 0.01:
             raise ConfigError(f"object.link_clearance must be in [0, 0.01] m, got {self.link_clearance}")
         if not (0 <= self.key_detent < self.key_open <= self.key_limit) or self.key_detent_torque < 0:

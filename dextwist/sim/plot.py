@@ -10,7 +10,19 @@ from pathlib import Path
 
 import numpy as np
 
+from dextwist.errors import InputError
 from dextwist.sim.evaluation import aligned_object_angle
+
+#: the figure formats by file suffix
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def check_figure_path(path: str | os.PathLike) -> Path:
+    """``path`` as a :class:`Path`, or an :class:`InputError` if its suffix is not a figure format."""
+    out = Path(path)
+    if out.suffix.lower() not in FIGURE_SUFFIXES:
+        raise InputError(f"a figure is written as {'/'.join(FIGURE_SUFFIXES)}, got {str(path)!r}")
+    return out
 
 
 def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -74,7 +86,7 @@ def plot_sim(
         axf.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("time (s); shaded: tripod gate active")
     fig.tight_layout()
-    out = Path(path)
+    out = check_figure_path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=130)
     plt.close(fig)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from dextwist.errors import RobotDescriptionError
+from dextwist.errors import RobotDescriptionError, SimError
 from dextwist.geometry.so3 import exp3, log3
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.robot.description import RobotDescription, load_description
@@ -117,7 +117,17 @@ def connect(gui: bool = False):
     from pybullet_utils import bullet_client
 
     if gui:
-        return bullet_client.BulletClient(connection_mode=p.GUI)
+        if sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        ):
+            # (Bullet's GUI ends the whole process when it finds no X server)
+            raise SimError(
+                "Bullet's GUI needs a display: DISPLAY is not set (run without --gui, or under xvfb-run)"
+            )
+        try:
+            return bullet_client.BulletClient(connection_mode=p.GUI)
+        except Exception as e:  # pybullet.error: no OpenGL context
+            raise SimError(f"cannot open Bullet's GUI: {e}") from e
     with _quiet_stdout():
         return bullet_client.BulletClient(connection_mode=p.DIRECT)
 
