@@ -231,6 +231,14 @@ def run(args: argparse.Namespace) -> int:
     )
     print(format_sim_table([(label, m)], columns="diagnostics"))
     print(format_sim_table([(label, m)], columns="family"))
+    from dextwist.cli.sim_eval import FAMILY_LEGEND, LEGEND  # (sim_eval imports this module)
+
+    print(LEGEND.strip() + "\n" + FAMILY_LEGEND.rstrip())
+    print(
+        "force N (diagnostics) is over every active frame of a touching tip; grip N is each grip's own\n"
+        "mean, averaged over the grips (a long grip weighs no more than a short one). The grips below\n"
+        "count from the frame the object was placed (the first grip's intent, too)."
+    )
     for g in grips(res):
         peak = "/".join(f"{x:.1f}" for x in g.peak_force)
         mean = "/".join(f"{x:.1f}" for x in g.mean_force)
