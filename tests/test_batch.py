@@ -263,3 +263,28 @@ def test_workers_and_serial_batches_run_blas_on_one_thread(inputs, config, tmp_p
         seen.append(blas_threads())
         assert outcome.status == "ok"
     assert seen == [{1}] and blas_threads() == before
+
+
+def test_an_output_folder_given_as_input_is_named_in_the_error(inputs):
+    """``dextwist batch recs -o recs``: the recordings inside the output folder are skipped (they could
+    be earlier results), and the error says so instead of only 'no recording matches'."""
+    root = inputs[0].parent
+    with pytest.raises(Exception, match="inside the output folder"):
+        expand_inputs([root], exclude=root)
+
+
+@pytest.mark.parametrize("bad", [["--robot", "nope"], ["--solver", "newton"]])
+def test_batch_refuses_an_unknown_robot_or_solver_before_any_work(inputs, tmp_path, bad, capsys):
+    out = tmp_path / "out"
+    assert main(["batch", str(inputs[0]), "-o", str(out), "--workers", "0", "--no-progress", *bad]) == 2
+    assert bad[1] in capsys.readouterr().err
+    assert not (out / "batch_summary.json").exists()
+
+
+def test_retarget_reads_every_recording_format(inputs, tmp_path, capsys):
+    """``retarget`` reads what ``batch`` reads: an avp-stream .jsonl and an EgoDex .hdf5 (it used to say
+    'not an .npz archive')."""
+    for rec in inputs[2:]:
+        out = tmp_path / f"{rec.stem}.npz"
+        assert main(["retarget", str(rec), "-o", str(out)]) == 0, capsys.readouterr().err
+        assert out.exists()

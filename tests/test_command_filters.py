@@ -89,3 +89,9 @@ def test_a_stream_starting_unusable_ramps_from_the_held_pose(what):
     assert res["held"][:3].all() and not res["held"][3:10].all()
     assert np.allclose(res["q"][:3], rt.hand.neutral())
     assert not velocity_over(res).any()
+
+
+@pytest.mark.parametrize("key, value", [("rate_limit", -1.0), ("beta", -0.1), ("d_cutoff", 0.0)])
+def test_a_bad_command_value_is_named_with_its_key(key, value):
+    with pytest.raises(ConfigError, match=rf"command\.{key} must be .*, got {value}"):
+        CommandConfig(**{key: value})

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import argparse
 
-from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.cli.common import add_pipeline_arguments, add_recording_arguments, config_from_args
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -58,18 +58,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         help="workers report progress every N frames (0: per recording). Recordings are "
         "never split: the retargeter's state is sequential (docs/batch.md)",
     )
-    p.add_argument(
-        "--hand",
-        choices=["right", "left"],
-        default=None,
-        help="hand to read from EgoDex / avp-stream files (default right)",
-    )
-    p.add_argument(
-        "--rate",
-        type=float,
-        default=None,
-        help="frame rate (Hz) of files without timestamps (default: EgoDex 30, avp-stream 90)",
-    )
+    add_recording_arguments(p)
     p.add_argument(
         "--compress",
         action="store_true",
@@ -85,6 +74,9 @@ def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 0:
         raise ConfigError("--workers must be ≥ 0")
     cfg = config_from_args(args)
+    from dextwist.pipeline.retargeter import Retargeter
+
+    Retargeter(cfg)  # an unknown robot or solver is refused here, not once per recording
     inputs = expand_inputs(args.inputs, exclude=args.output)
     _stop_on_sigterm()
     if args.ray:

@@ -57,6 +57,22 @@ def add_pipeline_arguments(p: argparse.ArgumentParser, *, mode: bool = True) -> 
         p.add_argument("--mode", choices=["vector", "dextwist"], default="dextwist")
 
 
+def add_recording_arguments(p: argparse.ArgumentParser) -> None:
+    """How to read recordings of the formats without a hand label or timestamps (EgoDex, avp-stream)."""
+    p.add_argument(
+        "--hand",
+        choices=["right", "left"],
+        default=None,
+        help="hand to read from EgoDex / avp-stream files (default right)",
+    )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=None,
+        help="frame rate (Hz) of files without timestamps (default: EgoDex 30, avp-stream 90)",
+    )
+
+
 def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     """The config named by --config/--robot with the command line's changes applied."""
     cfg = load_config(method_config_name(args))

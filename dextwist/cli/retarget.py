@@ -6,20 +6,23 @@ import argparse
 
 import numpy as np
 
-from dextwist.cli.common import add_pipeline_arguments, config_from_args
+from dextwist.cli.common import add_pipeline_arguments, add_recording_arguments, config_from_args
+from dextwist.datasets import open_recording
 from dextwist.evaluation.runner import run_recording, save_result
 from dextwist.pipeline.retargeter import Retargeter
-from dextwist.recording import load_recording
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("recording", help="recording .npz (design §5)")
+    p.add_argument(
+        "recording", help="recording: .npz (design §5), EgoDex .hdf5 or avp-stream .jsonl (docs/batch.md)"
+    )
     p.add_argument("-o", "--output", required=True, help="result .npz to write")
+    add_recording_arguments(p)
     add_pipeline_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
-    rec = load_recording(args.recording)
+    rec = open_recording(args.recording, hand=args.hand, rate=args.rate)
     rt = Retargeter(config_from_args(args))
     res = run_recording(rt, rec)
     save_result(args.output, res)

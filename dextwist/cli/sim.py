@@ -11,7 +11,12 @@ import sys
 
 import numpy as np
 
-from dextwist.cli.common import add_pipeline_arguments, config_from_args, sim_strategy
+from dextwist.cli.common import (
+    add_pipeline_arguments,
+    add_recording_arguments,
+    config_from_args,
+    sim_strategy,
+)
 from dextwist.sim.config import (
     COLLISIONS,
     FINGERTIPS,
@@ -189,20 +194,23 @@ def squeeze_changes(args: argparse.Namespace) -> dict:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("recording", help="recording .npz (design §5)")
+    p.add_argument(
+        "recording", help="recording: .npz (design §5), EgoDex .hdf5 or avp-stream .jsonl (docs/batch.md)"
+    )
     p.add_argument("-o", "--output", required=True, help="result .npz to write")
     p.add_argument("--plot", default=None, help="write the turning-angle figure here (.png/.pdf/.svg)")
     p.add_argument("--gui", action="store_true", help="show Bullet's GUI (real time)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_recording_arguments(p)
     add_pipeline_arguments(p)
     add_sim_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    from dextwist.datasets import open_recording
     from dextwist.evaluation import apply_changes
     from dextwist.evaluation.runner import save_result
     from dextwist.pipeline.retargeter import Retargeter
-    from dextwist.recording import load_recording
     from dextwist.sim.episode import run_sim
     from dextwist.sim.evaluation import format_sim_table, grips, sim_metrics
 
@@ -210,7 +218,7 @@ def run(args: argparse.Namespace) -> int:
         from dextwist.sim.plot import check_figure_path
 
         check_figure_path(args.plot)  # before the run, not after it
-    rec = load_recording(args.recording)
+    rec = open_recording(args.recording, hand=args.hand, rate=args.rate)
     cfg = apply_changes(config_from_args(args), squeeze_changes(args))
     scfg = sim_config_from_args(args)
     if cfg.mode == "dextwist" and not getattr(args, "strategy", None):

@@ -130,10 +130,11 @@ class CommandConfig:
     def __post_init__(self) -> None:
         from dextwist.errors import ConfigError
 
-        if self.glitch_jump < 0 or self.glitch_frames < 0 or self.min_cutoff < 0 or self.beta < 0:
-            raise ConfigError(f"command: negative parameter in {self}")
-        if self.d_cutoff <= 0 or not self.rate_limit >= 0:
-            raise ConfigError(f"command: need d_cutoff > 0 and rate_limit ≥ 0, got {self}")
+        for k in ("glitch_jump", "glitch_frames", "min_cutoff", "beta", "rate_limit"):
+            if not getattr(self, k) >= 0:
+                raise ConfigError(f"command.{k} must be ≥ 0, got {getattr(self, k)}")
+        if not self.d_cutoff > 0:
+            raise ConfigError(f"command.d_cutoff must be > 0, got {self.d_cutoff}")
 
 
 class GlitchGuard:
