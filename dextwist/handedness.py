@@ -115,7 +115,8 @@ def check_label(rec: Recording) -> None:
     if h < LABEL_CURL_MIN:
         other = OTHER[rec.hand]
         raise HandednessError(
-            f"{rec.source or 'the recording'} is labelled hand = {rec.hand!r}, but its keypoints are a "
+            f"{rec.source or 'the recording'} is labelled hand = {rec.hand!r} (a file without a `hand` "
+            f"array is taken as 'right'), but its keypoints are a "
             f"{other} hand's: its fingertips lie {-h:.2f} palm lengths behind the {rec.hand} palm "
             f"(median over frames; fingers curl toward the palm side); relabel it hand = {other!r}"
         )
