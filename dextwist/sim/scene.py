@@ -535,6 +535,8 @@ class SimScene:
         """Where the fingertips of configuration q (n,) are, by the kinematic model, with the palm at its
         ``"actual"`` pose or at its ``"target"`` (:meth:`T_world_palm_target`): tip frames (k, 3),
         tip-sphere centres (k, 3) in {W} (m) and sphere radii (k,)."""
+        if palm not in ("actual", "target"):
+            raise ValueError(f"palm must be 'actual' or 'target', got {palm!r}")
         T_wp = self.T_world_palm() if palm == "actual" else self.T_world_palm_target()
         P, C = [], []
         for r in roles:
