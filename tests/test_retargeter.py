@@ -75,6 +75,18 @@ def test_missing_frames_hold_the_last_command():
     ).held
 
 
+def test_a_frame_whose_time_does_not_advance_is_held():
+    """A live stream that repeats a sample, or sends one out of order, holds the last command and says
+    so (it used to run the frame with dt = 0: q frozen, but ``held`` false)."""
+    rt = _rt("gn_qp")
+    rec = load_recording(shared_data(REAL_RECORDING))
+    out = rt.step(rec[10])
+    for t in (rec.timestamps[10], rec.timestamps[9]):  # repeated, earlier
+        again = rt.step(HandFrame(rec.keypoints[11], "mano21", t, frame="wrist"))
+        assert again.held and np.array_equal(again.q, out.q)
+    assert not rt.step(rec[11]).held  # the stream goes on
+
+
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_real_recording_runs_for_every_backend(solver):
     rec = load_recording(shared_data(REAL_RECORDING))

@@ -45,8 +45,7 @@ __all__ = ["RetargetResult", "Retargeter"]
 class Retargeter:
     """Stateful retargeter of one hand stream onto one robot hand.
 
-    Use :meth:`from_config` with a bundled config name or a TOML path, then call :meth:`step` once per
-    frame in time order.
+    Use :meth:`from_config` (a bundled config name or a TOML path), then :meth:`step` per frame in order.
 
     Attributes:
         strategy: the grip strategy (``fingers``, ``ratchet``, or ``vector`` when ``mode = "vector"``).
@@ -181,10 +180,12 @@ class Retargeter:
 
     # ---- the step ----------------------------------------------------------------------------
     def step(self, frame: HandFrame) -> RetargetResult:
-        """Retarget one frame (in time order)."""
+        """Retarget one frame (in time order: a frame whose time does not advance is held)."""
         t0 = time.perf_counter()
         if not isinstance(frame, HandFrame):
             raise InputError(f"Retargeter.step takes a dextwist.HandFrame, got {type(frame).__name__}")
+        if self._t_sent is not None and not frame.timestamp > self._t_sent:  # repeated, or earlier
+            return self._held(self._t_sent, t0)
         if frame.hand != self.desc.hand and needs_mirror(
             frame.hand, self.desc.hand, self.config.mirror, self.desc.name
         ):
