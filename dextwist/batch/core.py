@@ -149,9 +149,10 @@ def expand_inputs(
         else:
             found = sorted(q for q in map(Path, glob.glob(s, recursive=True)) if keep(q))
         if not found:
-            inside = ex is not None and (p.resolve() == ex or p.resolve().is_relative_to(ex))
-            note = " (it is inside the output folder, whose files are results, not recordings)"
-            note = note if inside else ""
+            inside = ex is not None and p.resolve().is_relative_to(ex)  # (the folder itself too)
+            note = (
+                " (it is inside the output folder, whose files are results, not recordings)" if inside else ""
+            )
             raise RecordingError(f"no recording matches {s!r}{note}")
         out.extend(found)
     seen: set[Path] = set()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from dextwist.evaluation import Method, apply_changes
 from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
 from dextwist.pipeline.grip import STRATEGIES
@@ -71,6 +73,15 @@ def add_recording_arguments(p: argparse.ArgumentParser) -> None:
         default=None,
         help="frame rate (Hz) of files without timestamps (default: EgoDex 30, avp-stream 90)",
     )
+
+
+def print_held(held: np.ndarray) -> None:
+    """Say how many frames of a run held the last command (``held`` (T,) bool), if any: their input
+    was unusable (missing, NaN, unseen or glitched keypoints)."""
+    n, total = int(np.asarray(held, bool).sum()), len(held)
+    if n:
+        note = " (every frame: is the hand tracked at all?)" if n == total else ""
+        print(f"{n} of {total} frames held the last command: their keypoints were unusable{note}")
 
 
 def config_from_args(args: argparse.Namespace) -> RetargeterConfig:

@@ -6,7 +6,7 @@ import argparse
 
 import numpy as np
 
-from dextwist.cli.common import add_pipeline_arguments, add_recording_arguments, config_from_args
+from dextwist.cli.common import add_pipeline_arguments, add_recording_arguments, config_from_args, print_held
 from dextwist.datasets import open_recording
 from dextwist.evaluation.runner import run_recording, save_result
 from dextwist.pipeline.retargeter import Retargeter
@@ -36,8 +36,5 @@ def run(args: argparse.Namespace) -> int:
         f"theta_task {np.degrees(res['theta_task'][-1]):.1f} deg, theta_robot "
         f"{np.degrees(res['theta_robot'][-1]):.1f} deg; median {ms:.3f} ms/frame -> {args.output}"
     )
-    held = int(np.asarray(res["held"], bool).sum())
-    if held:  # frames whose input was unusable (missing, NaN, unseen or glitched keypoints)
-        note = " (every frame: is the hand tracked at all?)" if held == len(rec) else ""
-        print(f"{held} of {len(rec)} frames held the last command: their keypoints were unusable{note}")
+    print_held(res["held"])
     return 0

@@ -15,6 +15,7 @@ from dextwist.cli.common import (
     add_pipeline_arguments,
     add_recording_arguments,
     config_from_args,
+    print_held,
     sim_strategy,
 )
 from dextwist.sim.config import (
@@ -212,7 +213,7 @@ def run(args: argparse.Namespace) -> int:
     from dextwist.evaluation.runner import save_result
     from dextwist.pipeline.retargeter import Retargeter
     from dextwist.sim.episode import run_sim
-    from dextwist.sim.evaluation import format_sim_table, grips, sim_metrics
+    from dextwist.sim.evaluation import FAMILY_LEGEND, LEGEND, format_sim_table, grips, sim_metrics
 
     if args.plot:
         from dextwist.sim.plot import check_figure_path
@@ -239,8 +240,6 @@ def run(args: argparse.Namespace) -> int:
     )
     print(format_sim_table([(label, m)], columns="diagnostics"))
     print(format_sim_table([(label, m)], columns="family"))
-    from dextwist.cli.sim_eval import FAMILY_LEGEND, LEGEND  # (sim_eval imports this module)
-
     print(LEGEND.strip() + "\n" + FAMILY_LEGEND.rstrip())
     print(
         "force N (diagnostics) is over every active frame of a touching tip; grip N is each grip's own\n"
@@ -256,10 +255,7 @@ def run(args: argparse.Namespace) -> int:
             f"{100 * g.tips_share:.0f}%, normal force thumb/index/middle peak {peak} N, mean {mean} N"
             f"{' LOST' if g.lost else ' SLIPPED' if g.slipped else ''}"
         )
-    held = int(np.asarray(res["held"], bool).sum())
-    if held:  # frames whose input was unusable (missing, NaN, unseen or glitched keypoints)
-        note = " (every frame: is the hand tracked at all?)" if held == len(rec) else ""
-        print(f"{held} of {len(rec)} frames held the last command: their keypoints were unusable{note}")
+    print_held(res["held"])
     if int(res["object_frame"]) < 0:
         print("no grip activated: the object was never placed", file=sys.stderr)
     if args.plot:

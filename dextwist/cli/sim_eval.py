@@ -10,21 +10,6 @@ from pathlib import Path
 
 from dextwist.cli.common import OBJECT_STRATEGIES, method_config_name, positive_int
 from dextwist.cli.sim import add_sim_arguments, sim_config_from_args, squeeze_changes
-from dextwist.errors import InputError
-
-LEGEND = """
-RMSE/MAE/ρ: object angle vs θ_task over the active frames, carried over the grips (aligned at the first
-activation); grip RMSE: the same per grip (both counted from the frame before the grip); ratio: Σ object
-turn per grip in the intended direction / Σ |intended turn per grip|; rot / intent: Σ |turn per grip| of
-the object / of θ_task; lost: grips in which fewer than 2 tripod tips touch for most of the grip; kin RMSE:
-θ_robot vs θ_task (Table I on the same frames); closure/drift: the kinematic grip figures (mm); travel:
-how far a tip moves along the rim relative to the object in a grip, sliding or rolling (mm; 0 = rigid grip).
-obj-rob: object vs θ_robot; contact%: active frames with ≥ 2 tips touching; force: mean normal force of a
-touching tip; slip: tangential contact speed integrated per grip (3 tips, jitter included); idle: |object
-turn| between grips; q err: tripod joint tracking error while active; cmd orbit: orbit of the commanded
-tip-sphere centres about the object's axis per unit intended turn; gap rng: variation of the commanded
-tip-to-rim gap within a grip; rel jump: largest tripod-joint step of the command in the frame after a
-grip ends; net rot: |final − first| object angle per run."""
 
 
 def _slug(label: str) -> str:
@@ -113,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     from dextwist import synth
     from dextwist.evaluation import standard_methods
     from dextwist.robot.description import load_description
-    from dextwist.sim.evaluation import format_sim_table, run_sim_methods, sim_metrics
+    from dextwist.sim.evaluation import LEGEND, format_sim_table, run_sim_methods, sim_metrics
 
     cfg_name = method_config_name(args)
     kind = getattr(args, "object", None)
@@ -179,26 +164,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-FAMILY_LEGEND = """
-RMSE/ρ: object angle vs θ_task over the active frames (aligned at the first activation); true: the
-object angle vs the generator's twist of the cap in the world (truth_theta_world, else truth_theta), over
-the frames a grip is on by the gate or the truth; idle max: the worst recording's summed |Δ object angle|
-while no grip is on; travel / trav max: a tip's travel along the rim relative to the object in a grip,
-mean / worst grip (mm); peak N: the largest normal force of one tripod finger in one physics step in a
-grip; grip N: mean normal force of a touching finger; lost: grips in which fewer than 2 tips touch for
-most of the grip; slipped: grips not lost in which the object turned less than half of an intended turn
-of 10° or more (the tips touch without holding)."""
-
-
-KEY_LEGEND = """unlocks: runs whose operator turns the key to its open angle (the truth in the world, else the
-intent); opened: those of them whose simulated key reached its open angle (object.key_open); pressed: runs
-in which the key was pressed against its stop by more than the detent torque (object.key_detent_torque);
-press: the largest torque against the stop (N·m); open at: mean time from the start to the key's opening."""
-
-
 def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
-    from dextwist.sim.evaluation import format_sim_table
-    from dextwist.sim.families import family_seeds, run_family, twist_family_names
+    from dextwist.sim.evaluation import FAMILY_LEGEND, KEY_LEGEND, format_sim_table
+    from dextwist.sim.families import family_seeds, require_grips, run_family, twist_family_names
 
     kind = scfg.object.kind  # 'all': the families of this object (the cap's for an object none holds)
     names = (
@@ -206,15 +174,7 @@ def _run_families(args, methods, robot, scfg, progress: bool, t0: float) -> int:
         if args.family == "all"
         else args.family.split(",")
     )
-    twist = twist_family_names()
-    for name in names:  # (an unknown name is refused by run_family, with the list)
-        from dextwist.synth.families import FAMILIES
-
-        if name in FAMILIES and name not in twist:
-            raise InputError(
-                f"family {name!r} has no grip to simulate (Table I's `dextwist eval --families` measures "
-                f"its false activations); the families with grips: {', '.join(twist)}"
-            )
+    require_grips(names)  # every family, before any is run
     n = 4 if args.recordings is None else args.recordings
     seeds = family_seeds(n, args.seeds, start=args.seed)
     rows = []

@@ -486,3 +486,36 @@ def run_sim_methods(
     for (m, _, _), o in zip(tasks, outs, strict=True):
         res[m.label].append(o)
     return res
+
+
+#: what the columns of :func:`format_sim_table` mean: the main and the diagnostics tables
+LEGEND = """
+RMSE/MAE/ρ: object angle vs θ_task over the active frames, carried over the grips (aligned at the first
+activation); grip RMSE: the same per grip (both counted from the frame before the grip); ratio: Σ object
+turn per grip in the intended direction / Σ |intended turn per grip|; rot / intent: Σ |turn per grip| of
+the object / of θ_task; lost: grips in which fewer than 2 tripod tips touch for most of the grip; kin RMSE:
+θ_robot vs θ_task (Table I on the same frames); closure/drift: the kinematic grip figures (mm); travel:
+how far a tip moves along the rim relative to the object in a grip, sliding or rolling (mm; 0 = rigid grip).
+obj-rob: object vs θ_robot; contact%: active frames with ≥ 2 tips touching; force: mean normal force of a
+touching tip; slip: tangential contact speed integrated per grip (3 tips, jitter included); idle: |object
+turn| between grips; q err: tripod joint tracking error while active; cmd orbit: orbit of the commanded
+tip-sphere centres about the object's axis per unit intended turn; gap rng: variation of the commanded
+tip-to-rim gap within a grip; rel jump: largest tripod-joint step of the command in the frame after a
+grip ends; net rot: |final − first| object angle per run."""
+
+#: ... the ``family`` columns
+FAMILY_LEGEND = """
+RMSE/ρ: object angle vs θ_task over the active frames (aligned at the first activation); true: the
+object angle vs the generator's twist of the cap in the world (truth_theta_world, else truth_theta), over
+the frames a grip is on by the gate or the truth; idle max: the worst recording's summed |Δ object angle|
+while no grip is on; travel / trav max: a tip's travel along the rim relative to the object in a grip,
+mean / worst grip (mm); peak N: the largest normal force of one tripod finger in one physics step in a
+grip; grip N: mean normal force of a touching finger; lost: grips in which fewer than 2 tips touch for
+most of the grip; slipped: grips not lost in which the object turned less than half of an intended turn
+of 10° or more (the tips touch without holding)."""
+
+#: ... the ``key`` columns
+KEY_LEGEND = """unlocks: runs whose operator turns the key to its open angle (the truth in the world, else the
+intent); opened: those of them whose simulated key reached its open angle (object.key_open); pressed: runs
+in which the key was pressed against its stop by more than the detent torque (object.key_detent_torque);
+press: the largest torque against the stop (N·m); open at: mean time from the start to the key's opening."""

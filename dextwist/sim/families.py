@@ -32,6 +32,21 @@ def twist_family_names(object_kind: str | None = None) -> list[str]:
     return [n for n, f in FAMILIES.items() if f.twist and object_kind in (None, f.object)]
 
 
+def require_grips(families: Sequence[str]) -> None:
+    """An :class:`InputError` for a family of :mod:`dextwist.synth.families` without grips (nothing to
+    simulate; Table I's ``dextwist eval --families`` measures its false activations). An unknown name
+    is left to :func:`~dextwist.synth.families.family_suite`, which lists the names."""
+    from dextwist.synth.families import FAMILIES
+
+    twist = twist_family_names()
+    for name in families:
+        if name in FAMILIES and name not in twist:
+            raise InputError(
+                f"family {name!r} has no grip to simulate (Table I's `dextwist eval --families` measures "
+                f"its false activations); the families with grips: {', '.join(twist)}"
+            )
+
+
 def family_seeds(n: int, seeds: str = "report", start: int = 0) -> list[int]:
     """``n`` seeds of the ``report`` set (never used for a choice, the default) or the ``tuning`` set."""
     from dextwist.synth.families import report_seeds, tuning_seeds
@@ -101,6 +116,7 @@ def run_family(
     :func:`method_for_hand`); results in seed order per method label."""
     from dextwist.synth.families import family_suite
 
+    require_grips([family])
     recs = family_suite(family, seeds)
     results: dict[str, list] = {m.label: [None] * len(recs) for m in methods}
     for hand in ("right", "left"):
