@@ -370,6 +370,16 @@ def cases() -> list[Case]:
         lambda t: _npz(t, "conf.npz", confidence=np.full(REC.keypoints.shape[:2], "high")),
         "confidence",
     )
+    file(
+        "npz confidences of 0-100",
+        lambda t: _npz(t, "conf100.npz", confidence=np.full(REC.keypoints.shape[:2], 80.0)),
+        "confidence must lie in [0, 1]",
+    )
+    file(
+        "npz every keypoint NaN",
+        lambda t: _npz(t, "allnan.npz", keypoints=np.full_like(REC.keypoints, np.nan)),
+        "every keypoint is NaN",
+    )
     file("npz hand = 'both'", lambda t: _npz(t, "hand.npz", hand=np.array("both")), "hand")
     file("npz unknown layout", lambda t: _npz(t, "layout.npz", layout=np.array("kinect")), "layout")
     file("npz object array", lambda t: _npz_object(t), "object (pickled)")
@@ -418,6 +428,11 @@ def cases() -> list[Case]:
         )
 
     config("solver max_iter = 'many'", '[solver]\nname = "gn_qp"\noptions = {max_iter = "many"}', "max_iter")
+    config(
+        "solver qp_solver not installed",
+        '[solver]\nname = "gn_qp"\noptions = {qp_solver = "nosuch"}',
+        "qp_solver",
+    )
     config("solver max_iter = -3", '[solver]\nname = "gn_qp"\noptions = {max_iter = -3}', "max_iter")
     config("misspelt solver option max_itr", '[solver]\nname = "gn_qp"\noptions = {max_itr = 3}', "max_itr")
     config("vector.beta = -1", "[vector]\nbeta = -1.0", "beta")

@@ -21,7 +21,7 @@ from dextwist.errors import DexTwistError, RecordingError
 from dextwist.human.frame import FRAMES, HANDS, HandFrame
 from dextwist.human.layouts import Layout, get_layout
 from dextwist.human.units import UnitWarning, median_palm_length, palm_length_problem
-from dextwist.validation import as_array, as_choice
+from dextwist.validation import as_array, as_choice, check_confidence
 
 
 @dataclass
@@ -61,6 +61,10 @@ class Recording:
             where=where,
             shape_hint=f"(T, {n}, 3) for layout {self.layout.name!r}",
         )
+        if kp.shape[0] == 0:
+            raise RecordingError(f"{where}: keypoints: no frames")
+        if not np.isfinite(kp).any():
+            raise RecordingError(f"{where}: every keypoint is NaN or infinite (no frame was tracked)")
         self.keypoints = kp
         T = kp.shape[0]
         ts = as_array(self.timestamps, "timestamps", (T,), error=RecordingError, where=where)
@@ -76,9 +80,8 @@ class Recording:
         if self.wrist is not None:
             self.wrist = as_array(self.wrist, "wrist", (T, 4, 4), error=RecordingError, where=where)
         if self.confidence is not None:
-            self.confidence = as_array(
-                self.confidence, "confidence", (T, n), error=RecordingError, where=where
-            )
+            c = as_array(self.confidence, "confidence", (T, n), error=RecordingError, where=where)
+            self.confidence = check_confidence(c, error=RecordingError, where=where)
         for k, v in self.truth.items():
             if np.shape(v)[:1] != (T,):
                 raise RecordingError(f"{where}: {k} must have {T} rows, got {np.shape(v)}")

@@ -92,6 +92,21 @@ def as_array(
     return a
 
 
+def check_confidence(c: np.ndarray, *, error: ErrorType = InputError, where: str = "") -> np.ndarray:
+    """``c`` (any shape), tracking confidences, unless one lies outside [0, 1] (NaN passes: the
+    keypoint counts as missing): a scale of 0–100, or a distance, would otherwise pass every
+    threshold."""
+    bad = np.flatnonzero(~np.isnan(c) & ((c < 0.0) | (c > 1.0)))
+    if bad.size:
+        k = np.unravel_index(int(bad[0]), c.shape)
+        at = ", ".join(map(str, k))
+        raise error(
+            f"{_prefix(where)}confidence must lie in [0, 1] (NaN: missing), got {float(c[k])!r} at "
+            f"[{at}] ({bad.size} value(s) outside)"
+        )
+    return c
+
+
 def _float_array(value: object, field: str, error: ErrorType, where: str) -> np.ndarray:
     """``value`` (not None) as a float array; strings, objects, booleans and ragged nesting refused."""
     try:

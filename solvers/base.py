@@ -10,7 +10,7 @@ from __future__ import annotations
 import inspect
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar
@@ -108,6 +108,8 @@ class Solver(ABC):
     needs_symbolic: ClassVar[bool] = False
     # option → (lowest, highest) allowed value (None: unbounded); checked by :meth:`check_options`
     option_ranges: ClassVar[dict[str, tuple[float | None, float | None]]] = {}
+    # option → the names it may take (or a function giving them, e.g. the QP solvers installed)
+    option_choices: ClassVar[dict[str, Collection[str] | Callable[[], Collection[str]]]] = {}
 
     def __init__(self, **options: Any) -> None:
         self.options = options
@@ -136,6 +138,11 @@ class Solver(ABC):
             )
         for k, v in options.items():
             _check_option(cls.name, k, v, known[k], cls.option_ranges.get(k))
+            choices = cls.option_choices.get(k)
+            if choices is not None and isinstance(v, str):
+                names = sorted(choices() if callable(choices) else choices)
+                if v not in names:
+                    raise ConfigError(f"option {k} of solver {cls.name!r} must be one of {names}, got {v!r}")
 
     @abstractmethod
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:

@@ -100,6 +100,7 @@ class CasadiSolver(Solver):
     name: ClassVar[str] = "casadi"
     needs_symbolic: ClassVar[bool] = True
     option_ranges: ClassVar[dict] = {"max_iter": (1, None), "tol": (0.0, None), "damping": (0.0, None)}
+    option_choices: ClassVar[dict] = {"mode": MODES, "nlp_solver": _NLP_SOLVERS}
 
     def __init__(
         self,

@@ -65,6 +65,7 @@ class GaussNewtonQPSolver(Solver):
     name: ClassVar[str] = "gn_qp"
     needs_jacobian: ClassVar[bool] = True
     option_ranges: ClassVar[dict] = {"max_iter": (1, None), "tol": (0.0, None), "damping": (0.0, None)}
+    option_choices: ClassVar[dict] = {"qp_solver": lambda: qpsolvers.available_solvers, "evaluate": EVALUATE}
 
     def __init__(
         self,

@@ -14,7 +14,7 @@ import pytest
 ca = pytest.importorskip("casadi")
 
 import dextwist.solvers.casadi_solver as mod  # noqa: E402
-from dextwist.errors import DegenerateTripodError, SolverError  # noqa: E402
+from dextwist.errors import ConfigError, DegenerateTripodError, SolverError  # noqa: E402
 from dextwist.geometry.tripod import TRIPOD_ROLES  # noqa: E402
 from dextwist.objectives import TwistObjective, TwistWeights, VectorObjective  # noqa: E402
 from dextwist.objectives.base import build_problem  # noqa: E402
@@ -95,13 +95,17 @@ def test_registered_by_entry_point():
 
 
 def test_bad_options():
-    with pytest.raises(SolverError, match="mode"):
+    with pytest.raises(
+        ConfigError, match=r"option mode of solver 'casadi' must be one of \['gn', 'nlpsol'\]"
+    ):
         make_solver("casadi", mode="newton")
+    with pytest.raises(SolverError, match="mode"):  # built directly, the constructor still checks
+        mod.CasadiSolver(mode="newton")
     with pytest.raises(SolverError, match="conic"):
         make_solver("casadi", qp_solver="nope", qp_interface="conic")
     with pytest.raises(SolverError, match="not installed"):
         make_solver("casadi", qp_solver="nope", qp_interface="qpsolvers")
-    with pytest.raises(SolverError, match="nlp_solver"):
+    with pytest.raises(ConfigError, match="nlp_solver"):
         make_solver("casadi", mode="nlpsol", nlp_solver="snopt")
 
 

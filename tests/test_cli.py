@@ -18,28 +18,15 @@ def rec_path(tmp_path_factory):
 @pytest.mark.parametrize("mode", ["vector", "dextwist"])
 def test_retarget_writes_the_result_contract(rec_path, tmp_path, mode, capsys):
     out = tmp_path / "res.npz"
-    assert (
-        main(
-            [
-                "retarget",
-                str(rec_path),
-                "--robot",
-                "allegro_right",
-                "--mode",
-                mode,
-                "--solver",
-                "fd",
-                "-o",
-                str(out),
-            ]
-        )
-        == 0
-    )
+    solver = ["--solver", "fd"] if mode == "dextwist" else ["--vector-solver", "fd"]
+    args = ["retarget", str(rec_path), "--robot", "allegro_right", "--mode", mode, *solver, "-o", str(out)]
+    assert main(args) == 0
     res = load_result(out)
     assert set(RESULT_KEYS) <= set(res)
     T = len(res["active"])
     assert res["q"].shape == (T, 16) and res["arm_cmd"].shape == (T, 4, 4)
-    assert str(res["mode"]) == mode and str(res["solver"]) == "fd"
+    assert str(res["mode"]) == mode
+    assert str(res["solver" if mode == "dextwist" else "vector_solver"]) == "fd"
     assert str(res["strategy"]) == ("fingers" if mode == "dextwist" else "vector")
     assert np.all(np.isnan(res["axis_dev"][~res["active"]]))
     assert "grips" in capsys.readouterr().out
@@ -89,6 +76,27 @@ def test_demo_runs(tmp_path, capsys):
     assert main(["demo", "-o", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "DexTwist" in out and (tmp_path / "result_dextwist.npz").is_file()
+
+
+def test_demo_without_an_output_folder_leaves_nothing_behind(tmp_path, monkeypatch, capsys):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    assert main(["demo"]) == 0
+    assert list(tmp_path.iterdir()) == [] and "-o DIR keeps them" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("option", [["--strategy", "ratchet"], ["--solver", "fd"], ["--refine", "warm"]])
+def test_a_twist_option_in_vector_mode_is_refused(rec_path, tmp_path, option, capsys):
+    args = ["retarget", str(rec_path), "--mode", "vector", *option, "-o", str(tmp_path / "o.npz")]
+    assert main(args) == 2
+    assert f"{option[0]}: the twist refinement's options" in capsys.readouterr().err
+    assert not (tmp_path / "o.npz").exists()
+
+
+def test_synth_refuses_an_npz_file_name_for_its_folder(tmp_path, capsys):
+    assert main(["synth", "-o", str(tmp_path / "x.npz"), "-n", "1"]) == 2
+    assert "name a folder" in capsys.readouterr().err and not (tmp_path / "x.npz").exists()
 
 
 def test_synth_and_hand(tmp_path, capsys):

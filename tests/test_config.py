@@ -1,7 +1,7 @@
 import pytest
 
 from dextwist.errors import ConfigError
-from dextwist.pipeline.config import bundled_configs, config_from_dict, load_config
+from dextwist.pipeline.config import SolverConfig, bundled_configs, config_from_dict, load_config
 
 
 def test_bundled_configs_load():
@@ -180,6 +180,20 @@ def test_solvers_check_their_options_when_built():
     with pytest.raises(ConfigError, match="lr of solver 'fd' must be a finite number"):
         make_solver("fd", lr="fast")
     assert make_solver("fd", iterations=2).iterations == 2
+
+
+def test_a_solver_option_with_named_choices_is_checked_when_the_config_loads(tmp_path):
+    import qpsolvers
+
+    path = tmp_path / "c.toml"
+    path.write_text('[vector.solver]\nname = "gn_qp"\n[vector.solver.options]\nqp_solver = "nosuch"\n')
+    with pytest.raises(
+        ConfigError, match=r"\[vector.solver\].*option qp_solver of solver 'gn_qp' must be one of"
+    ):
+        load_config(path)
+    assert SolverConfig("gn_qp", {"qp_solver": qpsolvers.available_solvers[0]}).options
+    with pytest.raises(ConfigError, match="option mode of solver 'casadi' must be one of"):
+        SolverConfig("casadi", {"mode": "newton"})
 
 
 @pytest.mark.parametrize(

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from _helpers import random_q, twist_problem
 
-from dextwist.errors import SolverError
+from dextwist.errors import ConfigError, SolverError
 from dextwist.objectives import VectorObjective
 from dextwist.objectives.base import Objective, build_problem
 from dextwist.solvers import LeastSquaresProblem, make_solver
@@ -53,7 +53,7 @@ def test_auto_uses_the_compiled_form_when_there_is_one(allegro):
     assert make_solver("gn_qp").solve(bare).info["compiled"] is False
     with pytest.raises(SolverError, match="compiled"):
         make_solver("gn_qp", evaluate="compiled").solve(bare)
-    with pytest.raises(SolverError, match="evaluate"):
+    with pytest.raises(ConfigError, match=r"option evaluate of solver 'gn_qp' must be one of \['auto'"):
         make_solver("gn_qp", evaluate="fast")
 
     class Plain(Objective):  # an objective that is not a stack of terms: no symbolic form

@@ -68,6 +68,8 @@ def test_handframe_validates_and_converts():
         HandFrame(kp[:20], "avp25", 0.0)
     with pytest.raises(InputError, match="hand"):
         HandFrame(kp, "avp25", 0.0, hand="both")
+    with pytest.raises(InputError, match=r"confidence must lie in \[0, 1\].*-0.5 at \[2\]"):
+        HandFrame(kp, "avp25", 0.0, confidence=np.r_[1.0, 1.0, -0.5, np.ones(22)])
     T = np.eye(4)
     T[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
     T[:3, 3] = [0.3, 0.1, 1.0]

@@ -35,6 +35,11 @@ def test_real_recording_loads():
         (lambda d: d.update(timestamps=d["timestamps"][::-1]), "strictly increasing"),
         (lambda d: d.update(hand=np.array("both")), "hand must be"),
         (lambda d: d.update(wrist=np.zeros((5, 3, 3))), r"wrist must have shape \(5, 4, 4\)"),
+        (
+            lambda d: d.update(confidence=np.full(d["keypoints"].shape[:2], 5.0)),
+            r"confidence must lie in \[0, 1\]",
+        ),
+        (lambda d: d.update(keypoints=np.full_like(d["keypoints"], np.nan)), "every keypoint is NaN"),
     ],
 )
 def test_malformed_recordings_name_the_problem(tmp_path, change, msg):
@@ -53,3 +58,11 @@ def test_unreadable_files(tmp_path):
     p.write_bytes(b"not a zip")
     with pytest.raises(RecordingError, match=r"is not an \.npz archive"):
         load_recording(p)
+
+
+def test_a_nan_confidence_marks_a_missing_keypoint_and_passes():
+    rec = _rec()
+    c = np.ones(rec.keypoints.shape[:2])
+    c[0, 3] = np.nan
+    rec = Recording(keypoints=rec.keypoints, layout=rec.layout, timestamps=rec.timestamps, confidence=c)
+    assert np.isnan(rec.confidence[0, 3]) and rec.confidence[1, 3] == 1.0

@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from dextwist.errors import ConfigError
 from dextwist.evaluation import Method, apply_changes
 from dextwist.pipeline.config import RetargeterConfig, SolverConfig, load_config
 from dextwist.pipeline.grip import STRATEGIES
@@ -84,6 +85,10 @@ def print_held(held: np.ndarray) -> None:
         print(f"{n} of {total} frames held the last command: their keypoints were unusable{note}")
 
 
+#: the command-line options that only the twist refinement reads (an error in mode 'vector')
+TWIST_OPTIONS = ("solver", "qp_solver", "refine", "strategy")
+
+
 def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
     """The config named by --config/--robot with the command line's changes applied."""
     cfg = load_config(method_config_name(args))
@@ -108,7 +113,14 @@ def config_from_args(args: argparse.Namespace) -> RetargeterConfig:
         changes["twist"] = {"refine": args.refine}
     if getattr(args, "strategy", None):
         changes.setdefault("twist", {})["grip"] = {"strategy": args.strategy}
-    return apply_changes(cfg, changes)
+    cfg = apply_changes(cfg, changes)
+    twist_only = [f"--{o.replace('_', '-')}" for o in TWIST_OPTIONS if getattr(args, o, None)]
+    if cfg.mode == "vector" and twist_only:
+        raise ConfigError(
+            f"{', '.join(twist_only)}: the twist refinement's options, but the mode is 'vector' "
+            "(--vector-solver sets the vector stage's solver)"
+        )
+    return cfg
 
 
 OBJECT_STRATEGIES = {"key": "key", "bolt": "bolt"}

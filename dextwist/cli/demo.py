@@ -23,14 +23,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "-o",
         "--out-dir",
         default=None,
-        help="where to keep the recording and result (default: a temporary folder)",
+        help="where to keep the recording and results (default: a temporary folder, removed at the end)",
     )
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out_dir:
+        return _run(args, Path(args.out_dir))
+    with tempfile.TemporaryDirectory(prefix="dextwist-demo-") as tmp:
+        code = _run(args, Path(tmp))
+    print("(the recording and results were in a temporary folder, now removed: -o DIR keeps them)")
+    return code
+
+
+def _run(args: argparse.Namespace, out: Path) -> int:
     from dextwist import synth
 
-    out = Path(args.out_dir or tempfile.mkdtemp(prefix="dextwist-demo-"))
     out.mkdir(parents=True, exist_ok=True)
     rec = synth.make_twist_recording(args.seed, noise_mm=1.0, n_grips=4)
     rec_path = save_recording(out / "twist.npz", rec)

@@ -32,8 +32,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from dextwist import synth
+    from pathlib import Path
 
+    from dextwist import synth
+    from dextwist.errors import InputError
+
+    if Path(args.out_dir).suffix == ".npz" and not Path(args.out_dir).is_dir():
+        raise InputError(f"-o {args.out_dir}: synth writes a folder of .npz recordings; name a folder")
     if args.family:
         return _write_family(args)
     kw = {"rate": args.rate, "noise_mm": args.noise_mm}

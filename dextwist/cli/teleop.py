@@ -163,11 +163,12 @@ def run(args: argparse.Namespace) -> int:
         with open(args.json, "w") as f:
             json.dump(rep.as_dict(), f, indent=2)
     if recorder is not None:
+        from dextwist.errors import RecordingError
         from dextwist.recording import save_recording
 
-        if recorder.frames:
+        try:  # none received, or none tracked: the session's report stands, without a recording
             out = save_recording(args.record, recorder.recording())
             print(f"recorded {len(recorder.frames)} frames -> {out}")
-        else:
-            print("nothing received: no recording written", file=sys.stderr)
+        except RecordingError as e:
+            print(f"no recording written: {e}", file=sys.stderr)
     return 0 if rep.frames > 0 else 1

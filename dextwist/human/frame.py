@@ -9,7 +9,7 @@ import numpy as np
 from dextwist.errors import InputError, LayoutError
 from dextwist.human.layouts import Layout, get_layout
 from dextwist.human.units import warn_if_implausible
-from dextwist.validation import as_array, as_choice, as_number
+from dextwist.validation import as_array, as_choice, as_number, check_confidence
 
 HANDS = ("right", "left")
 FRAMES = ("world", "wrist")
@@ -66,7 +66,7 @@ class HandFrame:
             c = as_array(
                 self.confidence, "confidence", (layout.n,), where="HandFrame", shape_error=LayoutError
             )
-            object.__setattr__(self, "confidence", c)
+            object.__setattr__(self, "confidence", check_confidence(c, where="HandFrame"))
         warn_if_implausible(kp, layout, "HandFrame")
 
     def keypoints_in_world(self) -> np.ndarray:

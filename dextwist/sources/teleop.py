@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from dextwist.errors import RecordingError
 from dextwist.human.frame import HandFrame
 from dextwist.recording import Recording
 
@@ -68,7 +69,7 @@ class FrameRecorder:
     def recording(self) -> Recording:
         fs = list(self.frames)
         if not fs:
-            raise ValueError("no frames were received")
+            raise RecordingError("no frames were received")
         L = fs[0].layout
         t0 = fs[0].timestamp
         wrist = None
