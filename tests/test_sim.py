@@ -637,6 +637,57 @@ def test_scene_gives_bullet_the_pad_values():
         assert scene.object_surface_friction(0.003, 0.0001) == (0.0, 0.0)
 
 
+def _rolled_pad(threshold: float) -> tuple[int, float, float]:
+    """A 12 mm pad sphere (the default pad's stiffness and damping, friction anchors on) pressed 0.5 mm
+    into a fixed 20 mm cylinder's side and rolled 0.3 rad round it without slipping over 1 s, then held
+    1 s: (most manifold points pressing at once, peak and mean normal force (N)) over the whole run."""
+    import pybullet as p
+
+    from dextwist.sim.config import HandSimConfig, pad_contact
+    from dextwist.sim.scene import configure_world, pad_dynamics
+
+    R, r, depth = 0.020, 0.012, 0.0005
+    bc = connect(False)
+    try:
+        configure_world(bc, SimConfig(contact_breaking_threshold=threshold))
+        cyl = bc.createMultiBody(0, bc.createCollisionShape(p.GEOM_CYLINDER, radius=R, height=0.025))
+        sphere = bc.createMultiBody(
+            0.05, bc.createCollisionShape(p.GEOM_SPHERE, radius=r), basePosition=[R + r - depth, 0, 0]
+        )
+        bc.changeDynamics(sphere, -1, **pad_dynamics(pad_contact(HandSimConfig()), 1.0, 1.0, True))
+        bc.changeDynamics(cyl, -1, frictionAnchor=True, lateralFriction=1.0)
+        hold = bc.createConstraint(
+            sphere, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [R + r - depth, 0, 0]
+        )
+        points, forces = [], []
+        for i in range(960):
+            a = 0.3 * min(1.0, i / 480)
+            spin = p.getQuaternionFromEuler(
+                [0, 0, a * (R + r) / r]
+            )  # rolling: arc on the cylinder = arc on the sphere
+            bc.changeConstraint(
+                hold, [(R + r - depth) * np.cos(a), (R + r - depth) * np.sin(a), 0], spin, maxForce=500
+            )
+            bc.stepSimulation()
+            cs = bc.getContactPoints(sphere, cyl)
+            points.append(sum(c[8] < 0 for c in cs))
+            forces.append(sum(c[9] for c in cs))
+        return max(points), max(forces), float(np.mean(forces))
+    finally:
+        bc.disconnect()
+
+
+def test_an_anchored_pad_rolling_on_the_rim_is_not_counted_four_times():
+    """A rolling pad is one Hertz patch (~2 mm): its force is its stiffness × depth (25.3 kN/m × 0.5 mm
+    = 12.6 N). Bullet's own threshold (0.02: 0.24 mm for the sphere) keeps each anchored point as the
+    contact rolls on, up to four, each a spring of the whole pad (measured 42 N peak, 24 N mean); the
+    default 0.1 keeps at most two (15.5 N, 8.0 N)."""
+    n, peak, mean = _rolled_pad(SimConfig().contact_breaking_threshold)
+    assert n <= 2 and peak < 1.3 * 12.6 and 0.4 * 12.6 < mean < 12.6, (n, peak, mean)
+    n, peak, mean = _rolled_pad(0.02)
+    assert n >= 3 and peak > 2.5 * 12.6 and mean > 1.5 * 12.6, (n, peak, mean)
+
+
 def test_soft_pad_twists_by_its_patch_torsion_only():
     """A sphere spun on the cap's face turns it through torsional friction alone: the rigid pair length
     (6 mm: 0.06 N·m at 10 N) beats the cap's 0.02 N·m, the Hertz patch's (1.4 mm: 0.014 N·m) does not."""

@@ -125,6 +125,13 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--time-step", type=float, default=None, help="physics step (s), default 1/480")
     g.add_argument(
+        "--contact-breaking-threshold",
+        type=float,
+        default=None,
+        help="Bullet's contact breaking threshold, scaled by each shape's size (default 0.1: at most two "
+        "manifold points on a rolling fingertip pad; Bullet's own 0.02 keeps up to four)",
+    )
+    g.add_argument(
         "--squeeze",
         type=float,
         default=None,
@@ -186,6 +193,8 @@ def sim_config_from_args(args: argparse.Namespace) -> SimConfig:
     }
     if args.time_step is not None:
         changes["time_step"] = args.time_step
+    if args.contact_breaking_threshold is not None:
+        changes["contact_breaking_threshold"] = args.contact_breaking_threshold
     return sim_config(args.object, **changes)
 
 

@@ -424,12 +424,22 @@ class SimConfig:
         solver_iterations: Bullet's constraint-solver iterations per step.
         gravity: (3,) m/s² in the world (= robot base) frame.
         hand, object: see :class:`HandSimConfig` and :class:`ObjectConfig`.
+        contact_breaking_threshold: Bullet's ``contactBreakingThreshold``, which its dispatcher scales by
+            each shape's size (the radius of its bounding sphere): a contact manifold's new point within
+            that distance of a kept one replaces it, and a kept point is dropped once it drifts further.
+            Bullet's own 0.02 gives a 12 mm tip sphere 0.24 mm, so a friction-anchored pad rolling on
+            the rim keeps up to four points where its patch (Hertz radius ~2 mm) is one, each a spring
+            of the pad's whole stiffness: 1.9 times the pad's force on average and 3.3 times at the peak.
+            0.1 (1.2 mm) keeps at most two (peak 1.2 times). From 0.15 on a kept anchored point can stay
+            after the pad has rolled off it, pressing nothing while the pad sinks into the object
+            (docs/simulation.md, round 11; tests/test_sim.py).
         gui: open Bullet's GUI (else headless ``p.DIRECT``); ``realtime``: in the GUI, sleep so that the
             simulation runs at wall-clock speed.
     """
 
     time_step: float = 1.0 / 480.0
     solver_iterations: int = 100
+    contact_breaking_threshold: float = 0.1
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     hand: HandSimConfig = field(default_factory=HandSimConfig)
     object: ObjectConfig = field(default_factory=ObjectConfig)
@@ -441,6 +451,11 @@ class SimConfig:
             raise ConfigError(f"time_step must be in (0, 0.05] s, got {self.time_step}")
         if self.solver_iterations < 1:
             raise ConfigError("solver_iterations must be ≥ 1")
+        if not 0 < self.contact_breaking_threshold <= 1:
+            raise ConfigError(
+                f"contact_breaking_threshold must be in (0, 1] (Bullet's, scaled by each shape's size), "
+                f"got {self.contact_breaking_threshold}"
+            )
 
     def replace(self, **changes: Any) -> SimConfig:
         """A copy with (nested, as dicts) fields changed: ``cfg.replace(object={"kind": "key"})`` (the

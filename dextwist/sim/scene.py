@@ -24,6 +24,7 @@ import sys
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -93,6 +94,17 @@ def pad_dynamics(
     return kw
 
 
+def configure_world(bc: Any, cfg: SimConfig) -> None:
+    """Give the Bullet client ``bc`` the world parameters of ``cfg``: its step, its solver's iterations
+    and its contact breaking threshold (:class:`~dextwist.sim.config.SimConfig`)."""
+    bc.setPhysicsEngineParameter(
+        fixedTimeStep=cfg.time_step,
+        numSolverIterations=cfg.solver_iterations,
+        numSubSteps=0,
+        contactBreakingThreshold=cfg.contact_breaking_threshold,
+    )
+
+
 @contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Silence the C-level stdout for a moment (Bullet's connect prints ``argv[0]=`` every time)."""
@@ -150,9 +162,7 @@ class SimScene:
         self.desc = desc
         self.bc = connect(cfg.gui)
         bc = self.bc
-        bc.setPhysicsEngineParameter(
-            fixedTimeStep=cfg.time_step, numSolverIterations=cfg.solver_iterations, numSubSteps=0
-        )
+        configure_world(bc, cfg)
         bc.setGravity(*cfg.gravity)
         if cfg.gui:
             bc.configureDebugVisualizer(p.COV_ENABLE_GUI, 0)
