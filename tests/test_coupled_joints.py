@@ -180,6 +180,60 @@ def test_a_wrong_convention_fails_with_the_fix(tmp_path, capsys, old, new, fix):
     assert "ERROR" in out and fix in out
 
 
+def test_a_mirrored_hand_is_told_its_label_and_a_rotation_never_a_reflection(tmp_path):
+    # mirrored axes (y_O flipped) on a right hand labelled left: no rotation fits a left hand's
+    # kinematics, so the fix is the label, with the R that goes with it (det +1)
+    toml = _copy(tmp_path)
+    text = toml.read_text().replace('hand = "right"', 'hand = "left"')
+    toml.write_text(text.replace("[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]", "[0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]"))
+    with pytest.raises(RobotDescriptionError, match=r"must be a 3x3 rotation matrix.*det -1.*reflection"):
+        RobotHand.load(toml)
+    toml.write_text(text)  # the label alone wrong
+    rep = check_conventions(RobotHand(load_description(toml)))
+    assert np.linalg.det(rep.suggested_R) == pytest.approx(1.0)
+    assert len(rep.errors) == 1 and "otherwise" not in rep.errors[0]
+    assert (
+        'set hand = "right"' in rep.errors[0]
+        and "R_operator_to_palm = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]" in rep.errors[0]
+    )
+
+
+def test_a_rotation_written_to_three_decimals_is_taken_as_the_nearest_rotation(tmp_path):
+    toml = _copy(tmp_path)
+    c, s = round(np.cos(0.1), 3), round(np.sin(0.1), 3)  # a turn of 0.1 rad about x_O, to 3 decimals
+    R = f"[[1.0, 0.0, 0.0], [0.0, {c}, {-s}], [0.0, {s}, {c}]]"
+    toml.write_text(toml.read_text().replace("[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]", R))
+    d = RobotHand.load(toml).desc
+    assert np.abs(d.R_operator_to_palm @ d.R_operator_to_palm.T - np.eye(3)).max() < 1e-12
+    assert np.abs(d.R_operator_to_palm - np.array(eval(R))).max() < 1e-3
+    toml.write_text(toml.read_text().replace(R, "[[1.0, 0.0, 0.0], [0.0, 0.9, 0.1], [0.0, -0.1, 0.9]]"))
+    with pytest.raises(RobotDescriptionError, match=r"within 0.002.*max \|R Rᵀ − I\| = 0.18"):
+        RobotHand.load(toml)
+
+
+@pytest.mark.parametrize(
+    "old,new,msg",
+    [
+        (  # the middle finger given the index's tip
+            'tip = "middle_tip"',
+            'tip = "index_tip"',
+            r"fingers.middle.tip 'index_tip' does not move with \['middle_flex', 'middle_distal_joint'\]",
+        ),
+        (
+            'joints = ["middle_flex", "middle_distal_joint"]',
+            'joints = ["middle_flex", "index_flex"]',
+            "index_flex",
+        ),
+    ],
+)
+def test_a_tip_that_its_fingers_joints_do_not_move_is_refused(tmp_path, old, new, msg):
+    toml = _copy(tmp_path)
+    assert old in toml.read_text()
+    toml.write_text(toml.read_text().replace(old, new))
+    with pytest.raises(RobotDescriptionError, match=msg):
+        RobotHand.load(toml)
+
+
 def test_the_library_refuses_a_role_file_its_kinematics_contradict(tmp_path):
     # `hand = "left"` on a right hand's URDF: not only `dextwist hand`, every load refuses it (a
     # retargeter would otherwise flip the sign of every twist), naming the fix
@@ -260,5 +314,30 @@ def test_pybullet_gets_a_urdf_without_the_visuals_it_cannot_read(tmp_path, monke
     cid = pb.connect(pb.DIRECT)
     try:
         assert pb.loadURDF(str(out), physicsClientId=cid) >= 0
+    finally:
+        pb.disconnect(cid)
+
+
+def test_a_link_without_an_inertial_stays_massless_in_pybullet(tmp_path, monkeypatch):
+    """URDF: a link without ``<inertial>`` (a tip frame added as a bare ``<link>``) has no mass;
+    PyBullet would give it 1 kg and a unit inertia."""
+    pb = pytest.importorskip("pybullet")
+    from dextwist.robot.meshes import MASSLESS_KG, pybullet_urdf
+
+    monkeypatch.setenv("DEXTWIST_CACHE", str(tmp_path / "cache"))
+    urdf = tmp_path / "m.urdf"
+    urdf.write_text(
+        '<robot name="m"><link name="base"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-5" iyy="1e-5" izz="1e-5" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        '<link name="tip"/><joint name="j" type="fixed"><parent link="base"/><child link="tip"/>'
+        '<origin xyz="0 0 0.05"/></joint></robot>'
+    )
+    out, _ = pybullet_urdf(urdf)
+    assert out != urdf
+    cid = pb.connect(pb.DIRECT)
+    try:
+        body = pb.loadURDF(str(out), physicsClientId=cid)
+        assert pb.getDynamicsInfo(body, -1, physicsClientId=cid)[0] == pytest.approx(0.1)
+        assert pb.getDynamicsInfo(body, 0, physicsClientId=cid)[0] == pytest.approx(MASSLESS_KG)
     finally:
         pb.disconnect(cid)

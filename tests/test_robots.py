@@ -503,3 +503,19 @@ def test_pybullet_loads(bullet, name):
     )
     assert all(np.isfinite(s[0]) for s in states)
     pb.removeBody(body, physicsClientId=cid)
+
+
+def test_a_bundled_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
+    import shutil
+
+    from dextwist.robot import load_description
+    from dextwist.robots import robot_dir
+
+    local = tmp_path / "leap_right"
+    shutil.copytree(robot_dir("leap_right"), local)
+    (local / "hand.toml").write_text(
+        (local / "hand.toml").read_text().replace('name = "leap_right"', 'name = "mine"')
+    )
+    monkeypatch.chdir(tmp_path)
+    assert load_description("leap_right").source == robot_dir("leap_right") / "hand.toml"
+    assert load_description("./leap_right").name == "mine"

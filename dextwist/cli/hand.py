@@ -55,6 +55,8 @@ def run(args: argparse.Namespace) -> int:
     if c.errors:
         print(f"{d.name}: {len(c.errors)} convention error(s); the role file {d.source} needs the fix above")
         return 2
+    w = f", {len(c.warnings)} warning(s) above" if c.warnings else ""
+    print(f"{d.name}: OK: the role file loads and its conventions match the kinematics{w}")
     if args.eval:
         from dextwist import synth
         from dextwist.evaluation import evaluate, standard_methods

@@ -99,6 +99,10 @@ def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
     t_est = across if side > 0 else -across
     y_O = t_est if d.hand == "right" else -t_est
     R_s = _snap(np.column_stack([n_est, y_O, f_est]))
+    other = "left" if d.hand == "right" else "right"
+    mirrored = bool(np.linalg.det(R_s) < 0)  # no rotation fits: the kinematics are the other hand's
+    if mirrored:
+        R_s = _snap(np.column_stack([n_est, -y_O, f_est]))
     errors, warnings = [], []
     R = d.R_operator_to_palm
 
@@ -114,6 +118,8 @@ def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
         f"palm_normal = {fmt(R_s[:, 0])}",
     )
     fixR = f"R_operator_to_palm = {fmt_matrix(R_s)}"
+    if mirrored:
+        fixR = f'set hand = "{other}" (the kinematics are a {other} hand\'s), with {fixR}'
     judge(
         float(R[:, 0] @ n_est),
         f"R_operator_to_palm maps the operator's palm-side normal x_O to {fmt(R[:, 0])}, but the fingers "
@@ -129,11 +135,10 @@ def check_conventions(hand: RobotHand, seed: int = 0) -> ConventionReport:
     side_word = "toward" if d.hand == "right" else "away from"
     cos_y = float(R[:, 1] @ y_O)
     if cos_y < ERROR_COS and float(R[:, 0] @ n_est) >= ERROR_COS and float(R[:, 2] @ f_est) >= ERROR_COS:
+        fix = fixR if mirrored else f'if the robot is a {other} hand, set hand = "{other}", otherwise {fixR}'
         errors.append(
             f"the thumb is on the {fmt(t_est)} side, but R_operator_to_palm maps y_O (which points "
-            f"{side_word} the thumb on a {d.hand} hand) to {fmt(R[:, 1])}; fix: if the robot is a "
-            f"{'left' if d.hand == 'right' else 'right'} hand, set hand = "
-            f'"{"left" if d.hand == "right" else "right"}", otherwise {fixR}'
+            f"{side_word} the thumb on a {d.hand} hand) to {fmt(R[:, 1])}; fix: {fix}"
         )
     else:
         judge(cos_y, f"R_operator_to_palm maps y_O ({side_word} the thumb) to {fmt(R[:, 1])}", fixR)

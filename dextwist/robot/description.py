@@ -78,12 +78,25 @@ class RobotDescription:
         return tuple(j for r in TRIPOD for j in self.fingers[r].joints)
 
 
+#: how far a unit vector's length or a rotation's R Rᵀ may be off (values written to 3 decimals)
+ROUNDING_TOL = 2e-3
+
+
 def _err(src: Path, msg: str) -> RobotDescriptionError:
     return RobotDescriptionError(f"role file {src}: {msg}")
 
 
 def _resolve(name_or_path: str | os.PathLike) -> Path:
+    """The role file of a bundled robot's name, else of a path (a role file, or a folder holding
+    ``hand.toml``). A bundled name wins over a folder of the same name in the working directory:
+    ``./NAME`` names the folder."""
+    from dextwist.robots import bundled_robots
+
     p = Path(name_or_path)
+    if isinstance(name_or_path, str) and name_or_path in bundled_robots():
+        from dextwist.robots import robot_dir
+
+        return robot_dir(name_or_path) / "hand.toml"
     if p.suffix == ".toml" or p.exists():
         if p.is_dir():
             p = p / "hand.toml"
@@ -122,8 +135,13 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
     normal = as_array(
         raw.get("palm_normal", [1.0, 0.0, 0.0]), "palm_normal", (3,), error=RobotDescriptionError, where=w
     )
-    if not abs(np.linalg.norm(normal) - 1.0) <= 1e-6:
-        raise _err(src, f"palm_normal must be a unit 3-vector, got {raw.get('palm_normal')}")
+    if not abs(np.linalg.norm(normal) - 1.0) <= ROUNDING_TOL:
+        raise _err(
+            src,
+            f"palm_normal must be a unit 3-vector (length 1 within {ROUNDING_TOL:g}), got "
+            f"{raw.get('palm_normal')} of length {np.linalg.norm(normal):.6g}",
+        )
+    normal = normal / np.linalg.norm(normal)  # (values written to 3 decimals)
     R = as_array(
         raw.get("R_operator_to_palm", np.eye(3).tolist()),
         "R_operator_to_palm",
@@ -131,8 +149,16 @@ def load_description(name_or_path: str | os.PathLike, *, check: bool = True) -> 
         error=RobotDescriptionError,
         where=w,
     )
-    if not (np.abs(R @ R.T - np.eye(3)).max() <= 1e-6 and np.linalg.det(R) > 0):
-        raise _err(src, f"R_operator_to_palm must be a 3x3 rotation matrix, got {R.tolist()}")
+    off, det = float(np.abs(R @ R.T - np.eye(3)).max()), float(np.linalg.det(R))
+    if not (off <= ROUNDING_TOL and det > 0):
+        raise _err(
+            src,
+            f"R_operator_to_palm must be a 3x3 rotation matrix (R Rᵀ = I within {ROUNDING_TOL:g}, det +1), "
+            f"got {R.tolist()}: max |R Rᵀ − I| = {off:.3g}, det {det:+.3g}"
+            + (" (a reflection: a left hand's axes for a right hand, or the reverse?)" if det < 0 else ""),
+        )
+    U, _, Vt = np.linalg.svd(R)
+    R = U @ Vt  # the nearest rotation (values written to 3 decimals)
     fingers: dict[str, FingerRole] = {}
     for role, spec in raw["fingers"].items():
         if role not in ROLES:
@@ -284,7 +310,8 @@ def _check_against_urdf(desc: RobotDescription) -> None:
         model = pin.buildModelFromUrdf(str(desc.urdf))
     except Exception as e:  # pinocchio raises plain exceptions for broken URDFs
         raise _err(src, f"urdf {desc.urdf} does not load: {e}") from None
-    frames = {f.name for f in model.frames}
+    fid = {f.name: i for i, f in enumerate(model.frames)}
+    frames = set(fid)
     joints = set(model.names[1:])
     for key, frame in (
         ("palm_frame", desc.palm_frame),
@@ -301,6 +328,19 @@ def _check_against_urdf(desc: RobotDescription) -> None:
                 raise _err(
                     src, f"fingers.{role}.joints names {j!r}, which is not a joint of {desc.urdf.name}"
                 )
+        parent = model.frames[fid[f.tip]].parentJoint  # (a name may be a joint's and a body's frame)
+        moved_by = {model.names[i] for i in model.supports[parent]}
+        stray = [j for j in f.joints if j not in moved_by]
+        if stray:
+            raise _err(
+                src,
+                f"fingers.{role}.tip {f.tip!r} does not move with {stray} of fingers.{role}.joints: "
+                "the tip of another finger, or a joint of another chain?",
+            )
+    tips = [f.tip for f in desc.fingers.values()]
+    shared = sorted({t for t in tips if tips.count(t) > 1})
+    if shared:
+        raise _err(src, f"tip frames {shared} belong to more than one finger")
     for key, names in (("joints.locked", desc.locked_joints), ("joints.driven", desc.driven_joints)):
         for j in names:
             if j not in joints:

@@ -61,16 +61,35 @@ def package_dirs(urdf: str | Path) -> list[str]:
 PYBULLET_FORMATS = (".obj", ".stl", ".dae")
 
 
+#: the inertial (kg, kg·m²) given to a link the URDF gives none: massless in URDF, but PyBullet gives
+#: such a link 1 kg and a unit inertia (a tip frame added as a bare ``<link>``: 6 kg of hand)
+MASSLESS_KG, MASSLESS_INERTIA = 1e-5, 1e-10
+
+
+def _massless_inertials(text: str) -> tuple[str, int]:
+    """``text`` with an :data:`MASSLESS_KG` inertial in every link that has none, and how many."""
+    root = ET.fromstring(text)
+    bare = [link for link in root.iter("link") if link.find("inertial") is None]
+    for link in bare:
+        inertial = ET.SubElement(link, "inertial")
+        ET.SubElement(inertial, "mass", value=f"{MASSLESS_KG:g}")
+        i = f"{MASSLESS_INERTIA:g}"
+        ET.SubElement(inertial, "inertia", ixx=i, iyy=i, izz=i, ixy="0", ixz="0", iyz="0")
+    return (ET.tostring(root, encoding="unicode") if bare else text), len(bare)
+
+
 def pybullet_urdf(urdf: str | Path) -> tuple[Path, list[str]]:
-    """A URDF PyBullet can load: ``urdf`` itself when every mesh is in a format PyBullet reads and
-    its paths resolve as PyBullet looks for them (relative to the URDF), else a copy in the cache
-    (``$DEXTWIST_CACHE`` or ``~/.cache/dextwist/urdf``) with absolute mesh paths and the unreadable
-    visuals left out (visuals only: the contacts use the collision geometry). Also returns those."""
+    """A URDF PyBullet can load: ``urdf`` itself when every mesh is in a format PyBullet reads, its
+    paths resolve as PyBullet looks for them (relative to the URDF) and every link has an inertial,
+    else a copy in the cache (``$DEXTWIST_CACHE`` or ``~/.cache/dextwist/urdf``) with absolute mesh
+    paths, the unreadable visuals left out (visuals only: the contacts use the collision geometry) and
+    a negligible inertial (:data:`MASSLESS_KG`) in each link without one. Also returns those visuals."""
     text, dropped = resolved_urdf(urdf, PYBULLET_FORMATS)
+    text, bare = _massless_inertials(text)
     plain = all(
         not m.get("filename", "").startswith("package://") for m in ET.parse(urdf).getroot().iter("mesh")
     )
-    if not dropped and plain:
+    if not dropped and plain and not bare:
         return Path(urdf), []
     return cached_urdf(text, Path(urdf).stem), dropped
 
