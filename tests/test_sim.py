@@ -681,9 +681,9 @@ def test_an_anchored_pad_rolling_on_the_rim_is_not_counted_four_times():
     """A rolling pad is one Hertz patch (~2 mm): its force is its stiffness × depth (25.3 kN/m × 0.5 mm
     = 12.6 N). Bullet's own threshold (0.02: 0.24 mm for the sphere) keeps each anchored point as the
     contact rolls on, up to four, each a spring of the whole pad (measured 42 N peak, 24 N mean); the
-    default 0.1 keeps at most two (15.5 N, 8.0 N)."""
+    default 0.05 keeps at most three (25.1 N, 17.1 N)."""
     n, peak, mean = _rolled_pad(SimConfig().contact_breaking_threshold)
-    assert n <= 2 and peak < 1.3 * 12.6 and 0.4 * 12.6 < mean < 12.6, (n, peak, mean)
+    assert n <= 3 and peak < 2.2 * 12.6 and 12.6 < mean < 1.5 * 12.6, (n, peak, mean)
     n, peak, mean = _rolled_pad(0.02)
     assert n >= 3 and peak > 2.5 * 12.6 and mean > 1.5 * 12.6, (n, peak, mean)
 

@@ -128,7 +128,7 @@ def add_sim_arguments(p: argparse.ArgumentParser) -> None:
         "--contact-breaking-threshold",
         type=float,
         default=None,
-        help="Bullet's contact breaking threshold, scaled by each shape's size (default 0.1: at most two "
+        help="Bullet's contact breaking threshold, scaled by each shape's size (default 0.05: at most three "
         "manifold points on a rolling fingertip pad; Bullet's own 0.02 keeps up to four)",
     )
     g.add_argument(

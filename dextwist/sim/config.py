@@ -430,16 +430,18 @@ class SimConfig:
             Bullet's own 0.02 gives a 12 mm tip sphere 0.24 mm, so a friction-anchored pad rolling on
             the rim keeps up to four points where its patch (Hertz radius ~2 mm) is one, each a spring
             of the pad's whole stiffness: 1.9 times the pad's force on average and 3.3 times at the peak.
-            0.1 (1.2 mm) keeps at most two (peak 1.2 times). From 0.15 on a kept anchored point can stay
-            after the pad has rolled off it, pressing nothing while the pad sinks into the object
-            (docs/simulation.md, round 11; tests/test_sim.py).
+            0.05 (0.6 mm) keeps at most three (peak 2.0 times, mean 1.4). A larger value lets a kept
+            anchored point stay after the pad has rolled off it, pressing nothing while the pad sinks
+            into the object: from 0.06 on the compliant servo's scripted twist no longer turns the cap,
+            and at 0.2 the rigid hand's grips have such points (docs/simulation.md, round 11;
+            tests/test_sim.py).
         gui: open Bullet's GUI (else headless ``p.DIRECT``); ``realtime``: in the GUI, sleep so that the
             simulation runs at wall-clock speed.
     """
 
     time_step: float = 1.0 / 480.0
     solver_iterations: int = 100
-    contact_breaking_threshold: float = 0.1
+    contact_breaking_threshold: float = 0.05
     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
     hand: HandSimConfig = field(default_factory=HandSimConfig)
     object: ObjectConfig = field(default_factory=ObjectConfig)
