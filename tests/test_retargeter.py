@@ -112,7 +112,7 @@ def test_arm_command_scales_translation_from_the_first_frame():
     f0 = HandFrame(rec.keypoints[0], "mano21", 0.0, T_wrist_to_world=T, frame="wrist")
     T1 = np.eye(4)
     T1[:3, 3] = [0.1, 0.0, 0.0]
-    f1 = HandFrame(rec.keypoints[0], "mano21", 1 / 30, T_wrist_to_world=T1, frame="wrist")
+    f1 = HandFrame(rec.keypoints[0], "mano21", 1.0, T_wrist_to_world=T1, frame="wrist")  # (within arm_speed)
     a0 = rt.step(f0).arm_cmd
     a1 = rt.step(f1).arm_cmd
     assert np.allclose(a1[:3, 3] - a0[:3, 3], [0.2, 0.0, 0.0])

@@ -134,6 +134,25 @@ def blend_about_point(T_from: np.ndarray, T_to: np.ndarray, point: np.ndarray, s
     return T
 
 
+def limited_step(T_from: np.ndarray, T_to: np.ndarray, max_dist: float, max_angle: float) -> np.ndarray:
+    """The pose (4, 4) on the way from ``T_from`` to ``T_to`` whose origin moved at most ``max_dist``
+    (m) and whose rotation turned at most ``max_angle`` (rad, about the geodesic's axis); each limit
+    applies only when positive. ``T_to`` itself (the same array) when it is within both."""
+    d = T_to[:3, 3] - T_from[:3, 3]
+    w = log3(T_from[:3, :3].T @ T_to[:3, :3])
+    dist, angle = float(np.linalg.norm(d)), float(np.linalg.norm(w))
+    far = max_dist > 0.0 and dist > max_dist
+    turned = max_angle > 0.0 and angle > max_angle
+    if not (far or turned):
+        return T_to
+    T = T_to.copy()
+    if far:
+        T[:3, 3] = T_from[:3, 3] + d * (max_dist / dist)
+    if turned:
+        T[:3, :3] = T_from[:3, :3] @ exp3(w * (max_angle / angle))
+    return T
+
+
 def line_in_frame(T: np.ndarray, axis: np.ndarray, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The line (axis, point) given in frame B, seen in frame A, for ``T`` = T_A_B (4, 4, rigid)."""
     R, p = T[:3, :3], T[:3, 3]

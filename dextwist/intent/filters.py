@@ -118,6 +118,14 @@ class CommandConfig:
             and the rate limit alone keeps every joint within its limit.
         rate_limit: no joint command moves faster than the robot's velocity limit (RobotHand.v_max)
             times this factor (0 disables the limit).
+        arm_speed, arm_rate: the arm command (the hand's mount in the robot base) moves at most this
+            fast (m/s) and turns at most this fast (rad/s) from the last one sent; what is left is
+            caught up in the next frames (0 disables either). The defaults, 2 m/s and 4π rad/s, are
+            above what a grip asks (the ratchet's turn follower: 6 rad/s; the operators' wrists: under
+            1.9 m/s on the synth families) and catch what no arm follows: a wrist pose flipping with
+            tracking noise (28 rad/s at 90 Hz on ``tracking_noise``), a foreign hand's grip onset (the
+            Inspire's arm command jumped 118 mm and 56° in one frame). Set them to your arm's limits
+            (a Franka's: 1.7 m/s, 2.5 rad/s).
     """
 
     glitch_jump: float = 0.03
@@ -126,11 +134,21 @@ class CommandConfig:
     beta: float = 0.5
     d_cutoff: float = 2.0
     rate_limit: float = 1.0
+    arm_speed: float = 2.0
+    arm_rate: float = 4.0 * math.pi
 
     def __post_init__(self) -> None:
         from dextwist.errors import ConfigError
 
-        for k in ("glitch_jump", "glitch_frames", "min_cutoff", "beta", "rate_limit"):
+        for k in (
+            "glitch_jump",
+            "glitch_frames",
+            "min_cutoff",
+            "beta",
+            "rate_limit",
+            "arm_speed",
+            "arm_rate",
+        ):
             if not getattr(self, k) >= 0:
                 raise ConfigError(f"command.{k} must be ≥ 0, got {getattr(self, k)}")
         if not self.d_cutoff > 0:
