@@ -121,8 +121,9 @@ class CommandConfig:
         arm_speed, arm_rate: the arm command (the hand's mount in the robot base) moves at most this
             fast (m/s) and turns at most this fast (rad/s) from the last one sent; what is left is
             caught up in the next frames (0 disables either). The defaults, 2 m/s and 4π rad/s, are
-            above what a grip asks (the ratchet's turn follower: 6 rad/s; the operators' wrists: under
-            1.9 m/s on the synth families) and catch what no arm follows: a wrist pose flipping with
+            above what a grip asks (the ratchet's turn follower: 6 rad/s) and what the synth families'
+            wrists do away from tracking glitches (under 2 m/s; 10 rad/s on ``world_cap``), and catch
+            what no arm follows: a wrist pose flipping with
             tracking noise (28 rad/s at 90 Hz on ``tracking_noise``), a foreign hand's grip onset (the
             Inspire's arm command jumped 118 mm and 56° in one frame). Set them to your arm's limits
             (a Franka's: 1.7 m/s, 2.5 rad/s).
