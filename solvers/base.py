@@ -127,7 +127,8 @@ class Solver(ABC):
     @classmethod
     def check_options(cls, options: Mapping[str, Any]) -> None:
         """A ConfigError naming the option unless every one is known (the valid ones are listed), of
-        its default's type (bool, int, number, string) and within :attr:`option_ranges`."""
+        its default's type (bool, int, number, string), within :attr:`option_ranges` and among
+        :attr:`option_choices`."""
         known = cls.option_defaults()
         if known is None:
             return
@@ -137,12 +138,7 @@ class Solver(ABC):
                 f"unknown option(s) {bad} for solver {cls.name!r}; valid options: {sorted(known)}"
             )
         for k, v in options.items():
-            _check_option(cls.name, k, v, known[k], cls.option_ranges.get(k))
-            choices = cls.option_choices.get(k)
-            if choices is not None and isinstance(v, str):
-                names = sorted(choices() if callable(choices) else choices)
-                if v not in names:
-                    raise ConfigError(f"option {k} of solver {cls.name!r} must be one of {names}, got {v!r}")
+            _check_option(cls.name, k, v, known[k], cls.option_ranges.get(k), cls.option_choices.get(k))
 
     @abstractmethod
     def solve(self, problem: LeastSquaresProblem) -> SolveResult:
@@ -157,7 +153,7 @@ def clip_box(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum(x, lower), upper)
 
 
-def _check_option(solver: str, k: str, v: Any, default: Any, span: tuple | None) -> None:
+def _check_option(solver: str, k: str, v: Any, default: Any, span: tuple | None, choices: Any = None) -> None:
     where = f"option {k} of solver {solver!r}"
     number = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
     if isinstance(default, bool):
@@ -176,3 +172,7 @@ def _check_option(solver: str, k: str, v: Any, default: Any, span: tuple | None)
         if (lo is not None and v < lo) or (hi is not None and v > hi):
             span = f"[{lo}, {'inf)' if hi is None else f'{hi}]'}"
             raise ConfigError(f"{where} must be in {span}, got {v!r}")
+    if choices is not None and isinstance(v, str):
+        names = sorted(choices() if callable(choices) else choices)
+        if v not in names:
+            raise ConfigError(f"{where} must be one of {names}, got {v!r}")

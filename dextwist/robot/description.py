@@ -90,12 +90,10 @@ def _resolve(name_or_path: str | os.PathLike) -> Path:
     """The role file of a bundled robot's name, else of a path (a role file, or a folder holding
     ``hand.toml``). A bundled name wins over a folder of the same name in the working directory:
     ``./NAME`` names the folder."""
-    from dextwist.robots import bundled_robots
+    from dextwist.robots import bundled_robots, robot_dir
 
     p = Path(name_or_path)
     if isinstance(name_or_path, str) and name_or_path in bundled_robots():
-        from dextwist.robots import robot_dir
-
         return robot_dir(name_or_path) / "hand.toml"
     if p.suffix == ".toml" or p.exists():
         if p.is_dir():
@@ -103,8 +101,6 @@ def _resolve(name_or_path: str | os.PathLike) -> Path:
         if not p.is_file():
             raise RobotDescriptionError(f"role file {p} does not exist")
         return p
-    from dextwist.robots import robot_dir
-
     return robot_dir(str(name_or_path)) / "hand.toml"
 
 
