@@ -82,7 +82,9 @@ def test_the_bolt_grip_follows_the_head_and_the_ratchet_does_not(runs):
     for strategy, res in runs.items():
         starts = _grip_starts(res)
         assert len(starts) >= 4
-        p = res["arm_cmd"][starts, :3, 3]
+        # the dock: the arm on the frame before each start (on its first frame the arm has begun
+        # to turn)
+        p = res["arm_cmd"][starts - 1, :3, 3]
         d = p - p[0]
         if strategy == "ratchet":  # every grip latches at the first one's dock
             assert np.abs(d).max() < 1e-5  # (micrometres: the lift lowered by the closing)

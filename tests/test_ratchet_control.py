@@ -45,12 +45,14 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
     for r in rs:
         assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.arm_cmd))
         assert np.all(r.q >= rt.hand.q_lower) and np.all(r.q <= rt.hand.q_upper)
-    # in every grip the tripod joints go from the latched pose to the relieved one (the tips eased out
-    # radially by ratchet.relief) and then hold; the arm turns about the grip's axis by theta_arm
-    relief = rt.config.twist.ratchet.relief
+    # in every grip the tripod joints go from the latched pose to the relieved one and then hold: the
+    # first grip's tips eased out radially by ratchet.relief, a docked re-grasp's (latched at the
+    # standoff) closed in by standoff - relief; the arm turns about the grip's axis by theta_arm
+    relief, standoff = rt.config.twist.ratchet.relief, rt.config.twist.ratchet.standoff
     n_ease = round(rt.config.twist.grip.retreat_time * 30.0)
     starts = np.flatnonzero(active[1:] & ~active[:-1]) + 1
-    for s, g in zip(starts, grips, strict=True):
+    for k, (s, g) in enumerate(zip(starts, grips, strict=True)):
+        eased = relief if k == 0 else relief - standoff
         d = g.q_relieved - g.q_tripod  # the first frame is a part of the way there
         f = float((rs[s].q[rt.tripod_idx] - g.q_tripod) @ d / (d @ d))
         assert 0.0 < f < 1.0
@@ -64,14 +66,15 @@ def test_ratchet_holds_the_tripod_and_turns_the_arm(ratchet_run):
         a /= np.linalg.norm(a)
         _, rho0 = radial_offsets(P0, a, o)
         _, rho1 = radial_offsets(P1, a, o)
-        np.testing.assert_allclose(rho1 - rho0, relief, atol=5e-5)
+        np.testing.assert_allclose(rho1 - rho0, eased, atol=5e-5)
         e = s
         while e < len(rs) and active[e]:
             if e >= s + n_ease:
                 np.testing.assert_allclose(rs[e].q[rt.tripod_idx], g.q_relieved, atol=1e-12)
             ep = rs[e].theta_arm - rs[s - 1].theta_arm  # (the carried arm turn before the grip)
             np.testing.assert_allclose(rs[e].arm_cmd, g.arm_turned(ep), atol=1e-9)
-            assert rs[e].closure_change < 2.0 * relief + 1e-4 and rs[e].centroid_drift < relief + 1e-4
+            assert rs[e].closure_change < 2.0 * abs(eased) + 1e-4
+            assert rs[e].centroid_drift < abs(eased) + 1e-4
             e += 1
 
 
@@ -82,6 +85,22 @@ def test_ratchet_regrasps_at_the_last_grips_contact_points(ratchet_run):
     for prev, nxt in zip(grips[:-1], grips[1:], strict=True):
         assert np.abs(nxt.tips - prev.tips).max() < 1e-3
         np.testing.assert_allclose(nxt.T_arm, prev.T_arm, atol=1e-3)
+
+
+def test_every_docked_regrasp_holds_where_the_first_grip_held(ratchet_run):
+    """The held (relieved) pose of each docked re-grasp puts the tips where the first grip held them
+    (palm frame, the arm at the same dock): re-latched from each re-grasp's own tips, the hold walked
+    out of the rim by the relief and the re-grasp IK's error at every re-grasp."""
+    rt, rs, grips = ratchet_run
+
+    def held(g):
+        q = rs[0].q.copy()
+        q[rt.tripod_idx] = g.q_relieved
+        return rt.hand.tips_in_palm(q, TRIPOD_ROLES)
+
+    for g in grips[1:]:
+        np.testing.assert_allclose(g.T_arm, grips[0].T_arm, atol=1e-9)
+        assert np.abs(held(g) - held(grips[0])).max() < 5e-5
 
 
 def test_ratchet_survives_lost_and_wild_frames_mid_grip():

@@ -152,9 +152,15 @@ class RatchetConfig:
             to 16° in one frame after a repeated tracking frame, and the arm, carried with it, moved
             the mount 20–40 mm in one 30 Hz frame (:class:`~dextwist.pipeline.strategies.base.TurnFollower`).
         hold_axis: a docked re-grasp keeps the last grip's screw axis, centre and contact points as
-            the memory instead of re-latching them from the re-grasp's own tips (whose IK error adds
-            up over the grips). Off for the cap: on tuning seeds it cut the two-finger grips from 29
-            to 22 of 94, but the idle motion rose on three families of six (the bolt turns it on).
+            the memory instead of re-latching them from the re-grasp's own tips. Re-latched, the
+            hold walked out of the rim by up to 0.25 mm per re-grasp (the relief and the re-grasp
+            IK's error added up), and by the fourth grip a tip no longer touched: 6 mm of travel on
+            the knob's tuning seeds.
+        standoff: with ``hold_axis``, a docked re-grasp closes to this far radially outside the held
+            contact points, and the grip, once on, closes the rest into the held (relieved) pose over
+            ``grip.retreat_time``. A re-grasp that closes fully presses before the operator's grip is
+            on and drags the object (Allegro cap, tuning seeds: worst idle 5.0° at 0.3 mm, 3.0° at
+            0.4 mm, 2.1° at 0.5 mm).
     """
 
     lift: float = 0.01
@@ -162,12 +168,14 @@ class RatchetConfig:
     relief: float = 0.0002
     arm_rate: float = 6.0
     arm_accel: float = 80.0
-    hold_axis: bool = False
+    hold_axis: bool = True
+    standoff: float = 0.0005
 
     def __post_init__(self) -> None:
         check_range("twist.ratchet", "lift", self.lift, 0.0, 0.05)
         check_range("twist.ratchet", "dock", self.dock, 0.0, 0.2)
         check_range("twist.ratchet", "relief", self.relief, 0.0, 0.005)
+        check_range("twist.ratchet", "standoff", self.standoff, 0.0, 0.005)
         check_range("twist.ratchet", "arm_rate", self.arm_rate, 0.0)
         check_range("twist.ratchet", "arm_accel", self.arm_accel, 0.0)
 

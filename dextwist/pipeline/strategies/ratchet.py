@@ -29,6 +29,10 @@ from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
 from dextwist.robot.tip_ik import solve_tips
 
+# m: the re-grasp and the relief place the tips to within this (tip_ik.IK_TOL, 0.5 mm, let every
+# re-grasp stop short where it came from, outside the rim)
+REGRASP_TOL = 2e-5
+
 
 class RatchetStrategy:
     """The ratchet's state between the retargeter's frames.
@@ -37,7 +41,7 @@ class RatchetStrategy:
         hand: the robot hand.
         tripod_idx: (k,) columns of q of the tripod joints.
         grip: the grip configuration (``retreat``, ``retreat_time``, ``arm_return_time``, ``memory_time``).
-        ratchet: the ratchet's own settings (``lift``, ``dock``, ``relief``).
+        ratchet: the ratchet's own settings (``lift``, ``dock``, ``relief``, ``standoff``).
         t_ramp: the pinch ramp time (s): the re-grasp closes over it.
         T_mount_palm: (4, 4) the palm in the mount frame (the arm commands the mount).
         levers: the grip memory (the release retreat moves away from its axis); None: no retreat.
@@ -104,8 +108,10 @@ class RatchetStrategy:
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
         ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring."""
-        goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
-        return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, self.tripod_idx, 20, adaptive=True)
+        standoff = self.r.standoff if self.r.hold_axis else 0.0
+        goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat, standoff)
+        idx = self.tripod_idx
+        return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=REGRASP_TOL)
 
     # ---- the GripStrategy protocol -----------------------------------------------------------
     def latch_pose(self, f: StrategyFrame) -> np.ndarray:
@@ -192,16 +198,19 @@ class RatchetStrategy:
             g = self.grip
             g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
             g.__post_init__()
+            # the relief eases the remembered points, not the re-grasp's (stood off) tips
+            R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
+            tips, axis, point = (g.tips - p) @ R, g.axis @ R, (g.point - p) @ R
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
         self.arm.reset()
         relief = self.r.relief
-        if relief > 0.0:  # the held grip: every tip eased out radially by the relief
+        if relief > 0.0 or prev is not None:  # the held grip: every tip eased out by the relief
             radial, rho = radial_offsets(tips, axis, point)
             goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
             idx = self.tripod_idx
-            q_rel = solve_tips(self.hand, q_latch, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=2e-5)
+            q_rel = solve_tips(self.hand, q_latch, goal, TRIPOD_ROLES, idx, 20, True, REGRASP_TOL)
             self.grip.q_relieved = q_rel[idx]
 
     def hold(self, dt: float) -> np.ndarray:

@@ -127,10 +127,12 @@ class RatchetGrip:
             return T_live, "undocked"
         return self.lifted(target, (1.0 - closing) * lift), "regrasp"
 
-    def regrasp_tips(self, T_base_palm: np.ndarray, closing: float, open_by: float) -> np.ndarray:
+    def regrasp_tips(
+        self, T_base_palm: np.ndarray, closing: float, open_by: float, standoff: float = 0.0
+    ) -> np.ndarray:
         """(3, 3) tip goals in the palm now at ``T_base_palm``: the grip's contact points, moved
-        radially outward by ``(1 − closing) · open_by`` (m)."""
-        goal = self.tips + ((1.0 - closing) * open_by) * self._open
+        radially outward by ``(1 − closing) · open_by + standoff`` (m)."""
+        goal = self.tips + ((1.0 - closing) * open_by + standoff) * self._open
         R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
         return (goal - p) @ R
 
