@@ -280,3 +280,30 @@ def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
     ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(off), q, off)
     kept = np.allclose(ctl.grip.tips, first.tips) and np.allclose(ctl.grip.point, first.point)
     assert kept == hold
+
+
+def test_a_regrasp_caught_on_the_joint_limits_starts_again_from_the_held_pose(allegro, monkeypatch):
+    """From the tripod's lower joint limits the re-grasp's IK stays 12.8 mm off its goal; it starts
+    again from the grip's held pose and lands on the goal (the LEAP's middle tip, tuning seeds)."""
+    from dextwist.pipeline.grip import GripConfig, RatchetConfig
+    from dextwist.pipeline.strategies import ratchet
+
+    idx = allegro.finger_joints(TRIPOD_ROLES)
+    r = RatchetConfig()
+    ctl = ratchet.RatchetStrategy(allegro, idx, GripConfig(strategy="ratchet"), r, 0.2, np.eye(4))
+    q = allegro.clip(allegro.neutral() + 0.3)
+    tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
+    axis = np.cross(tips[1] - tips[0], tips[2] - tips[0])
+    axis /= np.linalg.norm(axis)
+    ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(tips), q, tips)
+    goal = ctl.grip.regrasp_tips(np.eye(4), 1.0, ctl.g.retreat, r.standoff)
+
+    def miss(retry: float) -> float:
+        monkeypatch.setattr(ratchet, "REGRASP_RETRY", retry)
+        q_re = ctl.regrasp_pose(allegro.q_lower.copy(), np.eye(4), 1.0)
+        assert np.all(allegro.clip(q_re) == q_re)
+        return float(np.abs(allegro.tips_in_palm(q_re, TRIPOD_ROLES) - goal).max())
+
+    retry = ratchet.REGRASP_RETRY
+    assert miss(np.inf) > 5e-3  # (the start alone: caught)
+    assert miss(retry) < 5e-5

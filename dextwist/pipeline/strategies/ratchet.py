@@ -32,6 +32,7 @@ from dextwist.robot.tip_ik import solve_tips
 # m: the re-grasp and the relief place the tips to within this (tip_ik.IK_TOL, 0.5 mm, let every
 # re-grasp stop short where it came from, outside the rim)
 REGRASP_TOL = 2e-5
+REGRASP_RETRY = 1e-4  # m: a re-grasp IK this far off starts again from the held pose
 
 
 class RatchetStrategy:
@@ -107,11 +108,22 @@ class RatchetStrategy:
 
     def regrasp_pose(self, q0: np.ndarray, T_base_palm: np.ndarray, closing: float) -> np.ndarray:
         """Joints (n,) from ``q0`` (n,) whose tripod tips are at the re-grasp goals for the palm at
-        ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring."""
+        ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring. When the IK from
+        ``q0`` leaves a tip more than :data:`REGRASP_RETRY` off, it starts again from the grip's held
+        pose and keeps the closer (a start from the last command can stay caught on the joint limits:
+        the LEAP's middle tip 10 mm off its re-grasp point, tuning seeds)."""
         standoff = self.r.standoff if self.r.hold_axis else 0.0
         goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat, standoff)
-        idx = self.tripod_idx
-        return solve_tips(self.hand, q0, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=REGRASP_TOL)
+        idx, hand = self.tripod_idx, self.hand
+        q = solve_tips(hand, q0, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=REGRASP_TOL)
+        err = float(np.abs(hand.tips_in_palm(q, TRIPOD_ROLES) - goal).max())
+        if err > REGRASP_RETRY:
+            q1 = q0.copy()
+            q1[idx] = self.grip.q_held
+            q1 = solve_tips(hand, q1, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=REGRASP_TOL)
+            if float(np.abs(hand.tips_in_palm(q1, TRIPOD_ROLES) - goal).max()) < err:
+                q = q1
+        return q
 
     # ---- the GripStrategy protocol -----------------------------------------------------------
     def latch_pose(self, f: StrategyFrame) -> np.ndarray:

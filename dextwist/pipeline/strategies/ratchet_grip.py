@@ -61,6 +61,11 @@ class RatchetGrip:
         radial, rho = radial_offsets(self.tips, self.axis, self.point)
         self._open = radial / np.maximum(rho, 1e-9)[:, None]
 
+    @property
+    def q_held(self) -> np.ndarray:
+        """(k,) the tripod joints the grip holds once eased in (rad): relieved, else latched."""
+        return self.q_tripod if self.q_relieved is None else self.q_relieved
+
     def arm_turned(self, theta: float) -> np.ndarray:
         """(4, 4) arm command of the grip turned by ``theta`` (rad) about its screw axis."""
         return T_rotation_about_line(self.axis, self.point, theta) @ self.T_arm
