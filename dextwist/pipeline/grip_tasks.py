@@ -84,6 +84,10 @@ class BoltConfig:
             RMSE 10.6 / 16.0 / 3.3 / 7.0° without, 4.8 / 14.0 / 3.3 / 4.2° with 3 rad/s).
         relief: the held grip's relief (m) on a bolt, in place of ``[twist.ratchet] relief`` (None:
             that one).
+        standoff: the re-grasp's standoff (m) on a bolt, in place of ``[twist.ratchet] standoff``;
+            0: the re-grasp closes onto the remembered contact points (to ``tip_ik.IK_TOL``) and
+            the relief eases its own tips, as before round 12. Measured on ``bolt_drive`` tuning
+            seeds 4–7: RMSE 4.9° at 0, 8.4° with the ratchet's 0.5 mm (true 27.7 → 36.2°).
     """
 
     pitch: float = 0.00125
@@ -91,6 +95,7 @@ class BoltConfig:
     hold_axis: bool = True
     arm_rate: float = 3.0
     relief: float | None = None
+    standoff: float = 0.0
 
     def __post_init__(self) -> None:
         check_range("twist.bolt", "pitch", self.pitch, 0.0, 0.01, lo_open=True)
@@ -98,6 +103,7 @@ class BoltConfig:
         check_range("twist.bolt", "arm_rate", self.arm_rate, 0.0)
         if self.relief is not None:
             check_range("twist.bolt", "relief", self.relief, 0.0, 0.005)
+        check_range("twist.bolt", "standoff", self.standoff, 0.0, 0.005)
         if not isinstance(self.hold_axis, bool):
             raise ConfigError(f"twist.bolt.hold_axis must be true or false, got {self.hold_axis!r}")
 

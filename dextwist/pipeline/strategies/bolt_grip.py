@@ -98,7 +98,7 @@ class BoltStrategy(RatchetStrategy):
     ) -> None:
         self.bolt = bolt
         self.lead = bolt.lead
-        ratchet = replace(ratchet, hold_axis=bolt.hold_axis)
+        ratchet = replace(ratchet, hold_axis=bolt.hold_axis, standoff=bolt.standoff)
         if bolt.relief is not None:
             ratchet = replace(ratchet, relief=bolt.relief)
         super().__init__(hand, tripod_idx, grip, ratchet, t_ramp, T_mount_palm, levers)

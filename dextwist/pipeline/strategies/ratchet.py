@@ -66,6 +66,9 @@ class RatchetStrategy:
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
+        # a docked re-grasp stops at the standoff and the hold closes onto the remembered points
+        # (else, standoff 0: it closes onto them to tip_ik.IK_TOL and the relief eases its own tips)
+        self._stand_off = ratchet.hold_axis and ratchet.standoff > 0.0
         self.reset()
 
     #: rad/s: a grip latched after the operator's began (the robot was still coming back) catches up
@@ -111,10 +114,13 @@ class RatchetStrategy:
         ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring. When the IK from
         ``q0`` leaves a tip more than :data:`REGRASP_RETRY` off, it starts again from the grip's held
         pose and keeps the closer (a start from the last command can stay caught on the joint limits:
-        the LEAP's middle tip 10 mm off its re-grasp point, tuning seeds)."""
-        standoff = self.r.standoff if self.r.hold_axis else 0.0
-        goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat, standoff)
+        the LEAP's middle tip 10 mm off its re-grasp point, tuning seeds). Without a standoff: the IK
+        from ``q0`` to ``tip_ik.IK_TOL``."""
         idx, hand = self.tripod_idx, self.hand
+        if not self._stand_off:
+            goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
+            return solve_tips(hand, q0, goal, TRIPOD_ROLES, idx, 20, adaptive=True)
+        goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat, self.r.standoff)
         q = solve_tips(hand, q0, goal, TRIPOD_ROLES, idx, 20, adaptive=True, tol=REGRASP_TOL)
         err = float(np.abs(hand.tips_in_palm(q, TRIPOD_ROLES) - goal).max())
         if err > REGRASP_RETRY:
@@ -210,15 +216,17 @@ class RatchetStrategy:
             g = self.grip
             g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
             g.__post_init__()
-            # the relief eases the remembered points, not the re-grasp's (stood off) tips
+        held = prev is not None and self._stand_off
+        if held:  # the relief eases the remembered points, not the re-grasp's (stood off) tips
             R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
+            g = self.grip
             tips, axis, point = (g.tips - p) @ R, g.axis @ R, (g.point - p) @ R
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
         self.arm.reset()
         relief = self.r.relief
-        if relief > 0.0 or prev is not None:  # the held grip: every tip eased out by the relief
+        if relief > 0.0 or held:  # the held grip: every tip eased out radially by the relief
             radial, rho = radial_offsets(tips, axis, point)
             goal = tips + (relief / np.maximum(rho, 1e-9))[:, None] * radial
             idx = self.tripod_idx
