@@ -29,9 +29,7 @@ from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, grip_in_base
 from dextwist.robot.model import RobotHand
 from dextwist.robot.tip_ik import solve_tips
 
-# m: the re-grasp and the relief place the tips to within this (tip_ik.IK_TOL, 0.5 mm, let every
-# re-grasp stop short where it came from, outside the rim)
-REGRASP_TOL = 2e-5
+REGRASP_TOL = 2e-5  # m: a stood-off re-grasp and the relief place the tips to within this
 REGRASP_RETRY = 1e-4  # m: a re-grasp IK this far off starts again from the held pose
 
 
@@ -66,8 +64,7 @@ class RatchetStrategy:
         self.levers = levers
         self._T_mount_palm = T_mount_palm
         self._mount_is_palm = bool(np.array_equal(T_mount_palm, np.eye(4)))
-        # a docked re-grasp stops at the standoff and the hold closes onto the remembered points
-        # (else, standoff 0: it closes onto them to tip_ik.IK_TOL and the relief eases its own tips)
+        # a docked re-grasp stops at the standoff, the hold closes onto the remembered points
         self._stand_off = ratchet.hold_axis and ratchet.standoff > 0.0
         self.reset()
 
@@ -114,8 +111,7 @@ class RatchetStrategy:
         ``T_base_palm``, ``closing`` ∈ [0, 1] of the way in from the open ring. When the IK from
         ``q0`` leaves a tip more than :data:`REGRASP_RETRY` off, it starts again from the grip's held
         pose and keeps the closer (a start from the last command can stay caught on the joint limits:
-        the LEAP's middle tip 10 mm off its re-grasp point, tuning seeds). Without a standoff: the IK
-        from ``q0`` to ``tip_ik.IK_TOL``."""
+        the LEAP's middle tip 10 mm off, tuning seeds). No standoff: from ``q0`` to ``IK_TOL``."""
         idx, hand = self.tripod_idx, self.hand
         if not self._stand_off:
             goal = self.grip.regrasp_tips(T_base_palm, closing, self.g.retreat)
