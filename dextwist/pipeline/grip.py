@@ -160,7 +160,8 @@ class RatchetConfig:
             contact points, and the grip, once on, closes the rest into the held (relieved) pose over
             ``grip.retreat_time``. A re-grasp that closes fully presses before the operator's grip is
             on and drags the object (Allegro cap, tuning seeds: worst idle 5.0° at 0.3 mm, 3.0° at
-            0.4 mm, 2.1° at 0.5 mm).
+            0.4 mm, 2.1° at 0.5 mm). 0: the re-grasp closes onto them to ``tip_ik.IK_TOL`` and the
+            relief eases its own tips (before round 12).
     """
 
     lift: float = 0.01
