@@ -8,6 +8,7 @@ from dextwist.errors import ConfigError
 from dextwist.geometry.se3 import T_rotation_about_line
 from dextwist.geometry.tripod import TRIPOD_ROLES
 from dextwist.pipeline.grip import GripConfig, RatchetConfig
+from dextwist.pipeline.grip_tasks import BoltConfig
 from dextwist.pipeline.strategies.ratchet_grip import RatchetGrip, blend_about_point
 from dextwist.robot.tip_ik import solve_tips
 
@@ -118,6 +119,10 @@ def test_bad_strategy_and_dock_are_config_errors():
         GripConfig(strategy="wrist")
     with pytest.raises(ConfigError, match=r"ratchet\.dock"):
         RatchetConfig(dock=-0.01)
+    with pytest.raises(ConfigError, match=r"ratchet\.standoff"):
+        RatchetConfig(standoff=-0.0005)
+    with pytest.raises(ConfigError, match=r"bolt\.standoff"):
+        BoltConfig(standoff=0.01)
 
 
 def test_an_undock_during_the_release_lets_it_finish(rng):
