@@ -259,14 +259,12 @@ def test_after_a_held_frame_the_arm_turns_no_faster_than_its_rate(allegro):
     assert jump - last <= r.arm_rate * dt + 1e-9
 
 
-@pytest.mark.parametrize("hold", [False, True])
-def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
-    """``ratchet.hold_axis``: a docked re-grasp that latches tips 0.3 mm off the remembered ones (its
-    IK error) keeps the remembered contact points, axis and centre; without it they are re-latched."""
-    from dextwist.pipeline.grip import GripConfig, RatchetConfig
+def _latched_ratchet(allegro, r):
+    """A RatchetStrategy with ``r`` on the Allegro, a grip latched at the neutral pose + 0.3 rad (the
+    palm and the arm at the identity): the strategy, q (n,), the tips (3, 3) and the grip's axis (3,)."""
+    from dextwist.pipeline.grip import GripConfig
     from dextwist.pipeline.strategies.ratchet import RatchetStrategy
 
-    r = RatchetConfig(hold_axis=hold)
     idx = allegro.finger_joints(TRIPOD_ROLES)
     ctl = RatchetStrategy(allegro, idx, GripConfig(strategy="ratchet"), r, 0.2, np.eye(4))
     q = allegro.clip(allegro.neutral() + 0.3)
@@ -274,6 +272,16 @@ def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
     axis = np.cross(tips[1] - tips[0], tips[2] - tips[0])
     axis /= np.linalg.norm(axis)
     ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(tips), q, tips)
+    return ctl, q, tips, axis
+
+
+@pytest.mark.parametrize("hold", [False, True])
+def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
+    """``ratchet.hold_axis``: a docked re-grasp that latches tips 0.3 mm off the remembered ones (its
+    IK error) keeps the remembered contact points, axis and centre; without it they are re-latched."""
+    from dextwist.pipeline.grip import RatchetConfig
+
+    ctl, q, tips, axis = _latched_ratchet(allegro, RatchetConfig(hold_axis=hold))
     first = ctl.grip
     first.docked = True  # the grip ended and the arm came back to its dock
     off = tips + np.array([0.0003, 0.0, 0.0])
@@ -285,17 +293,11 @@ def test_a_docked_regrasp_keeps_the_memory_with_hold_axis(allegro, hold):
 def test_a_regrasp_caught_on_the_joint_limits_starts_again_from_the_held_pose(allegro, monkeypatch):
     """From the tripod's lower joint limits the re-grasp's IK stays 12.8 mm off its goal; it starts
     again from the grip's held pose and lands on the goal (the LEAP's middle tip, tuning seeds)."""
-    from dextwist.pipeline.grip import GripConfig, RatchetConfig
+    from dextwist.pipeline.grip import RatchetConfig
     from dextwist.pipeline.strategies import ratchet
 
-    idx = allegro.finger_joints(TRIPOD_ROLES)
     r = RatchetConfig()
-    ctl = ratchet.RatchetStrategy(allegro, idx, GripConfig(strategy="ratchet"), r, 0.2, np.eye(4))
-    q = allegro.clip(allegro.neutral() + 0.3)
-    tips = allegro.tips_in_palm(q, TRIPOD_ROLES)
-    axis = np.cross(tips[1] - tips[0], tips[2] - tips[0])
-    axis /= np.linalg.norm(axis)
-    ctl.grip_latched(np.eye(4), np.eye(4), axis, circumcentre(tips), q, tips)
+    ctl = _latched_ratchet(allegro, r)[0]
     goal = ctl.grip.regrasp_tips(np.eye(4), 1.0, ctl.g.retreat, r.standoff)
 
     def miss(retry: float) -> float:

@@ -212,11 +212,10 @@ class RatchetStrategy:
             g = self.grip
             g.axis, g.point, g.tips = prev.axis.copy(), prev.point.copy(), prev.tips.copy()
             g.__post_init__()
+            if self._stand_off:  # the relief eases the remembered points, not the stood-off tips
+                R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
+                tips, axis, point = (g.tips - p) @ R, g.axis @ R, (g.point - p) @ R
         held = prev is not None and self._stand_off
-        if held:  # the relief eases the remembered points, not the re-grasp's (stood off) tips
-            R, p = T_base_palm[:3, :3], T_base_palm[:3, 3]
-            g = self.grip
-            tips, axis, point = (g.tips - p) @ R, g.axis @ R, (g.point - p) @ R
         self.closing = 0.0
         self.retreat = None
         self.phase = ""
